@@ -1,0 +1,21 @@
+"""jsbadapt: the adaptive backstepping flight controller of Singh and Steinberg flying JSBSim aircraft.
+
+Modules, one responsibility each:
+
+- ``params``      surrogate parameter sets (the Eq. 28 coefficients) and their TOML files
+- ``model``       the Eq. 28 reduced-order model as regressor functions
+- ``outputs``     the two output sets, (phi, alpha, beta) and (phi, theta, beta)
+- ``law``         the adaptive law (Eq. 13-25) as a pure function
+- ``command``     the command generator of Eq. 5
+- ``maneuvers``   maneuver files and the built-in maneuvers
+- ``aircraft``    per-aircraft data under ``aircraft/``
+- ``passthrough`` the JSBSim aircraft with its fly-by-wire replaced by direct surface actuators
+- ``surrogate``   the Eq. 28 model as a plant
+- ``jsbsim_plant`` the JSBSim aircraft as a plant
+- ``identify``    least-squares identification of Eq. 28 from JSBSim
+- ``runner``      closed-loop simulation of a plant under the law
+- ``metrics``     e_max, u_max, p_max, saturation and the paper's figures
+- ``cli``         the ``jsbadapt`` command
+"""
+
+__version__ = "0.1.0"

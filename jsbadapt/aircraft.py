@@ -1,0 +1,148 @@
+"""Per-aircraft data: ``aircraft/<name>/aircraft.toml`` and its identified parameter sets.
+
+The data directory is found, in order, from ``$JSBADAPT_AIRCRAFT_PATH``, ``./aircraft`` and the
+``aircraft/`` folder of the source tree this package was installed from. ``--aircraft`` may also
+be a path to an aircraft directory.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import InputError
+
+SOURCE_AIRCRAFT_DIR = Path(__file__).resolve().parent.parent / "aircraft"
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One control surface of the pass-through FCS; angles in rad, rates in rad/s."""
+
+    name: str
+    output: str
+    limit_rad: float
+    rate_limit_rad_s: float
+    trim_inputs: tuple[tuple[str, float], ...]
+    sign: str
+
+    @property
+    def command_property(self) -> str:
+        """The property the law writes, in rad (trim deflection plus the law's u)."""
+        return f"jsbadapt/{self.name}-cmd-rad"
+
+    @property
+    def rate_limit_property(self) -> str:
+        return f"jsbadapt/{self.name}-rate-limit-rad_s"
+
+
+@dataclass(frozen=True)
+class FlightConditionSpec:
+    """Where to trim: Mach and altitude, and the terrain below (ft)."""
+
+    name: str
+    mach: float
+    altitude_ft: float
+    terrain_elevation_ft: float = 0.0
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """An aircraft directory: the JSBSim model, its surfaces, its flight conditions."""
+
+    name: str
+    directory: Path
+    description: str
+    jsbsim_model: str
+    model_dir: Path | None
+    remove_channels: tuple[str, ...]
+    surfaces: tuple[Surface, ...]
+    derived_properties: dict
+    initial_properties: dict
+    flight_conditions: dict
+
+    def flight_condition(self, fc: str) -> FlightConditionSpec:
+        try:
+            return self.flight_conditions[fc]
+        except KeyError:
+            known = ", ".join(sorted(self.flight_conditions))
+            raise InputError(f"aircraft {self.name!r} has no flight condition {fc!r} (known: {known})") from None
+
+    def params_path(self, fc: str) -> Path:
+        """The identified surrogate parameter file of a flight condition."""
+        return self.directory / f"{fc}.toml"
+
+
+def search_path() -> list[Path]:
+    paths = [Path(p) for p in os.environ.get("JSBADAPT_AIRCRAFT_PATH", "").split(os.pathsep) if p]
+    return paths + [Path.cwd() / "aircraft", SOURCE_AIRCRAFT_DIR]
+
+
+def find_aircraft_dir(name: str) -> Path:
+    candidate = Path(name)
+    if (candidate / "aircraft.toml").is_file():
+        return candidate.resolve()
+    for root in search_path():
+        if (root / name / "aircraft.toml").is_file():
+            return (root / name).resolve()
+    raise InputError(f"unknown aircraft {name!r}: no {name}/aircraft.toml in " + ", ".join(str(p) for p in search_path()))
+
+
+def _number(table: dict, key: str, where: str) -> float:
+    if key not in table:
+        raise InputError(f"{where}: missing {key!r}")
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{where}: {key!r} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def load_aircraft(name: str) -> Aircraft:
+    """Read ``aircraft/<name>/aircraft.toml`` (or a directory path)."""
+    directory = find_aircraft_dir(name)
+    path = directory / "aircraft.toml"
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    try:
+        surfaces = tuple(
+            Surface(
+                name=s["name"],
+                output=s["output"],
+                limit_rad=math.radians(_number(s, "limit_deg", str(path))),
+                rate_limit_rad_s=math.radians(_number(s, "rate_limit_deg_s", str(path))),
+                trim_inputs=tuple((str(p), float(g)) for p, g in s.get("trim_inputs", [])),
+                sign=s.get("sign", ""),
+            )
+            for s in data["surface"]
+        )
+        if [s.name for s in surfaces] != ["aileron", "rudder", "elevator"]:
+            raise InputError(f"{path}: surfaces must be aileron, rudder, elevator in that order (u = da, dr, de)")
+        fcs = {
+            key: FlightConditionSpec(
+                name=key,
+                mach=_number(v, "mach", f"{path} [flight_condition.{key}]"),
+                altitude_ft=_number(v, "altitude_ft", f"{path} [flight_condition.{key}]"),
+                terrain_elevation_ft=float(v.get("terrain_elevation_ft", 0.0)),
+            )
+            for key, v in data.get("flight_condition", {}).items()
+        }
+        model_dir = data.get("jsbsim_model_dir")
+        return Aircraft(
+            name=data.get("name", directory.name),
+            directory=directory,
+            description=data.get("description", ""),
+            jsbsim_model=data["jsbsim_model"],
+            model_dir=(directory / model_dir) if model_dir else None,
+            remove_channels=tuple(data.get("remove_channels", [])),
+            surfaces=surfaces,
+            derived_properties=dict(data.get("derived_properties", {})),
+            initial_properties=dict(data.get("initial_properties", {})),
+            flight_conditions=fcs,
+        )
+    except KeyError as exc:
+        raise InputError(f"{path}: missing {exc.args[0]!r}") from None

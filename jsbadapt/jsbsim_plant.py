@@ -1,0 +1,108 @@
+"""The JSBSim aircraft as a plant: the law as an external controller stepping the FDM.
+
+The aircraft is the pass-through derived from ``aircraft/<name>/`` (:mod:`jsbadapt.passthrough`):
+every fly-by-wire path removed, the law's deflections reaching the aerodynamics through
+actuators with the aircraft's position and rate limits. The plant trims in level flight at the
+flight condition, then each step reads ``x = (p, q, r, alpha, beta, phi, theta)``, takes
+``u = (da, dr, de)`` (rad, from trim), runs an autothrottle that holds the trim speed, and
+advances the FDM by one step of its fixed rate.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .aircraft import Aircraft
+from .params import Known
+from .passthrough import new_fdm, trim_level
+
+STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
+                    "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
+
+
+class Autothrottle:
+    """PI speed hold on throttle, about the trim throttle: ``throttle = t0 + kp e + ki int(e)``, e in ft/s."""
+
+    def __init__(self, V_ref_fps: float, throttle0: float, kp: float = 0.02, ki: float = 0.005) -> None:
+        self.V_ref, self.t0, self.kp, self.ki = V_ref_fps, throttle0, kp, ki
+        self.integral = 0.0
+
+    def __call__(self, V_fps: float, dt: float) -> float:
+        err = self.V_ref - V_fps
+        cmd = self.t0 + self.kp * err + self.ki * (self.integral + err * dt)
+        if 0.0 < cmd < 1.0:          # no wind-up while the throttle is at a stop
+            self.integral += err * dt
+        return min(max(cmd, 0.0), 1.0)
+
+
+class JSBSimPlant:
+    """A JSBSim pass-through aircraft trimmed at one flight condition, stepped at ``rate_hz``."""
+
+    name = "jsbsim"
+    continuous = False
+
+    def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True) -> None:
+        self.aircraft = aircraft
+        self.fc = aircraft.flight_condition(fc)
+        self.rate_hz = rate_hz
+        self.use_autothrottle = autothrottle
+        self.cmd_props = [s.command_property for s in aircraft.surfaces]
+        self.pos_props = [s.output for s in aircraft.surfaces]
+        self.limits_rad = np.array([s.limit_rad for s in aircraft.surfaces])
+        self.rate_limits_rad_s = np.array([s.rate_limit_rad_s for s in aircraft.surfaces])
+        self.fdm = None
+        self.trim: dict = {}
+
+    def reset(self) -> np.ndarray:
+        """Load and trim a fresh FDM (so runs are reproducible); the trimmed state."""
+        self.fdm = fdm = new_fdm(self.aircraft, 1.0 / self.rate_hz)
+        self.trim = trim_level(fdm, self.aircraft, self.fc)
+        self.u0 = np.array(self.trim["u0_rad"])
+        ixx, iyy, izz = (fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
+        self.inertia = ((izz - iyy) / ixx, (izz - ixx) / iyy, (iyy - ixx) / izz)
+        self.g0 = fdm["accelerations/gravity-ft_sec2"]
+        self.autothrottle = Autothrottle(self.trim["V_fps"], self.trim["throttle"]) if self.use_autothrottle else None
+        self._known = Known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
+        self._phi = fdm["attitude/phi-rad"]
+        return self.state()
+
+    def state(self) -> np.ndarray:
+        """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole)."""
+        fdm = self.fdm
+        x = np.array([fdm[p] for p in STATE_PROPERTIES])
+        self._phi += math.remainder(x[5] - self._phi, 2.0 * math.pi)
+        x[5] = self._phi
+        return x
+
+    def V_fps(self) -> float:
+        return self.fdm["velocities/vt-fps"]
+
+    def known(self) -> Known:
+        """The law's constants, with g0/V from the measured speed."""
+        return self._known._replace(g0_V=self.g0 / self.fdm["velocities/vt-fps"])
+
+    def apply(self, u: np.ndarray) -> None:
+        fdm = self.fdm
+        for prop, d in zip(self.cmd_props, self.u0 + u):
+            fdm[prop] = d
+
+    def advance(self, dt: float) -> None:
+        if abs(dt * self.rate_hz - 1.0) > 1e-9:
+            raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
+        fdm = self.fdm
+        if self.autothrottle is not None:
+            fdm["fcs/throttle-cmd-norm"] = self.autothrottle(fdm["velocities/vt-fps"], dt)
+        fdm.run()
+
+    def surface_positions(self) -> np.ndarray:
+        """Deflections the aerodynamics reads (rad, absolute)."""
+        fdm = self.fdm
+        return np.array([fdm[p] for p in self.pos_props])
+
+    def check(self) -> str | None:
+        fdm = self.fdm
+        if fdm["position/h-agl-ft"] <= 0.0:
+            return "ground contact"
+        return None

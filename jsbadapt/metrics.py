@@ -1,0 +1,86 @@
+"""Figures of merit of a run, and the table that sets them beside the paper's.
+
+``e_max_deg`` is the largest tracking error of each output over the run, ``u_max_deg`` the
+largest deflection the law asked for (from trim), ``p_max_deg_s`` the largest roll rate,
+``final_error_deg`` the error at the last sample; the saturation fractions are the share of
+loop steps a surface sat at its position limit or moved at its rate limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .runner import RunResult
+
+# a surface counts as saturated within this fraction of its limit
+SATURATION_MARGIN = 1e-3
+
+
+def saturation(surfaces_rad: np.ndarray, dt_s: float, limits_rad: np.ndarray,
+               rate_limits_rad_s: np.ndarray) -> dict:
+    """Fractions of steps (per surface) at the position limit and at the rate limit."""
+    n = len(surfaces_rad)
+    if n < 2:
+        return {"position": [0.0] * 3, "rate": [0.0] * 3}
+    at_pos = np.abs(surfaces_rad) >= limits_rad * (1 - SATURATION_MARGIN)
+    rate = np.abs(np.diff(surfaces_rad, axis=0)) / dt_s
+    at_rate = rate >= rate_limits_rad_s * (1 - SATURATION_MARGIN)
+    return {"position": at_pos.mean(axis=0).tolist(), "rate": at_rate.mean(axis=0).tolist()}
+
+
+def summary(result: RunResult, **extra) -> dict:
+    """The ``summary.json`` of a run (the contract's keys, then ``extra``)."""
+    r = result
+    have = len(r.t) > 0
+    deg = lambda a: [float(v) for v in np.degrees(a)]
+    s = {
+        "plant": r.plant,
+        "maneuver": r.maneuver.name,
+        "outputs": list(r.outputs.labels),
+        "e_max_deg": deg(np.max(np.abs(r.e), axis=0)) if have else [math.nan] * 3,
+        "u_max_deg": deg(np.max(np.abs(r.u), axis=0)) if have else [math.nan] * 3,
+        "p_max_deg_s": float(np.degrees(np.max(np.abs(r.x[:, 0])))) if have else math.nan,
+        "final_error_deg": deg(np.abs(r.e[-1])) if have else [math.nan] * 3,
+        "diverged": r.diverged,
+        "diverged_at_s": r.diverged_at_s,
+        "reason": r.reason,
+        "sim_time_s": float(r.t[-1]) if have else 0.0,
+        "wall_time_s": r.wall_time_s,
+        "rate_hz": 1.0 / r.dt_s,
+    }
+    s.update(extra)
+    return s
+
+
+def table(summary_: dict, reference: dict | None) -> str:
+    """e_max, u_max and p_max of a run beside the paper's published figures."""
+    labels = summary_["outputs"]
+    rows = [("", "this run", "paper")]
+    ref = reference or {}
+    for i, name in enumerate(labels):
+        paper = ref.get("e_max_deg")
+        rows.append((f"e_max {name} (deg)", f"{summary_['e_max_deg'][i]:.4f}", f"{paper[i]:g}" if paper else "-"))
+    for i, name in enumerate(("da", "dr", "de")):
+        paper = ref.get("u_max_deg")
+        bound = ref.get("u_bound_deg")
+        txt = f"{paper[i]:g}" if paper else (f"< {bound:g}" if bound else "-")
+        rows.append((f"u_max {name} (deg)", f"{summary_['u_max_deg'][i]:.3f}", txt))
+    p_ref = ref.get("p_max_deg_s")
+    rows.append(("p_max (deg/s)", f"{summary_['p_max_deg_s']:.1f}", f"{p_ref:g}" if p_ref else "-"))
+    for i, name in enumerate(labels):
+        rows.append((f"final error {name} (deg)", f"{summary_['final_error_deg'][i]:.2e}", ""))
+    sat = summary_.get("saturation")
+    if sat:
+        for i, name in enumerate(("da", "dr", "de")):
+            rows.append((f"saturated {name} (pos / rate)", f"{sat['position'][i]:.1%} / {sat['rate'][i]:.1%}", ""))
+    if summary_.get("diverged"):
+        rows.append(("DIVERGED", f"at t = {summary_['diverged_at_s']:.3f} s", ""))
+    w = [max(len(r[c]) for r in rows) for c in range(3)]
+    lines = [f"{a:<{w[0]}}  {b:>{w[1]}}  {c:>{w[2]}}" for a, b, c in rows]
+    if ref.get("source"):
+        lines.append(f"paper: {ref['source']}")
+    if summary_.get("diverged"):
+        lines.append(f"diverged: {summary_['reason']}")
+    return "\n".join(lines)
