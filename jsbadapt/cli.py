@@ -119,12 +119,12 @@ def cmd_fly(args) -> int:
     ac = load_aircraft(args.aircraft)
     fc = args.fc or maneuver.fc or "FC1"
     ac.flight_condition(fc)
+    # the surrogate's truth is the set at --fc; wuh(0) is a fraction of the FC1 set's wu (the paper's)
     if args.params:
-        true_params = params_mod.load(args.params)
-        reference = true_params
+        reference = params_mod.load(args.params)
     else:
-        true_params = params_mod.load(ac.params_path(fc))
-        reference = params_mod.load(ac.params_path("FC1")) if "FC1" in ac.flight_conditions else true_params
+        ref_fc = "FC1" if "FC1" in ac.flight_conditions else fc
+        reference = params_mod.load(ac.params_path(ref_fc))
     law_data = _law_file(args.law) if args.law else {}
     cfg = _law_config(args, law_data)
     default_fraction = JSBSIM_WU_FRACTION if args.plant == "jsbsim" else PAPER_WU_FRACTION
@@ -132,6 +132,7 @@ def cmd_fly(args) -> int:
     rate = args.rate or 1000.0
 
     if args.plant == "surrogate":
+        true_params = reference if args.params else params_mod.load(ac.params_path(fc))
         plant = SurrogatePlant(true_params)
         w_true = true_params.w
     else:
@@ -237,7 +238,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:        # --help, --version, or a usage error already reported
+        return int(exc.code or 0)
     if args.command is None:
         parser.print_help()
         return 2

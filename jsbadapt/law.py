@@ -84,6 +84,8 @@ class LawOutput(NamedTuple):
     s: np.ndarray        # (3,)
     omega_d: np.ndarray  # (3,) rad/s
     omega_t: np.ndarray  # (3,) rad/s: omega - omega_d
+    psi0d: np.ndarray    # (3,)   omega_d_dot = psi0d - psi1d w1 (Eq. 17)
+    psi1d: np.ndarray    # (3, 2)
 
 
 def hadamard_ratio(M: np.ndarray) -> float:
@@ -141,7 +143,7 @@ def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: K
         xi_dot[WUH] = model.Psi_u(x, u, k).T @ omega_t / cfg.L3                   # Eq. 25 (L3, as Eq. 38)
     else:
         xi_dot[3:] = 0.0
-    return LawOutput(u, xi_dot, e, s, omega_d, omega_t)
+    return LawOutput(u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)
 
 
 def lyapunov_U2(lo: LawOutput, xi: np.ndarray, w_true: np.ndarray, cfg: LawConfig) -> float:

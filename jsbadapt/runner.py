@@ -62,6 +62,8 @@ class RunResult:
     u: np.ndarray          # (n, 3) rad, the law's u
     surfaces: np.ndarray   # (n, 3) rad, the deflections the plant applied
     xi: np.ndarray         # (n, 26)
+    s: np.ndarray          # (n, 3) the law's surface variable s = e + K0 xs
+    omega_t: np.ndarray    # (n, 3) rad/s, omega - omega_d
     V_fps: np.ndarray      # (n,)
     U2: np.ndarray | None
     diverged: bool = False
@@ -101,6 +103,8 @@ class _Recorder:
         self.u = np.empty((n, 3))
         self.surfaces = np.empty((n, 3))
         self.xi = np.empty((n, 26))
+        self.s = np.empty((n, 3))
+        self.omega_t = np.empty((n, 3))
         self.V = np.empty(n)
         self.U2 = np.empty(n) if with_U2 else None
         self.n = 0
@@ -109,6 +113,7 @@ class _Recorder:
         i = self.n
         self.t[i], self.x[i], self.yc[i], self.e[i], self.u[i] = t, x, zc[0], lo.e, lo.u
         self.surfaces[i], self.xi[i], self.V[i] = surfaces, xi, V
+        self.s[i], self.omega_t[i] = lo.s, lo.omega_t
         if self.U2 is not None:
             self.U2[i] = U2
         self.n += 1
@@ -116,7 +121,8 @@ class _Recorder:
     def arrays(self) -> dict:
         n = self.n
         return dict(t=self.t[:n], x=self.x[:n], yc=self.yc[:n], e=self.e[:n], u=self.u[:n],
-                    surfaces=self.surfaces[:n], xi=self.xi[:n], V_fps=self.V[:n],
+                    surfaces=self.surfaces[:n], xi=self.xi[:n], s=self.s[:n], omega_t=self.omega_t[:n],
+                    V_fps=self.V[:n],
                     U2=None if self.U2 is None else self.U2[:n])
 
 

@@ -1,0 +1,118 @@
+"""The command line: outputs of the contract, and one clear line with exit code 2 on bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from jsbadapt.aircraft import load_aircraft
+
+GOOD_MANEUVER = """name = "short-roll"
+outputs = "phi-alpha-beta"
+duration_s = 1.0
+[[segment]]
+start_s = 0.0
+target_deg = [30.0, 3.0, 0.0]
+"""
+
+
+def one_line(err):
+    return err.count("\n") == 1 and err.startswith("jsbadapt") and "Traceback" not in err
+
+
+@pytest.fixture
+def param_text():
+    return load_aircraft("f16").params_path("FC1").read_text()
+
+
+def test_fly_surrogate_writes_summary_and_timeseries(cli, tmp_path):
+    man = tmp_path / "m.toml"
+    man.write_text(GOOD_MANEUVER)
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", man, "--out", tmp_path / "run", "--no-plots")
+    assert rc == 0, err
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    for key in ("e_max_deg", "u_max_deg", "final_error_deg"):
+        assert len(s[key]) == 3 and all(np.isfinite(s[key]))
+    assert s["outputs"] == ["phi", "alpha", "beta"] and s["plant"] == "surrogate" and s["aircraft"] == "f16"
+    assert s["fc"] == "FC1" and s["maneuver"] == "short-roll" and s["diverged"] is False
+    assert s["sim_time_s"] == pytest.approx(1.0) and s["wall_time_s"] > 0 and s["p_max_deg_s"] > 5
+    rows = (tmp_path / "run" / "timeseries.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    assert header[:8] == ["t", "p_deg_s", "q_deg_s", "r_deg_s", "alpha_deg", "beta_deg", "phi_deg", "theta_deg"]
+    assert "phi_c_deg" in header and "e_alpha_deg" in header and "da_deg" in header and "l_delta_a_hat" in header
+    assert len(rows) == 1 + 101          # 100 Hz over 1 s, both ends
+    last = dict(zip(header, map(float, rows[-1].split(","))))
+    assert last["t"] == pytest.approx(1.0)
+    assert abs(last["phi_deg"] - last["phi_c_deg"]) == pytest.approx(abs(last["e_phi_deg"]), abs=1e-6)
+    assert "e_max phi" in out and "paper" in out
+
+
+def test_gains_and_estimates_from_the_command_line_and_a_file(cli, tmp_path, f16_sets):
+    man = tmp_path / "m.toml"
+    man.write_text(GOOD_MANEUVER)
+    law = tmp_path / "law.toml"
+    law.write_text("c11 = 8.0\nL3 = 5.0\ninitial_wu_fraction = 0.3\n[initial_estimates]\nz_alpha = -1.0\n")
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", man, "--out", tmp_path / "r", "--law", law,
+                       "--c22", "4", "--record-hz", "1000")
+    assert rc == 0, err
+    header = (tmp_path / "r" / "timeseries.csv").read_text().splitlines()[:2]
+    first = dict(zip(header[0].split(","), map(float, header[1].split(","))))
+    assert first["z_alpha_hat"] == -1.0
+    assert first["l_delta_a_hat"] == pytest.approx(0.3 * f16_sets["FC1"].value("l_delta_a"))
+    assert "wuh(0) = 0.3" in out
+
+
+BAD_PARAMS = [
+    ("malformed", lambda t: t.replace("[wq]", "[wq"), "malformed TOML"),
+    ("unknown name", lambda t: t.replace("m_q =", "m_qq ="), "unknown parameter 'm_qq'"),
+    ("missing", lambda t: "\n".join(l for l in t.splitlines() if not l.startswith("n_delta_r")), "missing parameter 'n_delta_r'"),
+    ("non-finite", lambda t: t.replace("z_alpha = ", "z_alpha = nan #"), "must be finite"),
+]
+
+
+@pytest.mark.parametrize("case,edit,message", BAD_PARAMS, ids=[c[0] for c in BAD_PARAMS])
+def test_bad_parameter_file(cli, tmp_path, param_text, case, edit, message):
+    p = tmp_path / "p.toml"
+    p.write_text(edit(param_text))
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", "paper-fig1", "--params", p, "--out", tmp_path)
+    assert rc == 2 and one_line(err) and message in err, err
+
+
+BAD_MANEUVERS = [
+    ("output set", GOOD_MANEUVER.replace("phi-alpha-beta", "phi-psi-beta"), "unknown output set 'phi-psi-beta'"),
+    ("negative duration", GOOD_MANEUVER.replace("duration_s = 1.0", "duration_s = -1.0"), "duration must be a positive"),
+    ("non-finite target", GOOD_MANEUVER.replace("30.0, 3.0", "inf, 3.0"), "finite number of degrees"),
+    ("malformed", GOOD_MANEUVER + "[[segment]\n", "malformed TOML"),
+]
+
+
+@pytest.mark.parametrize("case,text,message", BAD_MANEUVERS, ids=[c[0] for c in BAD_MANEUVERS])
+def test_bad_maneuver_file(cli, tmp_path, case, text, message):
+    m = tmp_path / "m.toml"
+    m.write_text(text)
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", m, "--out", tmp_path)
+    assert rc == 2 and one_line(err) and message in err, err
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--duration", "-1"], "must be a positive finite number"),
+    (["--rate", "nan"], "must be a positive finite number"),
+    (["--maneuver", "no-such-maneuver"], "unknown maneuver"),
+    (["--aircraft", "no-such-aircraft"], "unknown aircraft"),
+    (["--fc", "FC9"], "no flight condition 'FC9'"),
+    (["--K0", "81,-1,81"], "gains must be positive"),
+    (["--L2", "1,2"], "gain L2 needs 1 or 14 values"),
+])
+def test_bad_options(cli, tmp_path, argv, message):
+    rc, out, err = cli("fly", "--plant", "surrogate", "--out", tmp_path, *argv)
+    assert rc == 2 and one_line(err) and message in err, err
+
+
+def test_console_entry_point_reports_without_traceback(tmp_path):
+    p = tmp_path / "p.toml"
+    p.write_text("[flight_condition]\nname = 'x'\n")
+    res = subprocess.run([sys.executable, "-m", "jsbadapt", "fly", "--plant", "surrogate", "--params", p],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 2 and one_line(res.stderr), res.stderr
