@@ -34,10 +34,6 @@ class Surface:
         """The property the law writes, in rad (trim deflection plus the law's u)."""
         return f"jsbadapt/{self.name}-cmd-rad"
 
-    @property
-    def rate_limit_property(self) -> str:
-        return f"jsbadapt/{self.name}-rate-limit-rad_s"
-
 
 @dataclass(frozen=True)
 class FlightConditionSpec:

@@ -4,8 +4,8 @@ States are sampled around the maneuver envelope and each is *evaluated*, not flo
 evaluator returns the angular accelerations and the rates of alpha and beta the plant has
 there. For JSBSim (:class:`JSBSimEvaluator`) the pass-through aircraft is trimmed, then each
 sample is set through the ``ic/`` properties and ``run_ic()`` (integration suspended) fills
-``accelerations/*dot`` and ``aero/alphadot``, ``aero/betadot``; the surface rate limits are
-lifted so each sampled deflection is reached, and the fit uses the deflections JSBSim reports.
+``accelerations/*dot`` and ``aero/alphadot``, ``aero/betadot``. The evaluated aircraft has no surface rate limits, so each
+sampled deflection is reached at once; the fit uses the deflections JSBSim reports.
 The regressors are those of :mod:`jsbadapt.model`, so a surrogate evaluated as a plant is
 recovered exactly (:class:`SurrogateEvaluator`).
 """
@@ -131,7 +131,7 @@ class JSBSimEvaluator:
         from .passthrough import new_fdm, trim_level
         self.aircraft = aircraft
         self.fc_spec = aircraft.flight_condition(fc_name)
-        self.fdm = new_fdm(aircraft, 1.0 / 1000.0)
+        self.fdm = new_fdm(aircraft, 1.0 / 1000.0, rate_limited=False)
         self.trim = trim_level(self.fdm, aircraft, self.fc_spec)
         fdm = self.fdm
         ixx, iyy, izz = (fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
@@ -148,29 +148,23 @@ class JSBSimEvaluator:
     def evaluate(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rates (n, 5) at states ``x`` (n, 7) with deflections from trim ``u`` (n, 3); and the deflections reached."""
         fdm, ac, V = self.fdm, self.aircraft, self.fc.V_fps
-        for s in ac.surfaces:
-            fdm[s.rate_limit_property] = 1e9
         rates, reached = np.empty((len(x), 5)), np.empty((len(x), 3))
-        try:
-            for j, (xj, uj) in enumerate(zip(x, u)):
-                p, q, r, alpha, beta, phi, theta = xj
-                fdm["ic/u-fps"] = V * math.cos(alpha) * math.cos(beta)
-                fdm["ic/v-fps"] = V * math.sin(beta)
-                fdm["ic/w-fps"] = V * math.sin(alpha) * math.cos(beta)
-                fdm["ic/phi-rad"], fdm["ic/theta-rad"] = phi, theta
-                fdm["ic/p-rad_sec"], fdm["ic/q-rad_sec"], fdm["ic/r-rad_sec"] = p, q, r
-                for s, d in zip(ac.surfaces, self.trim_u + uj):
-                    fdm[s.command_property] = d
-                # twice: the FCS switches (leading-edge flap schedule) settle on the new state
-                fdm.run_ic()
-                fdm.run_ic()
-                rates[j] = (fdm["accelerations/pdot-rad_sec2"], fdm["accelerations/qdot-rad_sec2"],
-                            fdm["accelerations/rdot-rad_sec2"], fdm["aero/alphadot-rad_sec"],
-                            fdm["aero/betadot-rad_sec"])
-                reached[j] = [fdm[s.output] for s in ac.surfaces]
-        finally:
-            for s in ac.surfaces:
-                fdm[s.rate_limit_property] = s.rate_limit_rad_s
+        for j, (xj, uj) in enumerate(zip(x, u)):
+            p, q, r, alpha, beta, phi, theta = xj
+            fdm["ic/u-fps"] = V * math.cos(alpha) * math.cos(beta)
+            fdm["ic/v-fps"] = V * math.sin(beta)
+            fdm["ic/w-fps"] = V * math.sin(alpha) * math.cos(beta)
+            fdm["ic/phi-rad"], fdm["ic/theta-rad"] = phi, theta
+            fdm["ic/p-rad_sec"], fdm["ic/q-rad_sec"], fdm["ic/r-rad_sec"] = p, q, r
+            for s, d in zip(ac.surfaces, self.trim_u + uj):
+                fdm[s.command_property] = d
+            # twice: the FCS switches (leading-edge flap schedule) settle on the new state
+            fdm.run_ic()
+            fdm.run_ic()
+            rates[j] = (fdm["accelerations/pdot-rad_sec2"], fdm["accelerations/qdot-rad_sec2"],
+                        fdm["accelerations/rdot-rad_sec2"], fdm["aero/alphadot-rad_sec"],
+                        fdm["aero/betadot-rad_sec"])
+            reached[j] = [fdm[s.output] for s in ac.surfaces]
         return rates, reached - self.trim_u
 
 

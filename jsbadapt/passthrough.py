@@ -61,7 +61,7 @@ def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrib) -> ET.
     return el
 
 
-def _passthrough_channel(ac: Aircraft) -> ET.Element:
+def _passthrough_channel(ac: Aircraft, rate_limited: bool) -> ET.Element:
     channel = ET.Element("channel", name=CHANNEL_NAME)
     for s in ac.surfaces:
         summer = ET.Element("summer", name=f"jsbadapt/{s.name}-demand-rad")
@@ -74,7 +74,9 @@ def _passthrough_channel(ac: Aircraft) -> ET.Element:
         channel.append(summer)
         act = _sub(channel, "actuator", name=f"jsbadapt/{s.name}-actuator")
         _sub(act, "input", f"jsbadapt/{s.name}-demand-rad")
-        _sub(act, "rate_limit", s.rate_limit_property)
+        if rate_limited:
+            # a number: JSBSim 1.3's actuator reads <rate_limit> as a value, not a property
+            _sub(act, "rate_limit", repr(s.rate_limit_rad_s))
         clip = _sub(act, "clipto")
         _sub(clip, "min", repr(-s.limit_rad))
         _sub(clip, "max", repr(s.limit_rad))
@@ -87,8 +89,12 @@ def _passthrough_channel(ac: Aircraft) -> ET.Element:
     return channel
 
 
-def derived_xml(ac: Aircraft) -> str:
-    """The pass-through aircraft file for ``ac``, as text."""
+def derived_xml(ac: Aircraft, rate_limited: bool = True) -> str:
+    """The pass-through aircraft file for ``ac``, as text.
+
+    ``rate_limited=False`` leaves the actuators position-limited only: identification evaluates
+    states with ``run_ic()``, over which a rate-limited actuator moves a single step.
+    """
     tree = ET.parse(_source_model_file(ac))
     root = tree.getroot()
     fc = root.find("flight_control")
@@ -101,23 +107,21 @@ def derived_xml(ac: Aircraft) -> str:
     for ch in list(fc.findall("channel")):
         if ch.get("name") in ac.remove_channels:
             fc.remove(ch)
-    # rate limits are properties so identification can lift them and evaluate any deflection
-    position = sum(1 for el in fc if el.tag == "property")
-    declared = [(s.rate_limit_property, s.rate_limit_rad_s) for s in ac.surfaces]
     # a number in [derived_properties] is a constant the aerodynamics reads
-    declared += [(p, float(v)) for p, v in ac.derived_properties.items() if not isinstance(v, str)]
+    position = sum(1 for el in fc if el.tag == "property")
+    declared = [(p, float(v)) for p, v in ac.derived_properties.items() if not isinstance(v, str)]
     for name, value in reversed(declared):
         prop = ET.Element("property", value=repr(value))
         prop.text = name
         fc.insert(position, prop)
-    fc.append(_passthrough_channel(ac))
+    fc.append(_passthrough_channel(ac, rate_limited))
     root.set("name", f"{root.get('name', ac.name)} (jsbadapt pass-through)")
     return ET.tostring(root, encoding="unicode")
 
 
-def derived_model(ac: Aircraft) -> tuple[Path, str]:
+def derived_model(ac: Aircraft, rate_limited: bool = True) -> tuple[Path, str]:
     """Write (once) the pass-through aircraft and return (aircraft path, model name)."""
-    text = derived_xml(ac)
+    text = derived_xml(ac, rate_limited)
     digest = hashlib.sha256((GENERATOR_VERSION + text).encode()).hexdigest()[:12]
     model = f"{ac.jsbsim_model}-jsbadapt-{digest}"
     folder = cache_root() / "aircraft" / model
@@ -156,18 +160,19 @@ def captured_stdout():
             lines.extend(line.strip() for line in tmp.read().splitlines() if line.strip())
 
 
-def new_fdm(ac: Aircraft, dt_s: float) -> jsbsim.FGFDMExec:
+def new_fdm(ac: Aircraft, dt_s: float, rate_limited: bool = True) -> jsbsim.FGFDMExec:
     """A JSBSim executive with the pass-through aircraft loaded, stepping at ``dt_s``."""
-    aircraft_path, model = derived_model(ac)
+    aircraft_path, model = derived_model(ac, rate_limited)
     root = stock_root()
     fdm = jsbsim.FGFDMExec(str(root), None)
     fdm.set_debug_level(0)
     fdm.set_aircraft_path(str(aircraft_path))
     fdm.set_engine_path(str(root / "engine"))
     fdm.set_systems_path(str(root / "systems"))
+    # before loading: FCS components (the actuators' rate limits) take the step they are built with
+    fdm.set_dt(dt_s)
     if not fdm.load_model(model):
         raise InputError(f"aircraft {ac.name!r}: JSBSim could not load the pass-through model")
-    fdm.set_dt(dt_s)
     for prop, value in ac.initial_properties.items():
         fdm[prop] = float(value)
     return fdm

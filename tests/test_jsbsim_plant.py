@@ -1,0 +1,111 @@
+"""The law flying the real JSBSim F-16 through the pass-through FCS."""
+
+import json
+import math
+import shutil
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from jsbadapt.jsbsim_plant import JSBSimPlant
+from jsbadapt.passthrough import derived_xml
+
+
+def test_no_fly_by_wire_path_is_left(f16):
+    fcs = ET.fromstring(derived_xml(f16)).find("flight_control")
+    names = [ch.get("name") for ch in fcs.findall("channel")]
+    assert not {"Roll", "Pitch", "Yaw"} & set(names)
+    assert not fcs.findall(".//pid"), "a PID (roll-rate, g-load or yaw damper) survived"
+    outputs = [el.text.strip() for el in fcs.iter("output")]
+    for s in f16.surfaces:
+        assert outputs.count(s.output) == 1, f"{s.output} written by more than the actuator"
+
+
+# sign of the aerodynamic moment a positive deflection makes (aircraft/f16/aircraft.toml)
+MOMENT = {"aileron": ("moments/l-aero-lbsft", +1), "rudder": ("moments/n-aero-lbsft", -1),
+          "elevator": ("moments/m-aero-lbsft", -1)}
+
+
+@pytest.mark.parametrize("i,name", list(enumerate(["aileron", "rudder", "elevator"])))
+def test_each_surface_reads_the_commanded_deflection(f16, i, name):
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    surface = f16.surfaces[i]
+    prop, sign = MOMENT[name]
+    moment0 = plant.fdm[prop]
+    u = np.zeros(3)
+    u[i] = math.radians(8.0)
+    plant.apply(u)
+    for _ in range(300):
+        plant.advance(0.001)
+    pos = plant.surface_positions()
+    np.testing.assert_allclose(pos - plant.u0, u, atol=1e-9)
+    assert sign * (plant.fdm[prop] - moment0) > 0
+    # rate limited on the way: 8 deg takes 8 / rate s
+    plant.reset()
+    plant.apply(u)
+    for _ in range(10):
+        plant.advance(0.001)
+    moved = plant.surface_positions()[i] - plant.u0[i]
+    assert moved == pytest.approx(min(0.01 * surface.rate_limit_rad_s, u[i]), rel=1e-6)
+    # beyond the limit: held at the limit
+    plant.reset()
+    u[i] = 2 * surface.limit_rad
+    plant.apply(u)
+    for _ in range(int(1000 * 3 * surface.limit_rad / surface.rate_limit_rad_s)):
+        plant.advance(0.001)
+    assert plant.surface_positions()[i] == pytest.approx(surface.limit_rad, rel=1e-12)
+
+
+CASES = [("f16-fig1", "FC1"), ("f16-fig2", "FC2"), ("paper-fig3", "FC2")]
+
+
+@pytest.mark.parametrize("maneuver,fc", CASES)
+def test_flies_the_f16_maneuvers_with_the_defaults(cli, tmp_path, maneuver, fc):
+    rc, out, err = cli("fly", "--maneuver", maneuver, "--out", tmp_path)
+    assert rc == 0, err
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["plant"] == "jsbsim" and s["fc"] == fc and not s["diverged"]
+    assert s["rate_hz"] == 1000 and s["initial_wu_fraction"] == 0.5
+    assert max(s["saturation"]["position"]) == 0 and max(s["saturation"]["rate"]) == 0
+    assert max(s["final_error_deg"]) < 0.1
+    paper = s["reference"]["e_max_deg"]
+    assert all(e <= p for e, p in zip(s["e_max_deg"], paper)), (s["e_max_deg"], paper)
+    assert "JSBSim default" in out
+
+
+def test_papers_exact_fig1_tells_the_truth(cli, tmp_path):
+    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    rows = (tmp_path / "timeseries.csv").read_text().splitlines()
+    last_t = float(rows[-1].split(",")[0])
+    if s["diverged"]:
+        assert rc == 1 and s["reason"] and "diverged" in err
+        assert last_t <= s["diverged_at_s"] and s["sim_time_s"] == pytest.approx(last_t)
+    else:
+        assert rc == 0 and last_t == pytest.approx(10.0)
+
+
+def test_untrimmable_flight_condition_is_bad_input(cli, tmp_path, f16):
+    ac = tmp_path / "f16-fast"
+    shutil.copytree(f16.directory, ac)
+    with open(ac / "aircraft.toml", "a") as f:
+        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
+    for argv in (("fly", "--aircraft", ac, "--fc", "M25", "--out", tmp_path / "r"),
+                 ("identify", "--aircraft", ac, "--fc", "M25", "--out", tmp_path / "p.toml")):
+        rc, out, err = cli(*argv)
+        assert rc == 2, err
+        assert err.count("\n") == 1 and "cannot trim" in err and "M 2.5" in err, err
+
+
+def test_runs_are_deterministic(cli, tmp_path):
+    figures = []
+    for run in ("a", "b"):
+        rc, _, err = cli("fly", "--maneuver", "f16-fig1", "--duration", "3", "--out", tmp_path / run)
+        assert rc == 0, err
+        s = json.loads((tmp_path / run / "summary.json").read_text())
+        s.pop("wall_time_s")
+        figures.append(s)
+    assert figures[0] == figures[1]
+    assert (tmp_path / "a" / "timeseries.csv").read_text() == (tmp_path / "b" / "timeseries.csv").read_text()
