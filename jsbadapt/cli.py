@@ -6,23 +6,14 @@ Exit codes: 0 done, 1 the run diverged, 2 bad input (one line on stderr, never a
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
-import tomllib
-from dataclasses import fields
 from pathlib import Path
-
-import numpy as np
 
 from . import __version__
 from .errors import InputError
-
-PAPER_WU_FRACTION = 0.1
-JSBSIM_WU_FRACTION = 0.5
-LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "initial_wu_fraction", "initial_estimates"}
-
+from .runner import JSBSIM_WU_FRACTION, LAW_KEYS, PAPER_WU_FRACTION
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:       # one line, exit 2
@@ -39,13 +30,6 @@ def _positive(text: str) -> float:
     return v
 
 
-def _fraction(text: str) -> float:
-    v = _positive(text)
-    if v > 10:
-        raise argparse.ArgumentTypeError(f"an initial fraction of the true wu, got {text}")
-    return v
-
-
 def _gain_list(text: str) -> list[float]:
     try:
         vals = [float(t) for t in text.split(",")]
@@ -53,113 +37,38 @@ def _gain_list(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"a number or comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) and v > 0 for v in vals):
         raise argparse.ArgumentTypeError(f"gains must be positive and finite, got {text}")
-    return vals
+    return vals[0] if len(vals) == 1 else vals
 
 
-def _law_file(path: str) -> dict:
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read law file {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
-    unknown = [k for k in data if k not in LAW_KEYS]
-    if unknown:
-        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(sorted(LAW_KEYS))})")
-    return data
-
-
-def _law_config(args, file_data: dict):
-    from .law import LawConfig
-    kw = {}
-    for f in fields(LawConfig):
-        if f.name in file_data:
-            kw[f.name] = file_data[f.name]
-        cli = getattr(args, f.name, None)
-        if cli is not None:
-            kw[f.name] = cli if not isinstance(cli, list) else (cli[0] if len(cli) == 1 else cli)
-    if args.no_adapt:
-        kw["adapt"] = False
-    try:
-        return LawConfig(**kw)
-    except TypeError as exc:
-        raise InputError(f"bad law option: {exc}") from None
-
-
-def _initial_state(args, file_data: dict, wu_reference: np.ndarray, default_fraction: float):
-    from .law import W1H, W2H, WUH, initial_state
-    from .params import W1_NAMES, W2_NAMES, WU_NAMES
-    fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else \
-        file_data.get("initial_wu_fraction", default_fraction)
-    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) or fraction <= 0:
-        raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
-    xi0 = initial_state(wu_reference, float(fraction))
-    given = file_data.get("initial_estimates", {})
-    slots = {n: (W1H, i) for i, n in enumerate(W1_NAMES)} | {n: (W2H, i) for i, n in enumerate(W2_NAMES)} | \
-            {n: (WUH, i) for i, n in enumerate(WU_NAMES)}
-    for name, value in given.items():
-        if name not in slots:
-            raise InputError(f"[initial_estimates]: unknown parameter {name!r}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise InputError(f"[initial_estimates] {name} must be a finite number, got {value!r}")
-        sl, i = slots[name]
-        xi0[sl.start + i] = value
-    return xi0, float(fraction)
+def case_from_args(args):
+    """The :class:`jsbadapt.runner.Case` that ``fly``'s options describe (options over the --law file)."""
+    from .runner import Case, law_config, load_law_file
+    law_data = load_law_file(args.law) if args.law else {}
+    gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
+    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3") if getattr(args, k) is not None})
+    fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
+    return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
+                rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
+                initial_estimates=dict(law_data.get("initial_estimates", {})),
+                law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
+                oracle=args.oracle, sampled=args.sampled)
 
 
 def cmd_fly(args) -> int:
-    from . import maneuvers, metrics, params as params_mod
-    from .aircraft import load_aircraft
-    from .runner import RunOptions, simulate
-    from .surrogate import SurrogatePlant
+    from . import metrics
+    from .runner import fly, write_run
 
-    maneuver = maneuvers.load(args.maneuver)
-    if args.duration is not None:
-        maneuver = maneuver.with_duration(args.duration)
-    ac = load_aircraft(args.aircraft)
-    fc = args.fc or maneuver.fc or "FC1"
-    ac.flight_condition(fc)
-    # the surrogate's truth is the set at --fc; wuh(0) is a fraction of the FC1 set's wu (the paper's)
-    if args.params:
-        reference = params_mod.load(args.params)
-    else:
-        ref_fc = "FC1" if "FC1" in ac.flight_conditions else fc
-        reference = params_mod.load(ac.params_path(ref_fc))
-    law_data = _law_file(args.law) if args.law else {}
-    cfg = _law_config(args, law_data)
-    default_fraction = JSBSIM_WU_FRACTION if args.plant == "jsbsim" else PAPER_WU_FRACTION
-    xi0, fraction = _initial_state(args, law_data, reference.wu, default_fraction)
-    rate = args.rate or 1000.0
-
-    if args.plant == "surrogate":
-        true_params = reference if args.params else params_mod.load(ac.params_path(fc))
-        plant = SurrogatePlant(true_params)
-        w_true = true_params.w
-    else:
-        from .jsbsim_plant import JSBSimPlant
-        plant = JSBSimPlant(ac, fc, rate, autothrottle=not args.no_autothrottle)
-        w_true = None
-    result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=cfg, rate_hz=rate, w_true=w_true))
-
-    extra = {"aircraft": ac.name, "fc": fc, "params": str(args.params or ac.params_path(fc)),
-             "initial_wu_fraction": fraction,
-             "initial_wu_reference": "the --params file" if args.params else f"{ac.name} FC1",
-             "adapt": cfg.adapt, "reference": maneuver.reference}
-    if args.plant == "jsbsim":
-        extra["autothrottle"] = not args.no_autothrottle
-        extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
-                                                 plant.rate_limits_rad_s)
-    summary = metrics.summary(result, **extra)
-    out = Path(args.out or Path("runs") / f"{maneuver.name}-{args.plant}-{fc}")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    result.write_timeseries(out / "timeseries.csv", every=max(1, int(round(rate / args.record_hz))))
-
-    print(f"{maneuver.name} on {args.plant} {ac.name} at {fc}, {maneuver.outputs}, {rate:g} Hz, "
-          f"wuh(0) = {fraction:g} x {extra['initial_wu_reference']} wu"
-          + (" (the JSBSim default; the paper's is 0.1)" if args.plant == "jsbsim" and args.initial_wu_fraction is None
-             and "initial_wu_fraction" not in law_data else ""))
-    print(metrics.table(summary, maneuver.reference))
+    case = case_from_args(args)
+    result, summary = fly(case)
+    out = Path(args.out or Path("runs") / f"{summary['maneuver']}-{case.plant}-{summary['fc']}")
+    write_run(out, result, summary, args.record_hz)
+    default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and \
+        case.initial_wu_fraction is None else ""
+    start = "the true parameters (--oracle)" if case.oracle else \
+        f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
+    print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
+          f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off"))
+    print(metrics.table(summary, summary["reference"]))
     print(f"wrote {out}/summary.json, {out}/timeseries.csv")
     if result.diverged:
         print(f"jsbadapt: diverged at t = {result.diverged_at_s:.3f} s: {result.reason}", file=sys.stderr)
@@ -209,8 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--fc", help="flight condition (default: the maneuver's, else FC1)")
     fly.add_argument("--maneuver", default="f16-fig1", help="a built-in name or a maneuver .toml file")
     fly.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
-    fly.add_argument("--rate", type=_positive, help="loop rate, Hz (default 1000)")
-    fly.add_argument("--initial-wu-fraction", type=_fraction,
+    fly.add_argument("--rate", type=_positive, default=1000.0, help="loop rate, Hz (default 1000)")
+    fly.add_argument("--initial-wu-fraction", type=_positive,
                      help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
                           f"{PAPER_WU_FRACTION} (the paper's) on surrogate)")
     fly.add_argument("--duration", type=_positive, help="override the maneuver's duration, s")
@@ -222,6 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")
+    fly.add_argument("--oracle", action="store_true", help="surrogate: start every estimate at the truth")
+    fly.add_argument("--sampled", action="store_true",
+                     help="surrogate: run the law as a sampled controller at --rate (u held over each "
+                          "step, the plant integrated by RK4 at 1 ms), as on JSBSim")
     fly.add_argument("--no-autothrottle", action="store_true", help="jsbsim: fly without the speed hold")
     fly.add_argument("--record-hz", type=_positive, default=100.0, help="timeseries.csv sample rate (default 100)")
     fly.set_defaults(func=cmd_fly)

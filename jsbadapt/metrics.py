@@ -9,10 +9,12 @@ loop steps a surface sat at its position limit or moved at its rate limit.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .runner import RunResult
+if TYPE_CHECKING:
+    from .runner import RunResult
 
 # a surface counts as saturated within this fraction of its limit
 SATURATION_MARGIN = 1e-3
@@ -30,7 +32,7 @@ def saturation(surfaces_rad: np.ndarray, dt_s: float, limits_rad: np.ndarray,
     return {"position": at_pos.mean(axis=0).tolist(), "rate": at_rate.mean(axis=0).tolist()}
 
 
-def summary(result: RunResult, **extra) -> dict:
+def summary(result: "RunResult", **extra) -> dict:
     """The ``summary.json`` of a run (the contract's keys, then ``extra``)."""
     r = result
     have = len(r.t) > 0

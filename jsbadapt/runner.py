@@ -5,7 +5,8 @@ The plant protocol: ``reset() -> x0`` (trimmed state), ``state() -> x``, ``known
 deflection from trim), ``advance(dt)``, ``surface_positions()`` (rad, absolute), ``check()``
 (a reason to stop, or None). A continuous plant (``continuous = True``) also has
 ``xdot(x, u)``: plant, law and command generator are then integrated together by classical RK4
-at the loop step (1 ms by default). Otherwise the law runs as a sampled controller: each step
+at the loop step (1 ms by default). Otherwise (or with ``sampled=True``) the law runs as a
+sampled controller: each step
 it reads ``x``, writes ``u`` (held over the step), advances the plant and integrates its own
 state by forward Euler and the command generator exactly (its matrix exponential).
 """
@@ -13,16 +14,20 @@ state by forward Euler and the command generator exactly (its matrix exponential
 from __future__ import annotations
 
 import csv
+import json
 import math
 import time
-from dataclasses import dataclass, field
+import tomllib
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg
 
-from . import command
-from .law import LawConfig, LawOutput, SingularityError, law, lyapunov_U2
+from . import command, maneuvers, metrics, params as params_mod
+from .aircraft import load_aircraft
+from .errors import InputError
+from .law import W1H, W2H, WUH, LawConfig, LawOutput, SingularityError, initial_state, law, lyapunov_U2
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
@@ -39,13 +44,15 @@ class RunOptions:
     """How a run is flown.
 
     ``xi0`` is the law's initial state (26,) (see :func:`jsbadapt.law.initial_state`);
-    ``w_true`` (23,), when known, adds the Lyapunov function U2 to the record.
+    ``w_true`` (23,), when known, adds the Lyapunov function U2 to the record. ``sampled``
+    flies a continuous plant under the sampled law too, as JSBSim is flown.
     """
 
     xi0: np.ndarray
     law: LawConfig = field(default_factory=LawConfig)
     rate_hz: float = 1000.0
     w_true: np.ndarray | None = None
+    sampled: bool = False
 
 
 @dataclass
@@ -162,7 +169,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
     def evaluate(x_, xi_, zc_, k_):
         return law(x_, xi_, zc_, out, k_, cfg)
 
-    continuous = getattr(plant, "continuous", False)
+    continuous = getattr(plant, "continuous", False) and not options.sampled
     if continuous:
         xdot = plant.xdot
 
@@ -217,6 +224,11 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         except SingularityError as exc:
             reason, t_fail = f"singular: {exc}", t
             break
+        except (OverflowError, ValueError) as exc:    # math on an overflowing RK4 stage
+            if isinstance(exc, InputError):
+                raise
+            reason, t_fail = "non-finite state during integration", t
+            break
         if not np.all(np.isfinite(x)):
             reason, t_fail = "non-finite state", t + dt
             break
@@ -224,3 +236,135 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
     return RunResult(plant=plant.name, maneuver=maneuver, outputs=out, **rec.arrays(),
                      diverged=bool(reason), reason=reason, diverged_at_s=t_fail,
                      wall_time_s=time.perf_counter() - wall0, dt_s=dt)
+
+
+# --- a configured case: what `jsbadapt fly` (and a batch) flies ---------------------------------
+
+PAPER_WU_FRACTION = 0.1
+JSBSIM_WU_FRACTION = 0.5
+LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "initial_wu_fraction", "initial_estimates"}
+_ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
+                   | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
+                   | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
+
+
+@dataclass(frozen=True)
+class Case:
+    """One flight: plant, aircraft, flight condition, maneuver, law and initial estimates.
+
+    ``fc`` defaults to the maneuver's; ``params`` to the aircraft's set at ``fc`` (the surrogate's
+    truth) and, for the initial estimates, its FC1 set (the paper's choice). ``initial_wu_fraction``
+    defaults to 0.1 (the paper's) on the surrogate and 0.5 on JSBSim. ``initial_estimates`` sets
+    single estimates by parameter name; ``oracle`` starts every estimate at the truth (surrogate).
+    """
+
+    plant: str = "jsbsim"
+    aircraft: str = "f16"
+    fc: str | None = None
+    maneuver: str = "f16-fig1"
+    params: str | None = None
+    rate_hz: float = 1000.0
+    duration_s: float | None = None
+    initial_wu_fraction: float | None = None
+    initial_estimates: dict = field(default_factory=dict)
+    law: LawConfig = field(default_factory=LawConfig)
+    autothrottle: bool = True
+    oracle: bool = False
+    sampled: bool = False
+
+
+def load_law_file(path: str | Path) -> dict:
+    """A TOML file of gains and initial estimates (keys ``LAW_KEYS``)."""
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read law file {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    unknown = [k for k in data if k not in LAW_KEYS]
+    if unknown:
+        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(sorted(LAW_KEYS))})")
+    return data
+
+
+def law_config(values: dict, adapt: bool = True) -> LawConfig:
+    """A :class:`LawConfig` from gain values by name (unnamed gains keep the paper's)."""
+    names = {f.name for f in fields(LawConfig)}
+    kw = {k: v for k, v in values.items() if k in names and v is not None}
+    kw["adapt"] = adapt and kw.get("adapt", True)
+    try:
+        return LawConfig(**kw)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"bad law option: {exc}") from None
+
+
+def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mod.ParameterSet | None):
+    fraction = case.initial_wu_fraction
+    if fraction is None:
+        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" else PAPER_WU_FRACTION
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) \
+            or fraction <= 0:
+        raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
+    xi0 = initial_state(reference.wu, float(fraction))
+    if case.oracle:
+        if truth is None:
+            raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
+        xi0[3:] = truth.w
+    for name, value in case.initial_estimates.items():
+        if name not in _ESTIMATE_SLOTS:
+            raise InputError(f"[initial_estimates]: unknown parameter {name!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(f"[initial_estimates] {name} must be a finite number, got {value!r}")
+        xi0[_ESTIMATE_SLOTS[name]] = value
+    return xi0, float(fraction)
+
+
+def make_plant(case: Case, ac, fc: str, truth):
+    if case.plant == "surrogate":
+        from .surrogate import SurrogatePlant
+        return SurrogatePlant(truth)
+    if case.plant == "jsbsim":
+        from .jsbsim_plant import JSBSimPlant
+        return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle)
+    raise InputError(f"unknown plant {case.plant!r} (known: jsbsim, surrogate)")
+
+
+def fly(case: Case) -> tuple[RunResult, dict]:
+    """Fly a case: its recorded result and its ``summary.json``."""
+    maneuver = maneuvers.load(case.maneuver)
+    if case.duration_s is not None:
+        maneuver = maneuver.with_duration(case.duration_s)
+    if not (isinstance(case.rate_hz, (int, float)) and math.isfinite(case.rate_hz) and case.rate_hz > 0):
+        raise InputError(f"the loop rate must be a positive number of Hz, got {case.rate_hz!r}")
+    ac = load_aircraft(case.aircraft)
+    fc = case.fc or maneuver.fc or "FC1"
+    ac.flight_condition(fc)
+    if case.params:
+        reference = params_mod.load(case.params)
+    else:
+        reference = params_mod.load(ac.params_path("FC1" if "FC1" in ac.flight_conditions else fc))
+    truth = None
+    if case.plant == "surrogate":
+        truth = reference if case.params else params_mod.load(ac.params_path(fc))
+    xi0, fraction = _initial_xi(case, reference, truth)
+    plant = make_plant(case, ac, fc, truth)
+    result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=case.law, rate_hz=case.rate_hz,
+                                                  w_true=None if truth is None else truth.w,
+                                                  sampled=case.sampled))
+    extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
+             "initial_wu_fraction": fraction,
+             "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
+             "oracle": case.oracle, "adapt": case.law.adapt, "reference": maneuver.reference,
+             "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous"}
+    if case.plant == "jsbsim":
+        extra["autothrottle"] = case.autothrottle
+        extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
+                                                 plant.rate_limits_rad_s)
+    return result, metrics.summary(result, **extra)
+
+
+def write_run(out: Path, result: RunResult, summary: dict, record_hz: float = 100.0) -> None:
+    """``summary.json`` and ``timeseries.csv`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    result.write_timeseries(out / "timeseries.csv", every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))

@@ -7,6 +7,8 @@ law together in continuous time, as the paper does.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import model
@@ -18,6 +20,7 @@ class SurrogatePlant:
 
     name = "surrogate"
     continuous = True
+    max_step_s = 1e-3   # integration step when stepped with u held (a sampled controller)
 
     def __init__(self, params: ParameterSet, design: bool = False) -> None:
         self.params = params.design_model() if design else params
@@ -46,13 +49,23 @@ class SurrogatePlant:
         self.u = np.asarray(u, float).copy()
 
     def advance(self, dt: float) -> None:
-        """One RK4 step of ``dt`` s with ``u`` held."""
+        """``dt`` s with ``u`` held: RK4 in substeps of at most ``max_step_s``."""
+        n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
+        h = dt / n
         x, u = self.x, self.u
-        k1 = self.xdot(x, u)
-        k2 = self.xdot(x + 0.5 * dt * k1, u)
-        k3 = self.xdot(x + 0.5 * dt * k2, u)
-        k4 = self.xdot(x + dt * k3, u)
-        self.x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        try:
+            with np.errstate(all="ignore"):
+                for _ in range(n):
+                    k1 = self.xdot(x, u)
+                    k2 = self.xdot(x + 0.5 * h * k1, u)
+                    k3 = self.xdot(x + 0.5 * h * k2, u)
+                    k4 = self.xdot(x + h * k3, u)
+                    x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+                    if not np.all(np.isfinite(x)):
+                        raise OverflowError
+        except (OverflowError, ValueError):   # diverged (math.cos of inf): the runner reports it
+            x = np.full(7, np.nan)
+        self.x = x
 
     def surface_positions(self) -> np.ndarray:
         """Deflections (rad, absolute): trim plus the applied ``u``."""
