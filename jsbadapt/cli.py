@@ -62,6 +62,10 @@ def cmd_fly(args) -> int:
     result, summary = fly(case)
     out = Path(args.out or Path("runs") / f"{summary['maneuver']}-{case.plant}-{summary['fc']}")
     write_run(out, result, summary, args.record_hz)
+    figures = []
+    if not args.no_plots:
+        from .plots import figure_set
+        figures = figure_set(out)
     default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and \
         case.initial_wu_fraction is None else ""
     start = "the true parameters (--oracle)" if case.oracle else \
@@ -69,7 +73,7 @@ def cmd_fly(args) -> int:
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off"))
     print(metrics.table(summary, summary["reference"]))
-    print(f"wrote {out}/summary.json, {out}/timeseries.csv")
+    print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else ""))
     if result.diverged:
         print(f"jsbadapt: diverged at t = {result.diverged_at_s:.3f} s: {result.reason}", file=sys.stderr)
         return 1
@@ -104,6 +108,23 @@ def cmd_identify(args) -> int:
         flag = "  poorly excited" if rse > 0.1 else ""
         print(f"{name:<16} {ps.value(name):11.5g} {rse:12.3g}{flag}")
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from .plots import figure_set
+    for d in args.runs:
+        for path in figure_set(d, args.out):
+            print(f"wrote {path}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .plots import Run
+    from .report import table_rows, text_table, write_report
+    path = write_report(args.runs, args.out)
+    print(text_table(*table_rows([Run(d) for d in args.runs])))
+    print(f"wrote {path}")
     return 0
 
 
@@ -146,6 +167,15 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--seed", type=int, default=0)
     ident.add_argument("--out", help="parameter file to write (default <aircraft>-<fc>.toml)")
     ident.set_defaults(func=cmd_identify)
+    plot = sub.add_parser("plot", help="(re)draw the figure set of run directories")
+    plot.add_argument("runs", nargs="+", help="run directories (summary.json, timeseries.csv)")
+    plot.add_argument("--out", help="write figures here instead of into each run directory")
+    plot.set_defaults(func=cmd_plot)
+
+    report = sub.add_parser("report", help="several runs in one table, overlay figures and an HTML page")
+    report.add_argument("runs", nargs="+", help="run directories of one output set")
+    report.add_argument("--out", default="report", help="output directory (default ./report)")
+    report.set_defaults(func=cmd_report)
     return p
 
 

@@ -54,7 +54,7 @@ def test_gains_and_estimates_from_the_command_line_and_a_file(cli, tmp_path, f16
     man.write_text(GOOD_MANEUVER)
     law = tmp_path / "law.toml"
     law.write_text("c11 = 8.0\nL3 = 5.0\ninitial_wu_fraction = 0.3\n[initial_estimates]\nz_alpha = -1.0\n")
-    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", man, "--out", tmp_path / "r", "--law", law,
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", man, "--out", tmp_path / "r", "--no-plots", "--law", law,
                        "--c22", "4", "--record-hz", "1000")
     assert rc == 0, err
     header = (tmp_path / "r" / "timeseries.csv").read_text().splitlines()[:2]
@@ -116,3 +116,27 @@ def test_console_entry_point_reports_without_traceback(tmp_path):
     res = subprocess.run([sys.executable, "-m", "jsbadapt", "fly", "--plant", "surrogate", "--params", p],
                          capture_output=True, text=True, cwd=tmp_path)
     assert res.returncode == 2 and one_line(res.stderr), res.stderr
+
+
+def test_divergence_is_reported_with_when_and_why(cli, tmp_path):
+    """The paper's 10 % estimates under a 120 Hz sampled law blow up on the surrogate within 0.1 s."""
+    rc, out, err = cli("fly", "--plant", "surrogate", "--sampled", "--rate", "120", "--maneuver", "paper-fig1",
+                       "--out", tmp_path, "--no-plots")
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert rc == 1 and s["diverged"] is True and s["reason"] and 0 < s["diverged_at_s"] < 1.0
+    assert s["loop"] == "sampled" and "DIVERGED" in out
+    assert err.count("\n") == 1 and f"diverged at t = {s['diverged_at_s']:.3f} s" in err
+    rows = (tmp_path / "timeseries.csv").read_text().splitlines()
+    assert len(rows) >= 3 and float(rows[-1].split(",")[0]) <= s["diverged_at_s"]
+
+
+def test_sampled_law_at_1khz_matches_the_continuous_loop(cli, tmp_path):
+    figures = {}
+    for mode in ("continuous", "sampled"):
+        argv = ["fly", "--plant", "surrogate", "--maneuver", "paper-fig3", "--duration", "4", "--no-plots",
+                "--out", tmp_path / mode] + (["--sampled"] if mode == "sampled" else [])
+        rc, _, err = cli(*argv)
+        assert rc == 0, err
+        figures[mode] = json.loads((tmp_path / mode / "summary.json").read_text())
+    np.testing.assert_allclose(figures["sampled"]["e_max_deg"], figures["continuous"]["e_max_deg"], rtol=0.1)
+    np.testing.assert_allclose(figures["sampled"]["u_max_deg"], figures["continuous"]["u_max_deg"], rtol=0.02)

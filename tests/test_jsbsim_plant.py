@@ -63,7 +63,7 @@ CASES = [("f16-fig1", "FC1"), ("f16-fig2", "FC2"), ("paper-fig3", "FC2")]
 
 @pytest.mark.parametrize("maneuver,fc", CASES)
 def test_flies_the_f16_maneuvers_with_the_defaults(cli, tmp_path, maneuver, fc):
-    rc, out, err = cli("fly", "--maneuver", maneuver, "--out", tmp_path)
+    rc, out, err = cli("fly", "--maneuver", maneuver, "--out", tmp_path, "--no-plots")
     assert rc == 0, err
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["plant"] == "jsbsim" and s["fc"] == fc and not s["diverged"]
@@ -76,7 +76,7 @@ def test_flies_the_f16_maneuvers_with_the_defaults(cli, tmp_path, maneuver, fc):
 
 
 def test_papers_exact_fig1_tells_the_truth(cli, tmp_path):
-    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path)
+    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path, "--no-plots")
     s = json.loads((tmp_path / "summary.json").read_text())
     rows = (tmp_path / "timeseries.csv").read_text().splitlines()
     last_t = float(rows[-1].split(",")[0])
@@ -102,7 +102,7 @@ def test_untrimmable_flight_condition_is_bad_input(cli, tmp_path, f16):
 def test_runs_are_deterministic(cli, tmp_path):
     figures = []
     for run in ("a", "b"):
-        rc, _, err = cli("fly", "--maneuver", "f16-fig1", "--duration", "3", "--out", tmp_path / run)
+        rc, _, err = cli("fly", "--maneuver", "f16-fig1", "--duration", "3", "--out", tmp_path / run, "--no-plots")
         assert rc == 0, err
         s = json.loads((tmp_path / run / "summary.json").read_text())
         s.pop("wall_time_s")
