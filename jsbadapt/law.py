@@ -12,14 +12,17 @@ generator's ``(yc, ycdot, ycddot)``, shape (3, 3), rad. The equations are those 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from . import model
 from .errors import InputError
-from .outputs import OutputSet
+from .outputs import (PHI_ALPHA_BETA, B_of, OutputSet, Phi0_of, Phi_of, jac_B_of, jac_Phi0_of, jac_Phi_of,
+                      y_of)
 from .params import Known
 
 XS = slice(0, 3)
@@ -88,13 +91,6 @@ class LawOutput(NamedTuple):
     psi1d: np.ndarray    # (3, 2)
 
 
-def hadamard_ratio(M: np.ndarray) -> float:
-    """``|det M| / prod(row norms)``: 0 singular, 1 orthogonal rows."""
-    norms = np.sqrt((M * M).sum(axis=1))
-    denom = norms.prod()
-    return abs(np.linalg.det(M)) / denom if denom > 0 else 0.0
-
-
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's)."""
     xi = np.zeros(XI_SIZE)
@@ -102,48 +98,138 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1) -> np.ndar
     return xi
 
 
+@njit(cache=True)
+def _det3(M):
+    return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
+
+
+@njit(cache=True)
+def hadamard_ratio(M):
+    """``|det M| / prod(row norms)`` of a 3 x 3 matrix: 0 singular, 1 orthogonal rows."""
+    denom = 1.0
+    for i in range(3):
+        denom *= math.sqrt(M[i, 0] ** 2 + M[i, 1] ** 2 + M[i, 2] ** 2)
+    return abs(_det3(M)) / denom if denom > 0 else 0.0
+
+
+@njit(cache=True)
+def _inv3(M):
+    """Inverse of a 3 x 3 matrix by its cofactors (the caller has checked it is well conditioned)."""
+    d = _det3(M)
+    out = np.empty((3, 3))
+    out[0, 0] = (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]) / d
+    out[0, 1] = (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) / d
+    out[0, 2] = (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) / d
+    out[1, 0] = (M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]) / d
+    out[1, 1] = (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) / d
+    out[1, 2] = (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) / d
+    out[2, 0] = (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]) / d
+    out[2, 1] = (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) / d
+    out[2, 2] = (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) / d
+    return out
+
+
+@njit(cache=True)
+def _mv(A, v):
+    """A v for small dense arrays, without a BLAS call."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * v[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _mtv(A, v):
+    """A^T v."""
+    out = np.zeros(A.shape[1])
+    for j in range(A.shape[1]):
+        acc = 0.0
+        for i in range(A.shape[0]):
+            acc += A[i, j] * v[i]
+        out[j] = acc
+    return out
+
+
+@njit(cache=True)
+def _mm(A, B):
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            acc = 0.0
+            for m in range(A.shape[1]):
+                acc += A[i, m] * B[m, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
+def law_kernel(x, xi, zc, out_id, k, c11, c22, K0, L1, L2, L3, adapt, tol):
+    """The law, compiled: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``.
+
+    ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio; the arrays not
+    yet computed are then zero). Arguments as :func:`law`, the gains unpacked from
+    :class:`LawConfig`. The comments name the paper's equations.
+    """
+    yc, ycdot, ycddot = zc[0], zc[1], zc[2]
+    xs, w1h, w2h, wuh = xi[0:3], xi[3:5], xi[5:19], xi[19:26]
+    u = np.zeros(3)
+    xi_dot = np.zeros(XI_SIZE)
+    omega_d = np.zeros(3)
+    omega_t = np.zeros(3)
+    psi0d = np.zeros(3)
+    psi1d = np.zeros((3, 2))
+
+    e = y_of(out_id, x) - yc
+    s = e + K0 * xs
+    B = B_of(out_id, x, k)
+    ratio = hadamard_ratio(B)
+    if not ratio >= tol:
+        return 1, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+    Binv = _inv3(B)
+    Phi = Phi_of(out_id, x, k)
+    v = Phi0_of(out_id, x, k) - ycdot + K0 * e
+    omega_d = _mv(Binv, -c11 * s - _mv(Phi, w1h) - v)                             # Eq. 13
+
+    cK = c11 + K0
+    G = -jac_Phi_of(out_id, x, w1h, k) - jac_Phi0_of(out_id, x, k) - jac_B_of(out_id, x, omega_d, k)
+    G[0, 2] -= cK[0]                                # -(c11 I + K0) C: y = (phi, alpha|theta, beta)
+    G[1, 0 if out_id == PHI_ALPHA_BETA else 3] -= cK[1]
+    G[2, 1] -= cK[2]
+    psi1d = -_mm(Binv, _mm(G, model.F1(x, k)))                                     # Eq. 17
+    omega_t = x[0:3] - omega_d
+    w1h_dot = np.zeros(2)
+    if adapt:
+        w1h_dot = (_mtv(Phi, s) + _mtv(psi1d, omega_t)) / L1                        # Eq. 21
+    psi0d = _mv(Binv, _mv(G, model.F0(x, k)) + cK * ycdot - c11 * K0 * e - _mv(Phi, w1h_dot) + ycddot)
+    psi1 = model.psi1(x, k)
+    psi0a = model.psi0(x, k) - psi0d + _mv(psi1d, w1h) + _mv(psi1, w2h)
+    Dh = model.D(x, wuh, k)
+    ratio = hadamard_ratio(Dh)
+    if not ratio >= tol:
+        return 2, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+    u = _mv(_inv3(Dh), -_mtv(B, s) - psi0a - c22 * omega_t)                       # Eq. 21
+
+    xi_dot[0:3] = e
+    if adapt:
+        xi_dot[3:5] = w1h_dot
+        xi_dot[5:19] = _mtv(psi1, omega_t) / L2                                      # Eq. 25
+        xi_dot[19:26] = _mtv(model.Psi_u(x, u, k), omega_t) / L3                     # Eq. 25 (L3, as Eq. 38)
+    return 0, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+
+
 def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: Known,
         cfg: LawConfig) -> LawOutput:
     """One evaluation of the law; raises :class:`SingularityError` if B or Dh cannot be inverted."""
-    yc, ycdot, ycddot = command
-    xs, w1h, w2h, wuh = xi[XS], xi[W1H], xi[W2H], xi[WUH]
-    c11, c22, K0 = cfg.c11, cfg.c22, cfg.K0
-    omega = x[0:3]
-
-    e = out.y(x) - yc
-    s = e + K0 * xs
-    B = out.B(x, k)
-    ratio = hadamard_ratio(B)
-    if ratio < cfg.singular_tol:
-        raise SingularityError("B", ratio, cfg.singular_tol)
-    Binv = np.linalg.inv(B)
-    Phi = out.Phi(x, k)
-    v = out.Phi0(x, k) - ycdot + K0 * e
-    omega_d = Binv @ (-c11 * s - Phi @ w1h - v)                                   # Eq. 13
-
-    cK = c11 + K0
-    G = -cK[:, None] * out.C - out.jac_Phi(x, w1h, k) - out.jac_Phi0(x, k) - out.jac_B(x, omega_d, k)
-    psi1d = -Binv @ G @ model.F1(x, k)                                            # Eq. 17
-    omega_t = omega - omega_d
-    w1h_dot = (Phi.T @ s + psi1d.T @ omega_t) / cfg.L1 if cfg.adapt else np.zeros(2)  # Eq. 21
-    psi0d = Binv @ (G @ model.F0(x, k) + cK * ycdot - c11 * K0 * e - Phi @ w1h_dot + ycddot)
-    psi1 = model.psi1(x, k)
-    psi0a = model.psi0(x, k) - psi0d + psi1d @ w1h + psi1 @ w2h
-    Dh = model.D(x, wuh, k)
-    ratio = hadamard_ratio(Dh)
-    if ratio < cfg.singular_tol:
-        raise SingularityError("Dh", ratio, cfg.singular_tol)
-    u = np.linalg.solve(Dh, -B.T @ s - psi0a - c22 * omega_t)                      # Eq. 21
-
-    xi_dot = np.empty(XI_SIZE)
-    xi_dot[XS] = e
-    if cfg.adapt:
-        xi_dot[W1H] = w1h_dot
-        xi_dot[W2H] = psi1.T @ omega_t / cfg.L2                                    # Eq. 25
-        xi_dot[WUH] = model.Psi_u(x, u, k).T @ omega_t / cfg.L3                   # Eq. 25 (L3, as Eq. 38)
-    else:
-        xi_dot[3:] = 0.0
-    return LawOutput(u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)
+    status, ratio, *arrays = law_kernel(x, xi, command, out.id, k, cfg.c11, cfg.c22, cfg.K0, cfg.L1, cfg.L2,
+                                        cfg.L3, cfg.adapt, cfg.singular_tol)
+    if status:
+        raise SingularityError("B" if status == 1 else "Dh", ratio, cfg.singular_tol)
+    return LawOutput(*arrays)
 
 
 def lyapunov_U2(lo: LawOutput, xi: np.ndarray, w_true: np.ndarray, cfg: LawConfig) -> float:

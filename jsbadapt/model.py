@@ -6,6 +6,9 @@ trim), shape (3,). ``k`` is a :class:`jsbadapt.params.Known`.
 
     omegadot = psi0(x) + psi1(x) w2 + D(x, wu) u,     D(x, wu) u = Psi_u(x, u) wu
     x1dot    = F0(x) + F1(x) w1  (+ the plant-only control forces)
+
+The functions are compiled by numba (they are the law's and the surrogate's inner loop) and are
+called from Python like any other: numpy arrays in, numpy arrays out.
 """
 
 from __future__ import annotations
@@ -13,69 +16,75 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .params import Known, ParameterSet
 
 
-def gravity_terms(x: np.ndarray, k: Known) -> tuple[float, float]:
+@njit(cache=True)
+def gravity_terms(x, k):
     """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
-    phi, theta = x[5], x[6]
-    ct = math.cos(theta)
-    return k.g0_V * (ct * math.cos(phi) - math.cos(k.theta0)), k.g0_V * ct * math.sin(phi)
+    ct = math.cos(x[6])
+    return k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0)), k.g0_V * ct * math.sin(x[5])
 
 
-def psi0(x: np.ndarray, k: Known) -> np.ndarray:
+@njit(cache=True)
+def psi0(x, k):
     """Inertial coupling, known: ``(-i1 q r, i2 p r, -i3 p q)`` (rad/s^2), shape (3,)."""
     p, q, r = x[0], x[1], x[2]
     return np.array([-k.i1 * q * r, k.i2 * p * r, -k.i3 * p * q])
 
 
-def psi1(x: np.ndarray, k: Known) -> np.ndarray:
+@njit(cache=True)
+def psi1(x, k):
     """Regressor of ``w2 = (wp, wq, wr)``, shape (3, 14): blockdiag(psi_p, psi_q, psi_r)."""
-    p, q, r, alpha, beta = x[0], x[1], x[2], x[3], x[4]
-    da = alpha - k.alpha0
-    gz, _ = gravity_terms(x, k)
+    p, q, r, beta = x[0], x[1], x[2], x[4]
+    da = x[3] - k.alpha0
+    gz = gravity_terms(x, k)[0]
     out = np.zeros((3, 14))
-    out[0, 0:6] = (beta, p, q, r, beta * da, r * da)
-    out[1, 6:9] = (da, q, gz - p * beta)
-    out[2, 9:14] = (beta, r, p, p * da, q)
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3], out[0, 4], out[0, 5] = beta, p, q, r, beta * da, r * da
+    out[1, 6], out[1, 7], out[1, 8] = da, q, gz - p * beta
+    out[2, 9], out[2, 10], out[2, 11], out[2, 12], out[2, 13] = beta, r, p, p * da, q
     return out
 
 
-def D(x: np.ndarray, wu: np.ndarray, k: Known) -> np.ndarray:
+@njit(cache=True)
+def D(x, wu, k):
     """Control effectiveness, shape (3, 3), columns (da, dr, de), from ``wu`` (7,)."""
     da = x[3] - k.alpha0
-    return np.array([[wu[0] + wu[1] * da, wu[2], 0.0],
-                     [0.0, 0.0, wu[3]],
-                     [wu[4] + wu[5] * da, wu[6], 0.0]])
-
-
-def Psi_u(x: np.ndarray, u: np.ndarray, k: Known) -> np.ndarray:
-    """Regressor of ``wu`` such that ``D(x, wu) u = Psi_u(x, u) wu``, shape (3, 7)."""
-    dal = x[3] - k.alpha0
-    a, r, e = u[0], u[1], u[2]
-    out = np.zeros((3, 7))
-    out[0, 0:3] = (a, a * dal, r)
-    out[1, 3] = e
-    out[2, 4:7] = (a, a * dal, r)
+    out = np.zeros((3, 3))
+    out[0, 0], out[0, 1] = wu[0] + wu[1] * da, wu[2]
+    out[1, 2] = wu[3]
+    out[2, 0], out[2, 1] = wu[4] + wu[5] * da, wu[6]
     return out
 
 
-def F0(x: np.ndarray, k: Known) -> np.ndarray:
+@njit(cache=True)
+def Psi_u(x, u, k):
+    """Regressor of ``wu`` such that ``D(x, wu) u = Psi_u(x, u) wu``, shape (3, 7)."""
+    dal = x[3] - k.alpha0
+    out = np.zeros((3, 7))
+    out[0, 0], out[0, 1], out[0, 2] = u[0], u[0] * dal, u[1]
+    out[1, 3] = u[2]
+    out[2, 4], out[2, 5], out[2, 6] = u[0], u[0] * dal, u[1]
+    return out
+
+
+@njit(cache=True)
+def F0(x, k):
     """Known part of ``x1dot = (alphadot, betadot, phidot, thetadot)`` (rad/s), shape (4,)."""
-    p, q, r, alpha, beta, phi, theta = x
+    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
     gz, gy = gravity_terms(x, k)
     tt = math.tan(theta)
     sp, cp = math.sin(phi), math.cos(phi)
-    return np.array([
-        q - p * beta + gz,
-        p * (math.sin(k.alpha0) + alpha - k.alpha0) - r * math.cos(k.alpha0) + gy,
-        p + q * tt * sp + r * tt * cp,
-        q * cp - r * sp,
-    ])
+    return np.array([q - p * beta + gz,
+                     p * (math.sin(k.alpha0) + alpha - k.alpha0) - r * math.cos(k.alpha0) + gy,
+                     p + q * tt * sp + r * tt * cp,
+                     q * cp - r * sp])
 
 
-def F1(x: np.ndarray, k: Known) -> np.ndarray:
+@njit(cache=True)
+def F1(x, k):
     """Regressor of ``w1 = (z_alpha, y_beta)`` in ``x1dot``, shape (4, 2)."""
     out = np.zeros((4, 2))
     out[0, 0] = x[3] - k.alpha0
@@ -83,18 +92,26 @@ def F1(x: np.ndarray, k: Known) -> np.ndarray:
     return out
 
 
-def plant_only_x1dot(u: np.ndarray, plant_only: np.ndarray) -> np.ndarray:
-    """Control forces the design neglects: ``z_delta_e de`` in alphadot, ``y_delta_a da + y_delta_r dr`` in betadot."""
-    y_da, y_dr, z_de = plant_only
-    return np.array([z_de * u[2], y_da * u[0] + y_dr * u[1], 0.0, 0.0])
+@njit(cache=True)
+def xdot_w(x, u, w1, w2, wu, plant_only, k):
+    """The Eq. 28 plant, ``dx/dt`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
+    and the plant-only control forces ``(y_delta_a, y_delta_r, z_delta_e)`` (3,)."""
+    omd = psi0(x, k) + psi1(x, k) @ w2 + D(x, wu, k) @ u
+    x1d = F0(x, k)
+    out = np.empty(7)
+    out[0:3] = omd
+    out[3] = x1d[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]
+    out[4] = x1d[1] + w1[1] * x[4] + plant_only[0] * u[0] + plant_only[1] * u[1]
+    out[5] = x1d[2]
+    out[6] = x1d[3]
+    return out
 
 
 def xdot(x: np.ndarray, u: np.ndarray, params: ParameterSet, k: Known | None = None) -> np.ndarray:
     """The Eq. 28 plant, plant-only terms included: ``dx/dt`` (7,) at state ``x`` under ``u``."""
     k = params.known if k is None else k
-    omegadot = psi0(x, k) + psi1(x, k) @ params.w2 + D(x, params.wu, k) @ u
-    x1dot = F0(x, k) + F1(x, k) @ params.w1 + plant_only_x1dot(u, params.plant_only)
-    return np.concatenate([omegadot, x1dot])
+    return xdot_w(np.asarray(x, float), np.asarray(u, float), params.w1, params.w2, params.wu,
+                  params.plant_only, k)
 
 
 def trim_state(params: ParameterSet) -> np.ndarray:

@@ -1,8 +1,10 @@
 """The two output sets of the paper: (phi, alpha, beta) and (phi, theta, beta) (its Remark 3).
 
 Both have relative degree one: ``ydot = Phi0(x1) + Phi(x1) w1 + B(x1) omega`` and ``y = C x1``.
-Methods take the full state ``x`` (7,) and a :class:`jsbadapt.params.Known`; Jacobians are with
-respect to ``x1 = (alpha, beta, phi, theta)`` holding the multiplied vector fixed, shape (3, 4).
+The compiled functions take an output-set id (0: phi-alpha-beta, 1: phi-theta-beta), the full
+state ``x`` (7,) and a :class:`jsbadapt.params.Known`; Jacobians are with respect to
+``x1 = (alpha, beta, phi, theta)`` holding the multiplied vector fixed, shape (3, 4).
+:class:`OutputSet` wraps them for Python callers.
 """
 
 from __future__ import annotations
@@ -10,133 +12,140 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from .errors import InputError
 from .params import Known
 
+PHI_ALPHA_BETA = 0
+PHI_THETA_BETA = 1
+
+
+@njit(cache=True)
+def y_of(out_id, x):
+    """Outputs (rad), shape (3,)."""
+    return np.array([x[5], x[3] if out_id == PHI_ALPHA_BETA else x[6], x[4]])
+
+
+@njit(cache=True)
+def B_of(out_id, x, k):
+    phi, theta = x[5], x[6]
+    tt = math.tan(theta)
+    out = np.zeros((3, 3))
+    out[0, 0], out[0, 1], out[0, 2] = 1.0, tt * math.sin(phi), tt * math.cos(phi)
+    if out_id == PHI_ALPHA_BETA:
+        out[1, 0], out[1, 1] = -x[4], 1.0
+    else:
+        out[1, 1], out[1, 2] = math.cos(phi), -math.sin(phi)
+    out[2, 0], out[2, 2] = math.sin(k.alpha0) + x[3] - k.alpha0, -math.cos(k.alpha0)
+    return out
+
+
+@njit(cache=True)
+def Phi_of(out_id, x, k):
+    out = np.zeros((3, 2))
+    if out_id == PHI_ALPHA_BETA:
+        out[1, 0] = x[3] - k.alpha0
+    out[2, 1] = x[4]
+    return out
+
+
+@njit(cache=True)
+def Phi0_of(out_id, x, k):
+    ct = math.cos(x[6])
+    out = np.zeros(3)
+    if out_id == PHI_ALPHA_BETA:
+        out[1] = k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0))
+    out[2] = k.g0_V * ct * math.sin(x[5])
+    return out
+
+
+@njit(cache=True)
+def jac_B_of(out_id, x, od, k):
+    """d(B(x1) od)/dx1 (3, 4)."""
+    phi, theta = x[5], x[6]
+    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
+    J = np.zeros((3, 4))
+    J[0, 2] = tt * (cp * od[1] - sp * od[2])
+    J[0, 3] = (1.0 + tt * tt) * (sp * od[1] + cp * od[2])
+    if out_id == PHI_ALPHA_BETA:
+        J[1, 1] = -od[0]
+    else:
+        J[1, 2] = -sp * od[1] - cp * od[2]
+    J[2, 0] = od[0]
+    return J
+
+
+@njit(cache=True)
+def jac_Phi_of(out_id, x, w1h, k):
+    """d(Phi(x1) w1h)/dx1 (3, 4)."""
+    J = np.zeros((3, 4))
+    if out_id == PHI_ALPHA_BETA:
+        J[1, 0] = w1h[0]
+    J[2, 1] = w1h[1]
+    return J
+
+
+@njit(cache=True)
+def jac_Phi0_of(out_id, x, k):
+    """dPhi0(x1)/dx1 (3, 4)."""
+    st, ct, sp, cp = math.sin(x[6]), math.cos(x[6]), math.sin(x[5]), math.cos(x[5])
+    J = np.zeros((3, 4))
+    if out_id == PHI_ALPHA_BETA:
+        J[1, 2], J[1, 3] = -k.g0_V * ct * sp, -k.g0_V * st * cp
+    J[2, 2], J[2, 3] = k.g0_V * ct * cp, -k.g0_V * st * sp
+    return J
+
 
 class OutputSet:
-    """One choice of outputs. Subclasses give C (as indices into x1) and B, Phi, Phi0."""
+    """One choice of outputs: its name, labels, ``C`` (3, 4) and its B, Phi, Phi0 and Jacobians."""
 
-    name: str
-    labels: tuple[str, str, str]
-    x1_index: tuple[int, int, int]
-
-    def __init__(self) -> None:
+    def __init__(self, name: str, labels: tuple, x1_index: tuple, id_: int) -> None:
+        self.name, self.labels, self.id = name, labels, id_
+        self.x1_index = x1_index
+        self.x_index = tuple(3 + i for i in x1_index)
         C = np.zeros((3, 4))
-        C[range(3), self.x1_index] = 1.0
+        C[range(3), x1_index] = 1.0
         self.C = C
-        self.x_index = tuple(3 + i for i in self.x1_index)
 
     def y(self, x: np.ndarray) -> np.ndarray:
-        """Outputs (rad), shape (3,)."""
-        return x[list(self.x_index)]
+        return y_of(self.id, np.asarray(x, float))
 
     def trim_y(self, k: Known) -> np.ndarray:
         """Outputs at level trim (rad), shape (3,)."""
-        x1 = np.array([k.alpha0, 0.0, 0.0, k.theta0])
-        return self.C @ x1
+        return self.C @ np.array([k.alpha0, 0.0, 0.0, k.theta0])
+
+    def B(self, x, k):
+        return B_of(self.id, np.asarray(x, float), k)
+
+    def Phi(self, x, k):
+        return Phi_of(self.id, np.asarray(x, float), k)
+
+    def Phi0(self, x, k):
+        return Phi0_of(self.id, np.asarray(x, float), k)
+
+    def jac_B(self, x, od, k):
+        return jac_B_of(self.id, np.asarray(x, float), np.asarray(od, float), k)
+
+    def jac_Phi(self, x, w1h, k):
+        return jac_Phi_of(self.id, np.asarray(x, float), np.asarray(w1h, float), k)
+
+    def jac_Phi0(self, x, k):
+        return jac_Phi0_of(self.id, np.asarray(x, float), k)
 
     def __repr__(self) -> str:
         return f"<OutputSet {self.name}>"
 
 
-def _row_phi(theta: float, phi: float) -> tuple[float, float, float]:
-    tt = math.tan(theta)
-    return 1.0, tt * math.sin(phi), tt * math.cos(phi)
-
-
-def _jac_row_phi(theta: float, phi: float, od: np.ndarray) -> tuple[float, float]:
-    """d/dphi and d/dtheta of (1, tan th sin phi, tan th cos phi) . od."""
-    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
-    sec2 = 1.0 + tt * tt
-    return tt * (cp * od[1] - sp * od[2]), sec2 * (sp * od[1] + cp * od[2])
-
-
-class PhiAlphaBeta(OutputSet):
-    name = "phi-alpha-beta"
-    labels = ("phi", "alpha", "beta")
-    x1_index = (2, 0, 1)
-
-    def B(self, x: np.ndarray, k: Known) -> np.ndarray:
-        beta, phi, theta = x[4], x[5], x[6]
-        return np.array([_row_phi(theta, phi),
-                         (-beta, 1.0, 0.0),
-                         (math.sin(k.alpha0) + x[3] - k.alpha0, 0.0, -math.cos(k.alpha0))])
-
-    def Phi(self, x: np.ndarray, k: Known) -> np.ndarray:
-        return np.array([[0.0, 0.0], [x[3] - k.alpha0, 0.0], [0.0, x[4]]])
-
-    def Phi0(self, x: np.ndarray, k: Known) -> np.ndarray:
-        phi, theta = x[5], x[6]
-        ct = math.cos(theta)
-        return np.array([0.0, k.g0_V * (ct * math.cos(phi) - math.cos(k.theta0)), k.g0_V * ct * math.sin(phi)])
-
-    def jac_B(self, x: np.ndarray, od: np.ndarray, k: Known) -> np.ndarray:
-        J = np.zeros((3, 4))
-        J[0, 2], J[0, 3] = _jac_row_phi(x[6], x[5], od)
-        J[1, 1] = -od[0]
-        J[2, 0] = od[0]
-        return J
-
-    def jac_Phi(self, x: np.ndarray, w1h: np.ndarray, k: Known) -> np.ndarray:
-        J = np.zeros((3, 4))
-        J[1, 0] = w1h[0]
-        J[2, 1] = w1h[1]
-        return J
-
-    def jac_Phi0(self, x: np.ndarray, k: Known) -> np.ndarray:
-        phi, theta = x[5], x[6]
-        st, ct, sp, cp = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
-        J = np.zeros((3, 4))
-        J[1, 2], J[1, 3] = -k.g0_V * ct * sp, -k.g0_V * st * cp
-        J[2, 2], J[2, 3] = k.g0_V * ct * cp, -k.g0_V * st * sp
-        return J
-
-
-class PhiThetaBeta(OutputSet):
-    name = "phi-theta-beta"
-    labels = ("phi", "theta", "beta")
-    x1_index = (2, 3, 1)
-
-    def B(self, x: np.ndarray, k: Known) -> np.ndarray:
-        phi, theta = x[5], x[6]
-        return np.array([_row_phi(theta, phi),
-                         (0.0, math.cos(phi), -math.sin(phi)),
-                         (math.sin(k.alpha0) + x[3] - k.alpha0, 0.0, -math.cos(k.alpha0))])
-
-    def Phi(self, x: np.ndarray, k: Known) -> np.ndarray:
-        return np.array([[0.0, 0.0], [0.0, 0.0], [0.0, x[4]]])
-
-    def Phi0(self, x: np.ndarray, k: Known) -> np.ndarray:
-        return np.array([0.0, 0.0, k.g0_V * math.cos(x[6]) * math.sin(x[5])])
-
-    def jac_B(self, x: np.ndarray, od: np.ndarray, k: Known) -> np.ndarray:
-        phi = x[5]
-        J = np.zeros((3, 4))
-        J[0, 2], J[0, 3] = _jac_row_phi(x[6], phi, od)
-        J[1, 2] = -math.sin(phi) * od[1] - math.cos(phi) * od[2]
-        J[2, 0] = od[0]
-        return J
-
-    def jac_Phi(self, x: np.ndarray, w1h: np.ndarray, k: Known) -> np.ndarray:
-        J = np.zeros((3, 4))
-        J[2, 1] = w1h[1]
-        return J
-
-    def jac_Phi0(self, x: np.ndarray, k: Known) -> np.ndarray:
-        phi, theta = x[5], x[6]
-        J = np.zeros((3, 4))
-        J[2, 2] = k.g0_V * math.cos(theta) * math.cos(phi)
-        J[2, 3] = -k.g0_V * math.sin(theta) * math.sin(phi)
-        return J
-
-
-OUTPUT_SETS = {cls.name: cls for cls in (PhiAlphaBeta, PhiThetaBeta)}
+OUTPUT_SETS = {
+    "phi-alpha-beta": (("phi", "alpha", "beta"), (2, 0, 1), PHI_ALPHA_BETA),
+    "phi-theta-beta": (("phi", "theta", "beta"), (2, 3, 1), PHI_THETA_BETA),
+}
 
 
 def output_set(name: str) -> OutputSet:
     try:
-        return OUTPUT_SETS[name]()
+        labels, index, id_ = OUTPUT_SETS[name]
     except KeyError:
         raise InputError(f"unknown output set {name!r} (known: {', '.join(OUTPUT_SETS)})") from None
+    return OutputSet(name, labels, index, id_)
