@@ -9,6 +9,7 @@ columns the channels (rad). ``ystar`` is the piecewise-constant target of the ma
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from .errors import InputError
 
@@ -36,7 +37,20 @@ def at_rest(y0: np.ndarray) -> np.ndarray:
     return z
 
 
-def derivative(z: np.ndarray, ystar: np.ndarray, a: np.ndarray) -> np.ndarray:
+@njit(cache=True)
+def derivative(z, ystar, a):
     """``dz/dt`` (3, 3) for target ``ystar`` (3,) and coefficients ``a = (a0, a1, a2)``."""
-    yc, ycdot, ycddot = z
-    return np.array([ycdot, ycddot, -a[2] * ycddot - a[1] * ycdot - a[0] * (yc - ystar)])
+    out = np.empty((3, 3))
+    out[0] = z[1]
+    out[1] = z[2]
+    out[2] = -a[2] * z[2] - a[1] * z[1] - a[0] * (z[0] - ystar)
+    return out
+
+
+def discretised(a: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Ad, Bd)``, the exact step of ``dt`` s: ``z(t + dt) = Ad z(t) + Bd ystar``, the same for each channel."""
+    import scipy.linalg
+    Ac = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a[0], -a[1], -a[2]]])
+    Ad = scipy.linalg.expm(Ac * dt)
+    Bd = (Ad - np.eye(3)) @ np.linalg.solve(Ac, np.array([0.0, 0.0, a[0]]))
+    return Ad, Bd

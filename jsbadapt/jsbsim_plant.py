@@ -66,43 +66,48 @@ class JSBSimPlant:
         self.autothrottle = Autothrottle(self.trim["V_fps"], self.trim["throttle"]) if self.use_autothrottle else None
         self._known = Known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
         self._phi = fdm["attitude/phi-rad"]
+        # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
+        node = fdm.get_property_manager().get_node
+        self._getters = [node(p).get_double_value for p in STATE_PROPERTIES]
+        self._positions = [node(p).get_double_value for p in self.pos_props]
+        self._set_da, self._set_dr, self._set_de = (node(p).set_double_value for p in self.cmd_props)
+        self._set_throttle = node("fcs/throttle-cmd-norm").set_double_value
+        self._get_V = node("velocities/vt-fps").get_double_value
+        self._get_agl = node("position/h-agl-ft").get_double_value
         return self.state()
 
     def state(self) -> np.ndarray:
         """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole)."""
-        fdm = self.fdm
-        x = np.array([fdm[p] for p in STATE_PROPERTIES])
+        x = np.array([get() for get in self._getters])
         self._phi += math.remainder(x[5] - self._phi, 2.0 * math.pi)
         x[5] = self._phi
         return x
 
     def V_fps(self) -> float:
-        return self.fdm["velocities/vt-fps"]
+        return self._get_V()
 
     def known(self) -> Known:
-        """The law's constants, with g0/V from the measured speed."""
-        return self._known._replace(g0_V=self.g0 / self.fdm["velocities/vt-fps"])
+        """The law's constants at trim (the runner takes g0/V from the measured speed)."""
+        return self._known
 
     def apply(self, u: np.ndarray) -> None:
-        fdm = self.fdm
-        for prop, d in zip(self.cmd_props, self.u0 + u):
-            fdm[prop] = d
+        a, r, e = self.u0 + u
+        self._set_da(a)
+        self._set_dr(r)
+        self._set_de(e)
 
     def advance(self, dt: float) -> None:
         if abs(dt * self.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
-        fdm = self.fdm
         if self.autothrottle is not None:
-            fdm["fcs/throttle-cmd-norm"] = self.autothrottle(fdm["velocities/vt-fps"], dt)
-        fdm.run()
+            self._set_throttle(self.autothrottle(self._get_V(), dt))
+        self.fdm.run()
 
     def surface_positions(self) -> np.ndarray:
         """Deflections the aerodynamics reads (rad, absolute)."""
-        fdm = self.fdm
-        return np.array([fdm[p] for p in self.pos_props])
+        return np.array([get() for get in self._positions])
 
     def check(self) -> str | None:
-        fdm = self.fdm
-        if fdm["position/h-agl-ft"] <= 0.0:
+        if self._get_agl() <= 0.0:
             return "ground contact"
         return None

@@ -30,6 +30,8 @@ W1H = slice(3, 5)
 W2H = slice(5, 19)
 WUH = slice(19, 26)
 XI_SIZE = 26
+# LawConfig.packed: c11, c22, K0 (3), L1 (2), L2 (14), L3 (7), adapt, singular_tol
+GAINS_SIZE = 30
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -70,6 +72,9 @@ class LawConfig:
                 raise InputError(f"gain {name} must be positive and finite, got {v}")
         if not 0 <= self.singular_tol < 1:
             raise InputError(f"singular_tol must be in [0, 1), got {self.singular_tol}")
+        object.__setattr__(self, "packed", np.concatenate([
+            [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol]]))
+
 
 
 class SingularityError(ArithmeticError):
@@ -168,13 +173,15 @@ def _mm(A, B):
 
 
 @njit(cache=True)
-def law_kernel(x, xi, zc, out_id, k, c11, c22, K0, L1, L2, L3, adapt, tol):
+def law_kernel(x, xi, zc, out_id, k, g):
     """The law, compiled: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``.
 
-    ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio; the arrays not
-    yet computed are then zero). Arguments as :func:`law`, the gains unpacked from
-    :class:`LawConfig`. The comments name the paper's equations.
+    ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio), 3 a non-finite
+    state or estimate; the arrays not yet computed are then zero. Arguments as :func:`law`, with the output set's id and the
+    gains packed (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
+    c11, c22, K0, L1, L2, L3 = g[0], g[1], g[2:5], g[5:7], g[7:21], g[21:28]
+    adapt, tol = g[28] != 0.0, g[29]
     yc, ycdot, ycddot = zc[0], zc[1], zc[2]
     xs, w1h, w2h, wuh = xi[0:3], xi[3:5], xi[5:19], xi[19:26]
     u = np.zeros(3)
@@ -186,6 +193,8 @@ def law_kernel(x, xi, zc, out_id, k, c11, c22, K0, L1, L2, L3, adapt, tol):
 
     e = y_of(out_id, x) - yc
     s = e + K0 * xs
+    if not (math.isfinite(np.sum(x)) and math.isfinite(np.sum(xi))):
+        return 3, math.nan, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
     B = B_of(out_id, x, k)
     ratio = hadamard_ratio(B)
     if not ratio >= tol:
@@ -225,8 +234,9 @@ def law_kernel(x, xi, zc, out_id, k, c11, c22, K0, L1, L2, L3, adapt, tol):
 def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: Known,
         cfg: LawConfig) -> LawOutput:
     """One evaluation of the law; raises :class:`SingularityError` if B or Dh cannot be inverted."""
-    status, ratio, *arrays = law_kernel(x, xi, command, out.id, k, cfg.c11, cfg.c22, cfg.K0, cfg.L1, cfg.L2,
-                                        cfg.L3, cfg.adapt, cfg.singular_tol)
+    status, ratio, *arrays = law_kernel(x, xi, command, out.id, k, cfg.packed)
+    if status == 3:
+        raise FloatingPointError("non-finite state or estimate")
     if status:
         raise SingularityError("B" if status == 1 else "Dh", ratio, cfg.singular_tol)
     return LawOutput(*arrays)

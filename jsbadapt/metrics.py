@@ -50,6 +50,7 @@ def summary(result: "RunResult", **extra) -> dict:
         "reason": r.reason,
         "sim_time_s": float(r.t[-1]) if have else 0.0,
         "wall_time_s": r.wall_time_s,
+        "loop_wall_s": r.loop_wall_s,
         "rate_hz": 1.0 / r.dt_s,
     }
     s.update(extra)

@@ -22,15 +22,15 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
+from numba import njit
 
-from . import command, maneuvers, metrics, params as params_mod
+from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError
-from .law import W1H, W2H, WUH, LawConfig, LawOutput, SingularityError, initial_state, law, lyapunov_U2
+from .law import W1H, W2H, WUH, LawConfig, initial_state, law_kernel
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set
-from .params import W1_NAMES, W2_NAMES, WU_NAMES
+from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
@@ -77,6 +77,7 @@ class RunResult:
     reason: str = ""
     diverged_at_s: float | None = None
     wall_time_s: float = 0.0
+    loop_wall_s: float = 0.0   # the stepping alone, without loading and trimming the plant
     dt_s: float = 0.001
 
     def write_timeseries(self, path: Path, every: int = 1) -> None:
@@ -101,141 +102,219 @@ class RunResult:
                 w.writerow([f"{v:.10g}" for v in row])
 
 
-class _Recorder:
-    def __init__(self, n: int, with_U2: bool) -> None:
-        self.t = np.empty(n)
-        self.x = np.empty((n, 7))
-        self.yc = np.empty((n, 3))
-        self.e = np.empty((n, 3))
-        self.u = np.empty((n, 3))
-        self.surfaces = np.empty((n, 3))
-        self.xi = np.empty((n, 26))
-        self.s = np.empty((n, 3))
-        self.omega_t = np.empty((n, 3))
-        self.V = np.empty(n)
-        self.U2 = np.empty(n) if with_U2 else None
-        self.n = 0
-
-    def add(self, t, x, zc, lo: LawOutput, xi, surfaces, V, U2) -> None:
-        i = self.n
-        self.t[i], self.x[i], self.yc[i], self.e[i], self.u[i] = t, x, zc[0], lo.e, lo.u
-        self.surfaces[i], self.xi[i], self.V[i] = surfaces, xi, V
-        self.s[i], self.omega_t[i] = lo.s, lo.omega_t
-        if self.U2 is not None:
-            self.U2[i] = U2
-        self.n += 1
-
-    def arrays(self) -> dict:
-        n = self.n
-        return dict(t=self.t[:n], x=self.x[:n], yc=self.yc[:n], e=self.e[:n], u=self.u[:n],
-                    surfaces=self.surfaces[:n], xi=self.xi[:n], s=self.s[:n], omega_t=self.omega_t[:n],
-                    V_fps=self.V[:n],
-                    U2=None if self.U2 is None else self.U2[:n])
+# the record of a run: one row a loop step, these columns
+_COLS = (("t", 1), ("x", 7), ("yc", 3), ("e", 3), ("u", 3), ("surfaces", 3), ("xi", 26), ("s", 3),
+         ("omega_t", 3), ("V_fps", 1), ("U2", 1))
+_SLICES, _start = {}, 0
+for _name, _n in _COLS:
+    _SLICES[_name] = slice(_start, _start + _n)
+    _start += _n
+REC_COLS = _start
+C_SURF, C_V = _SLICES["surfaces"], _SLICES["V_fps"].start
 
 
-def departure(x: np.ndarray, u: np.ndarray) -> str | None:
-    """Why this state ends a run (non-finite, departed), or None."""
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
-        return "non-finite state or control"
-    if abs(x[3]) > math.radians(ALPHA_DEPARTURE_DEG):
+def _result_arrays(R: np.ndarray, n: int, with_U2: bool) -> dict:
+    arrays = {name: R[:n, sl] for name, sl in _SLICES.items()}
+    for name in ("t", "V_fps", "U2"):
+        arrays[name] = arrays[name][:, 0]
+    if not with_U2:
+        arrays["U2"] = None
+    return arrays
+
+
+@njit(cache=True)
+def _record(R, n, t, x, zc, lo, xi, g, w_true, use_U2):
+    """Row ``n`` of the record from the state and the law's outputs ``lo`` (u, xi_dot, e, s, omega_d, omega_t, ...)."""
+    u, e, s, ot = lo[0], lo[2], lo[3], lo[5]
+    R[n, 0] = t
+    R[n, 1:8] = x
+    R[n, 8:11] = zc[0]
+    R[n, 11:14] = e
+    R[n, 14:17] = u
+    R[n, 20:46] = xi
+    R[n, 46:49] = s
+    R[n, 49:52] = ot
+    if use_U2:      # controller.md's U2 for the true parameters w_true (23,)
+        L1, L2, L3 = g[5:7], g[7:21], g[21:28]
+        wt = w_true - xi[3:26]
+        U2 = s @ s + ot @ ot
+        for i in range(2):
+            U2 += L1[i] * wt[i] ** 2
+        for i in range(14):
+            U2 += L2[i] * wt[2 + i] ** 2
+        for i in range(7):
+            U2 += L3[i] * wt[16 + i] ** 2
+        R[n, 53] = 0.5 * U2
+
+
+DEPARTURE_REASONS = {
+    1: "singular: B is singular", 2: "singular: Dh is singular", 3: "non-finite state or control",
+    4: f"departure: |alpha| > {ALPHA_DEPARTURE_DEG:g} deg", 5: f"departure: |beta| > {BETA_DEPARTURE_DEG:g} deg",
+}
+_ALPHA_LIM = math.radians(ALPHA_DEPARTURE_DEG)
+_BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
+
+
+@njit(cache=True)
+def departure_code(x, u):
+    """0, or why this state ends a run: 3 non-finite, 4 alpha beyond 45 deg, 5 beta beyond 30 deg."""
+    total = 0.0
+    for v in x:
+        total += v
+    for v in u:
+        total += v
+    if not math.isfinite(total):
+        return 3
+    if abs(x[3]) > _ALPHA_LIM:
+        return 4
+    if abs(x[4]) > _BETA_LIM:
+        return 5
+    return 0
+
+
+def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: float = math.nan) -> str:
+    if code in (1, 2):
+        return f"singular: {'B' if code == 1 else 'Dh'} is singular (Hadamard ratio {ratio:.2e} < {tol:.0e})"
+    if code == 4:
         return f"departure: |alpha| = {math.degrees(abs(x[3])):.1f} deg > {ALPHA_DEPARTURE_DEG:g} deg"
-    if abs(x[4]) > math.radians(BETA_DEPARTURE_DEG):
+    if code == 5:
         return f"departure: |beta| = {math.degrees(abs(x[4])):.1f} deg > {BETA_DEPARTURE_DEG:g} deg"
-    return None
+    return DEPARTURE_REASONS[code]
 
 
-def _segment_index(starts: np.ndarray, t: float, dt: float) -> int:
-    # targets switch on the loop's grid: the step that starts at (or within half a step of) a switch
-    return int(np.searchsorted(starts, t + 0.5 * dt, side="right") - 1)
+@njit(cache=True)
+def rk4_step(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h):
+    """One classical RK4 step of plant (Eq. 28), law and command generator together.
+
+    Returns ``(status, ratio, law outputs at the step's start, x, xi, zc after it)``; a nonzero
+    ``status`` (1 B or 2 Dh singular, 3 non-finite) at any stage stops the step.
+    """
+    s1 = law_kernel(x, xi, zc, out_id, k, g)
+    if s1[0] != 0:
+        return s1[0], s1[1], s1, x, xi, zc
+    kx1, kxi1, kz1 = model.xdot_w(x, s1[2], w1, w2, wu, po, k), s1[3], command.derivative(zc, ystar, a)
+    x2, xi2, z2 = x + 0.5 * h * kx1, xi + 0.5 * h * kxi1, zc + 0.5 * h * kz1
+    s2 = law_kernel(x2, xi2, z2, out_id, k, g)
+    if s2[0] != 0:
+        return s2[0], s2[1], s1, x, xi, zc
+    kx2, kxi2, kz2 = model.xdot_w(x2, s2[2], w1, w2, wu, po, k), s2[3], command.derivative(z2, ystar, a)
+    x3, xi3, z3 = x + 0.5 * h * kx2, xi + 0.5 * h * kxi2, zc + 0.5 * h * kz2
+    s3 = law_kernel(x3, xi3, z3, out_id, k, g)
+    if s3[0] != 0:
+        return s3[0], s3[1], s1, x, xi, zc
+    kx3, kxi3, kz3 = model.xdot_w(x3, s3[2], w1, w2, wu, po, k), s3[3], command.derivative(z3, ystar, a)
+    x4, xi4, z4 = x + h * kx3, xi + h * kxi3, zc + h * kz3
+    s4 = law_kernel(x4, xi4, z4, out_id, k, g)
+    if s4[0] != 0:
+        return s4[0], s4[1], s1, x, xi, zc
+    kx4, kxi4, kz4 = model.xdot_w(x4, s4[2], w1, w2, wu, po, k), s4[3], command.derivative(z4, ystar, a)
+    xn = x + h / 6.0 * (kx1 + 2.0 * kx2 + 2.0 * kx3 + kx4)
+    xin = xi + h / 6.0 * (kxi1 + 2.0 * kxi2 + 2.0 * kxi3 + kxi4)
+    zn = zc + h / 6.0 * (kz1 + 2.0 * kz2 + 2.0 * kz3 + kz4)
+    return 0, s1[1], s1, xn, xin, zn
+
+
+@njit(cache=True)
+def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2):
+    """Record step ``n`` and integrate plant, law and command generator over it (RK4).
+
+    Returns ``(status, ratio, u, x, xi, zc)``: ``u`` at the step's start, the states after it.
+    """
+    status, ratio, lo, xn, xin, zn = rk4_step(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h)
+    u = lo[2]
+    if status == 0:
+        status = departure_code(x, u)
+    if status != 0:
+        return status, ratio, u, x, xi, zc
+    _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
+    return 0, ratio, u, xn, xin, zn
+
+
+@njit(cache=True)
+def sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2):
+    """The law as a sampled controller: record step ``n`` and, in place, set ``u`` to hold over
+    the next step, advance the law's state ``xi`` by forward Euler and the command generator
+    ``zc`` exactly (``Ad``, ``Bd``). ``g0/V`` uses the measured speed ``V``. Returns
+    ``(status, ratio)``; arrays are updated only when ``status`` is 0."""
+    k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
+    lo = law_kernel(x, xi, zc, out_id, k, g)
+    status, ratio = lo[0], lo[1]
+    if status == 0:
+        status = departure_code(x, lo[2])
+    if status != 0:
+        return status, ratio
+    _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
+    u[:] = lo[2]
+    z0, z1, z2 = zc[0].copy(), zc[1].copy(), zc[2].copy()
+    for i in range(3):
+        zc[i] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar
+    xi += dt * lo[3]
+    return 0, ratio
+
+
+def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
+    """Segment index of each step: targets switch on the loop's grid, at the step that starts at
+    (or within half a step of) a switch time."""
+    t = np.arange(n_steps + 1) * dt
+    return np.searchsorted(starts, t + 0.5 * dt, side="right") - 1
 
 
 def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
     """Fly ``maneuver`` on ``plant`` under the law; a divergence ends the run and is reported."""
     wall0 = time.perf_counter()
     out = output_set(maneuver.outputs)
-    cfg = options.law
+    cfg, g = options.law, options.law.packed
     x = plant.reset()
     k = plant.known()
     starts, targets = maneuver.schedule(out.trim_y(k))
     a = maneuver.command_coefficients
     dt = 1.0 / options.rate_hz
     n_steps = int(round(maneuver.duration_s * options.rate_hz))
+    segment = _step_targets(starts, n_steps, dt)
     zc = command.at_rest(out.y(x))
     xi = np.array(options.xi0, float)
-    w_true = options.w_true
-    rec = _Recorder(n_steps + 1, w_true is not None)
-    reason, t_fail = "", None
-
-    def evaluate(x_, xi_, zc_, k_):
-        return law(x_, xi_, zc_, out, k_, cfg)
-
+    use_U2 = options.w_true is not None
+    w_true = np.asarray(options.w_true if use_U2 else np.zeros(23), float)
+    R = np.zeros((n_steps + 1, REC_COLS))
+    reason, t_fail, n_rec = "", None, n_steps + 1
     continuous = getattr(plant, "continuous", False) and not options.sampled
     if continuous:
-        xdot = plant.xdot
-
-        def f(x_, xi_, zc_, ystar):
-            lo = evaluate(x_, xi_, zc_, k)
-            return xdot(x_, lo.u), lo.xi_dot, command.derivative(zc_, ystar, a), lo
+        pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
     else:
-        # exact discretisation of the linear command generator, one 3x3 map for every channel
-        Ac = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a[0], -a[1], -a[2]]])
-        Ad = scipy.linalg.expm(Ac * dt)
-        Bd = (Ad - np.eye(3)) @ np.linalg.solve(Ac, np.array([0.0, 0.0, a[0]]))
+        Ad, Bd = command.discretised(a, dt)
+        g0 = k.g0_V * plant.V_fps()
+        u = np.zeros(3)
+    loop0 = time.perf_counter()
 
     for n in range(n_steps + 1):
         t = n * dt
-        ystar = targets[_segment_index(starts, t, dt)]
-        try:
-            if continuous:
-                kx1, kxi1, kz1, lo = f(x, xi, zc, ystar)
-            else:
-                k = plant.known()
-                lo = evaluate(x, xi, zc, k)
-        except SingularityError as exc:
-            reason, t_fail = f"singular: {exc}", t
+        ystar = targets[segment[n]]
+        V = plant.V_fps()
+        if continuous:
+            status, ratio, u, x, xi, zc = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt,
+                                                          w_true, use_U2)
+        else:
+            status, ratio = sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
+                                         w_true, use_U2)
+        if status:
+            reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
             break
-        why = departure(x, lo.u)
-        if why:
-            reason, t_fail = why, t
-            break
-        plant.apply(lo.u)
-        rec.add(t, x, zc, lo, xi, plant.surface_positions(), plant.V_fps(),
-                lyapunov_U2(lo, xi, w_true, cfg) if w_true is not None else 0.0)
+        plant.apply(u)
+        R[n, C_SURF] = plant.surface_positions()
+        R[n, C_V] = V
         if n == n_steps:
             break
-        try:
-            if continuous:
-                h = dt
-                kx2, kxi2, kz2, _ = f(x + 0.5 * h * kx1, xi + 0.5 * h * kxi1, zc + 0.5 * h * kz1, ystar)
-                kx3, kxi3, kz3, _ = f(x + 0.5 * h * kx2, xi + 0.5 * h * kxi2, zc + 0.5 * h * kz2, ystar)
-                kx4, kxi4, kz4, _ = f(x + h * kx3, xi + h * kxi3, zc + h * kz3, ystar)
-                x = x + h / 6.0 * (kx1 + 2 * kx2 + 2 * kx3 + kx4)
-                xi = xi + h / 6.0 * (kxi1 + 2 * kxi2 + 2 * kxi3 + kxi4)
-                zc = zc + h / 6.0 * (kz1 + 2 * kz2 + 2 * kz3 + kz4)
-            else:
-                plant.advance(dt)
-                xi = xi + dt * lo.xi_dot
-                zc = Ad @ zc + np.outer(Bd, ystar)
-                x = plant.state()
-                why = plant.check()
-                if why:
-                    reason, t_fail = why, t + dt
-                    break
-        except SingularityError as exc:
-            reason, t_fail = f"singular: {exc}", t
-            break
-        except (OverflowError, ValueError) as exc:    # math on an overflowing RK4 stage
-            if isinstance(exc, InputError):
-                raise
-            reason, t_fail = "non-finite state during integration", t
-            break
-        if not np.all(np.isfinite(x)):
-            reason, t_fail = "non-finite state", t + dt
-            break
+        if not continuous:
+            plant.advance(dt)
+            x = plant.state()
+            why = plant.check()
+            if why:
+                reason, t_fail, n_rec = why, t + dt, n + 1
+                break
 
-    return RunResult(plant=plant.name, maneuver=maneuver, outputs=out, **rec.arrays(),
+    return RunResult(plant=plant.name, maneuver=maneuver, outputs=out, **_result_arrays(R, n_rec, use_U2),
                      diverged=bool(reason), reason=reason, diverged_at_s=t_fail,
-                     wall_time_s=time.perf_counter() - wall0, dt_s=dt)
+                     wall_time_s=time.perf_counter() - wall0, loop_wall_s=time.perf_counter() - loop0, dt_s=dt)
 
 
 # --- a configured case: what `jsbadapt fly` (and a batch) flies ---------------------------------

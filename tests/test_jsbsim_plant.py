@@ -105,7 +105,7 @@ def test_runs_are_deterministic(cli, tmp_path):
         rc, _, err = cli("fly", "--maneuver", "f16-fig1", "--duration", "3", "--out", tmp_path / run, "--no-plots")
         assert rc == 0, err
         s = json.loads((tmp_path / run / "summary.json").read_text())
-        s.pop("wall_time_s")
+        s.pop("wall_time_s"), s.pop("loop_wall_s")
         figures.append(s)
     assert figures[0] == figures[1]
     assert (tmp_path / "a" / "timeseries.csv").read_text() == (tmp_path / "b" / "timeseries.csv").read_text()
