@@ -128,6 +128,11 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .bench import main as bench_main
+    return bench_main()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="jsbadapt", description="Adaptive backstepping flight control on JSBSim aircraft.")
     p.add_argument("--version", action="version", version=f"jsbadapt {__version__}")
@@ -176,6 +181,9 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("runs", nargs="+", help="run directories of one output set")
     report.add_argument("--out", default="report", help="output directory (default ./report)")
     report.set_defaults(func=cmd_report)
+
+    bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
+    bench.set_defaults(func=cmd_bench)
     return p
 
 

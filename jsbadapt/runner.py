@@ -29,7 +29,7 @@ from .aircraft import load_aircraft
 from .errors import InputError
 from .law import W1H, W2H, WUH, LawConfig, initial_state, law_kernel
 from .maneuvers import Maneuver
-from .outputs import OutputSet, output_set
+from .outputs import OutputSet, output_set, y_of
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
 
 ALPHA_DEPARTURE_DEG = 45.0
@@ -79,6 +79,7 @@ class RunResult:
     wall_time_s: float = 0.0
     loop_wall_s: float = 0.0   # the stepping alone, without loading and trimming the plant
     dt_s: float = 0.001
+    plant_known: Known | None = None   # the law's constants at trim
 
     def write_timeseries(self, path: Path, every: int = 1) -> None:
         """``timeseries.csv``: t, state (deg, deg/s), V, commands, errors, u (deg), estimates."""
@@ -314,7 +315,66 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
     return RunResult(plant=plant.name, maneuver=maneuver, outputs=out, **_result_arrays(R, n_rec, use_U2),
                      diverged=bool(reason), reason=reason, diverged_at_s=t_fail,
-                     wall_time_s=time.perf_counter() - wall0, loop_wall_s=time.perf_counter() - loop0, dt_s=dt)
+                     wall_time_s=time.perf_counter() - wall0, loop_wall_s=time.perf_counter() - loop0, dt_s=dt,
+                     plant_known=k)
+
+
+# --- many surrogate cases in one compiled program --------------------------------------------
+
+@njit(cache=True)
+def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
+                  e_max, u_max, p_max, e_final, status, t_fail):
+    for c in range(X0.shape[0]):
+        k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5])
+        x, xi = X0[c].copy(), XI0[c].copy()
+        zc = np.zeros((3, 3))
+        zc[0] = y_of(out_id, x)
+        for n in range(n_steps + 1):
+            st, ratio, lo, xn, xin, zn = rk4_step(x, xi, zc, targets[c, segment[n]], a, out_id, k, g,
+                                                  W1[c], W2[c], WU[c], PO[c], h)
+            u, e = lo[2], lo[4]
+            if st == 0:
+                st = departure_code(x, u)
+            if st != 0:
+                status[c], t_fail[c] = st, n * h
+                break
+            for j in range(3):
+                e_max[c, j] = max(e_max[c, j], abs(e[j]))
+                u_max[c, j] = max(u_max[c, j], abs(u[j]))
+            p_max[c] = max(p_max[c], abs(x[0]))
+            if n == n_steps:
+                e_final[c] = np.abs(e)
+                break
+            x, xi, zc = xn, xin, zn
+
+
+def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, cfg: LawConfig,
+                             rate_hz: float = 1000.0) -> dict:
+    """Fly one maneuver on N surrogate plants at once, plant and law integrated together as in
+    :func:`simulate` (the same figures, without the time series).
+
+    ``truths``: N parameter sets; ``xi0`` (N, 26) the law's initial states. Returns arrays with a
+    leading case axis: ``e_max_deg``, ``u_max_deg``, ``final_error_deg`` (N, 3), ``p_max_deg_s``,
+    ``diverged``, ``diverged_at_s`` (N,) and ``reason`` (N strings).
+    """
+    N = len(truths)
+    out = output_set(maneuver.outputs)
+    ks = [p.known for p in truths]
+    X0 = np.array([model.trim_state(p) for p in truths])
+    dt = 1.0 / rate_hz
+    n_steps = int(round(maneuver.duration_s * rate_hz))
+    starts = maneuver.schedule(out.trim_y(ks[0]))[0]
+    targets = np.array([maneuver.schedule(out.trim_y(k))[1] for k in ks])
+    e_max, u_max, e_final = np.zeros((N, 3)), np.zeros((N, 3)), np.full((N, 3), np.nan)
+    p_max, status, t_fail = np.zeros(N), np.zeros(N, dtype=np.int64), np.full(N, np.nan)
+    _batch_kernel(X0, np.ascontiguousarray(xi0, float), np.array(ks, float), np.array([p.w1 for p in truths]),
+                  np.array([p.w2 for p in truths]), np.array([p.wu for p in truths]),
+                  np.array([p.plant_only for p in truths]), _step_targets(starts, n_steps, dt), targets,
+                  maneuver.command_coefficients, out.id, cfg.packed, dt, n_steps,
+                  e_max, u_max, p_max, e_final, status, t_fail)
+    return {"e_max_deg": np.degrees(e_max), "u_max_deg": np.degrees(u_max), "p_max_deg_s": np.degrees(p_max),
+            "final_error_deg": np.degrees(e_final), "diverged": status != 0,
+            "diverged_at_s": t_fail, "reason": [DEPARTURE_REASONS.get(int(c), "") for c in status]}
 
 
 # --- a configured case: what `jsbadapt fly` (and a batch) flies ---------------------------------

@@ -1,0 +1,110 @@
+"""Benchmarks, measured in one run on this machine (``jsbadapt bench`` or ``scripts/bench.py``).
+
+Prints the law's cost per step for each output set, JSBSim steps per second open loop and under
+the law over the same simulated time (and their ratio), the surrogate's real-time factor, and
+the batch surrogate's aircraft-steps per second for N cases in one compiled program. Figures
+are medians of repeats: machines are shared and noisy, so compare ratios within one run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+
+def law_cost(repeats: int = 20000) -> dict:
+    """Median and p90 (us) of one ``law()`` call, at states recorded along paper-fig1 / paper-fig3."""
+    from . import maneuvers
+    from .law import LawConfig, law
+    from .runner import Case, fly
+    result = {}
+    for name in ("paper-fig1", "paper-fig3"):
+        run, _ = fly(Case(plant="surrogate", maneuver=name))
+        k = run.plant_known
+        idx = np.linspace(0, len(run.t) - 1, 200).astype(int)
+        states = [(run.x[i].copy(), run.xi[i].copy(), np.array([run.yc[i], np.zeros(3), np.zeros(3)]))
+                  for i in idx]
+        out, cfg = run.outputs, LawConfig()
+        for x, xi, zc in states[:5]:
+            law(x, xi, zc, out, k, cfg)
+        samples = []
+        clock = time.perf_counter_ns
+        for j in range(repeats):
+            x, xi, zc = states[j % len(states)]
+            t0 = clock()
+            law(x, xi, zc, out, k, cfg)
+            samples.append(clock() - t0)
+        samples.sort()
+        result[maneuvers.load(name).outputs] = (samples[len(samples) // 2] / 1e3, samples[int(0.9 * len(samples))] / 1e3)
+    return result
+
+
+def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
+    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held) and under the law (f16-fig1)."""
+    from .aircraft import load_aircraft
+    from .jsbsim_plant import JSBSimPlant
+    from .runner import Case, fly
+    n = int(sim_s * 1000)
+    open_rates, closed_rates = [], []
+    for _ in range(repeats):
+        plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
+        plant.reset()
+        run = plant.fdm.run
+        t0 = time.perf_counter()
+        for _ in range(n):
+            run()
+        open_rates.append(n / (time.perf_counter() - t0))
+        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s))
+        closed_rates.append(len(result.t) / result.loop_wall_s)
+    o, c = statistics.median(open_rates), statistics.median(closed_rates)
+    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c}
+
+
+def surrogate_rtf(repeats: int = 3) -> float:
+    """Simulated over wall-clock time of one paper-fig1 surrogate run (plant, law, RK4 at 1 ms)."""
+    from .runner import Case, fly
+    rtf = []
+    for _ in range(repeats):
+        result, _ = fly(Case(plant="surrogate", maneuver="paper-fig1"))
+        rtf.append(result.t[-1] / result.loop_wall_s)
+    return statistics.median(rtf)
+
+
+def batch_rates(sizes=(1, 100, 1000, 10000), steps_per_size: float = 2e6) -> dict:
+    """Aircraft-steps per second of :func:`simulate_surrogate_batch` (paper-fig1, N perturbed F-16 sets)."""
+    from dataclasses import replace
+    from . import maneuvers, params
+    from .aircraft import load_aircraft
+    from .law import LawConfig, initial_state
+    from .runner import simulate_surrogate_batch
+    base = params.load(load_aircraft("f16").params_path("FC1"))
+    m = maneuvers.load("paper-fig1")
+    rng = np.random.default_rng(0)
+    cfg = LawConfig()
+    simulate_surrogate_batch([base], m.with_duration(0.01), initial_state(base.wu, 0.1)[None], cfg)
+    rates = {}
+    for N in sizes:
+        duration = min(m.duration_s, max(0.01, steps_per_size / (N * 1000.0)))
+        truths = [replace(base, w2=base.w2 * rng.uniform(0.9, 1.1, 14)) for _ in range(N)]
+        xi0 = np.tile(initial_state(base.wu, 0.1), (N, 1))
+        t0 = time.perf_counter()
+        simulate_surrogate_batch(truths, m.with_duration(duration), xi0, cfg)
+        wall = time.perf_counter() - t0
+        rates[N] = (N * (round(duration * 1000) + 1) / wall, duration)
+    return rates
+
+
+def main() -> int:
+    print("jsbadapt benchmark (medians; compare ratios within one run)")
+    for name, (med, p90) in law_cost().items():
+        print(f"  law step, {name:<15} median {med:6.2f} us   p90 {p90:6.2f} us")
+    j = jsbsim_rates()
+    print(f"  JSBSim F-16 at 1 kHz, 16 s: open loop {j['open_steps_s']:9.0f} steps/s "
+          f"({1e6 / j['open_steps_s']:.1f} us/step), under the law {j['closed_steps_s']:9.0f} steps/s "
+          f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f}")
+    print(f"  surrogate paper-fig1 (RK4 at 1 ms): real-time factor {surrogate_rtf():.1f}")
+    for N, (rate, duration) in batch_rates().items():
+        print(f"  batch surrogate N = {N:5d} ({duration:g} s each): {rate:10.3g} aircraft-steps/s")
+    return 0
