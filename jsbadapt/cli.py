@@ -128,6 +128,16 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_batch(args) -> int:
+    from .batch import report, run_campaign
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    summary = run_campaign(args.campaign, args.out, args.workers, args.scheduler, progress=not args.no_progress)
+    print(report(summary))
+    print(f"wrote {args.out}/results.csv, {args.out}/summary.json")
+    return 0 if summary["failed"] == 0 and summary["done"] == summary["cases"] else 1
+
+
 def cmd_bench(args) -> int:
     from .bench import main as bench_main
     return bench_main()
@@ -181,6 +191,14 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("runs", nargs="+", help="run directories of one output set")
     report.add_argument("--out", default="report", help="output directory (default ./report)")
     report.set_defaults(func=cmd_report)
+
+    batch = sub.add_parser("batch", help="fly a campaign of cases in parallel, resumable; exit 1 if any fails")
+    batch.add_argument("campaign", help="campaign file (TOML)")
+    batch.add_argument("--out", required=True, help="output directory (started again: runs what is left)")
+    batch.add_argument("--workers", type=int, help="processes on this machine (default: one a core)")
+    batch.add_argument("--scheduler", help="address of a Dask distributed scheduler (pip install 'jsbadapt[dask]')")
+    batch.add_argument("--no-progress", action="store_true", help="no progress bar")
+    batch.set_defaults(func=cmd_batch)
 
     bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
     bench.set_defaults(func=cmd_bench)

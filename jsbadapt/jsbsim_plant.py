@@ -11,6 +11,7 @@ advances the FDM by one step of its fixed rate.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -43,9 +44,12 @@ class JSBSimPlant:
     name = "jsbsim"
     continuous = False
 
-    def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True) -> None:
+    def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True,
+                 mach_scale: float = 1.0) -> None:
         self.aircraft = aircraft
         self.fc = aircraft.flight_condition(fc)
+        if mach_scale != 1.0:
+            self.fc = replace(self.fc, mach=self.fc.mach * mach_scale)
         self.rate_hz = rate_hz
         self.use_autothrottle = autothrottle
         self.cmd_props = [s.command_property for s in aircraft.surfaces]

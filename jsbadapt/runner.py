@@ -410,6 +410,9 @@ class Case:
     autothrottle: bool = True
     oracle: bool = False
     sampled: bool = False
+    params_scale: tuple | None = None      # (23,) multipliers of the surrogate's true (w1, w2, wu)
+    estimates_scale: tuple | None = None   # (23,) multipliers of the initial estimates
+    mach_scale: float = 1.0                # the flight condition's Mach (JSBSim) or V (surrogate)
 
 
 def load_law_file(path: str | Path) -> dict:
@@ -449,6 +452,8 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
         xi0[3:] = truth.w
+    if case.estimates_scale is not None:
+        xi0[3:] *= _scale(case.estimates_scale, "estimates_scale")
     for name, value in case.initial_estimates.items():
         if name not in _ESTIMATE_SLOTS:
             raise InputError(f"[initial_estimates]: unknown parameter {name!r}")
@@ -458,13 +463,32 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
     return xi0, float(fraction)
 
 
+def _scale(values, name: str) -> np.ndarray:
+    arr = np.asarray(values, float)
+    if arr.shape != (23,) or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} needs 23 finite multipliers (w1, w2, wu), got {arr.size}")
+    return arr
+
+
+def perturbed(truth: params_mod.ParameterSet, params_scale=None, mach_scale: float = 1.0) -> params_mod.ParameterSet:
+    """A surrogate set with its (w1, w2, wu) scaled and its speed (so g0/V) scaled by ``mach_scale``."""
+    from dataclasses import replace
+    if params_scale is not None:
+        w = truth.w * _scale(params_scale, "params_scale")
+        truth = replace(truth, w1=w[0:2], w2=w[2:16], wu=w[16:23])
+    if mach_scale != 1.0:
+        fc = truth.fc
+        truth = replace(truth, fc=replace(fc, mach=fc.mach * mach_scale, V_fps=fc.V_fps * mach_scale))
+    return truth
+
+
 def make_plant(case: Case, ac, fc: str, truth):
     if case.plant == "surrogate":
         from .surrogate import SurrogatePlant
         return SurrogatePlant(truth)
     if case.plant == "jsbsim":
         from .jsbsim_plant import JSBSimPlant
-        return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle)
+        return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle, mach_scale=case.mach_scale)
     raise InputError(f"unknown plant {case.plant!r} (known: jsbsim, surrogate)")
 
 
@@ -484,7 +508,10 @@ def fly(case: Case) -> tuple[RunResult, dict]:
         reference = params_mod.load(ac.params_path("FC1" if "FC1" in ac.flight_conditions else fc))
     truth = None
     if case.plant == "surrogate":
-        truth = reference if case.params else params_mod.load(ac.params_path(fc))
+        truth = perturbed(reference if case.params else params_mod.load(ac.params_path(fc)),
+                          case.params_scale, case.mach_scale)
+    elif case.params_scale is not None:
+        raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     xi0, fraction = _initial_xi(case, reference, truth)
     plant = make_plant(case, ac, fc, truth)
     result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=case.law, rate_hz=case.rate_hz,

@@ -1,0 +1,397 @@
+"""Headless campaigns: a grid of cases and Monte Carlo draws, flown in parallel, resumable.
+
+A campaign file (TOML)::
+
+    name = "ci"
+    [run]                                # options of every case (those of `jsbadapt fly`)
+    duration_s = 4.0                     # optional: override the maneuvers' durations
+    timeseries = false                   # also keep each case's timeseries.csv
+    [run.law]                            # gains, as in a --law file
+    c11 = 12.726
+    [bounds]                             # pass bounds of every case
+    e_max_paper_factor = 2.0             # e_max <= factor x the maneuver's published e_m
+    e_max_deg = [1.0, 0.5, 0.1]          # and/or absolute bounds
+    final_error_deg = 0.1
+    diverged = false                     # a divergence fails the case (the default)
+    saturation_max = 0.0                 # largest share of steps a surface may sit at a limit
+    [[grid]]                             # a grid: the product of its axes; several grids add up
+    plant = ["surrogate", "jsbsim"]
+    aircraft = ["f16"]
+    fc = ["FC1", "FC2"]                  # optional: default the maneuver's
+    maneuver = ["f16-fig1"]
+    rate_hz = [1000.0]
+    initial_wu_fraction = [0.5]
+    [grid.bounds]                        # bounds of this grid's cases, over the campaign's
+    e_max_paper_factor = 1.0
+    [monte_carlo]                        # optional: draws of every grid case
+    draws = 20
+    seed = 1
+    params_rel = 0.5                     # surrogate truth: each of w1, w2, wu x U(1 - r, 1 + r) (surrogate cases)
+    estimates_rel = 0.2                  # initial estimates x U(1 - r, 1 + r)
+    fc_rel = 0.02                        # flight condition: Mach (JSBSim) or V (surrogate) x U(1 - r, 1 + r)
+
+Every case has a stable id (its name and a hash of its settings); its draws come from the seed
+and that id alone, so results do not depend on the number of workers or the order cases run.
+Each finished case's summary is written atomically to ``DIR/cases/<id>/summary.json``; a
+campaign started again with the same command flies only the cases without one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction")
+RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled"}
+BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
+MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
+TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
+FIGURES = ("e_max_deg", "u_max_deg", "final_error_deg", "p_max_deg_s")
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """One case of a campaign: its id and everything needed to fly and judge it (plain data)."""
+
+    id: str
+    settings: dict     # grid values, run options and the draw's perturbations
+    bounds: dict
+
+
+def _check_table(table, allowed: set, where: str) -> dict:
+    if not isinstance(table, dict):
+        raise InputError(f"{where} must be a table")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise InputError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(allowed))})")
+    return table
+
+
+def _rel(mc: dict, key: str, where: str) -> float:
+    v = mc.get(key, 0.0)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 <= v < 1:
+        raise InputError(f"{where}: [monte_carlo] {key} must be a number in [0, 1), got {v!r}")
+    return float(v)
+
+
+def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
+    """Read and expand a campaign file into its cases (every problem an :class:`InputError`)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read campaign {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    where = str(path)
+    _check_table(data, TOP_KEYS, where)
+    run = _check_table(data.get("run", {}), RUN_KEYS, f"{where} [run]")
+    bounds = _check_table(data.get("bounds", {}), BOUND_KEYS, f"{where} [bounds]")
+    mc = _check_table(data.get("monte_carlo", {}), MC_KEYS, f"{where} [monte_carlo]")
+    grids = data.get("grid")
+    if not isinstance(grids, list) or not grids:
+        raise InputError(f"{where}: needs at least one [[grid]]")
+    draws = mc.get("draws", 1) if mc else 1
+    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 1:
+        raise InputError(f"{where}: [monte_carlo] draws must be a positive integer, got {draws!r}")
+    rels = {k: _rel(mc, k, where) for k in ("params_rel", "estimates_rel", "fc_rel")}
+    seed = mc.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"{where}: [monte_carlo] seed must be a non-negative integer, got {seed!r}")
+    cases, seen = [], set()
+    for gi, grid in enumerate(grids):
+        gw = f"{where} [[grid]] {gi + 1}"
+        grid = dict(_check_table(grid, set(GRID_AXES) | {"bounds"}, gw))
+        gb = _check_table(grid.pop("bounds", {}), BOUND_KEYS, f"{gw} bounds")
+        if "maneuver" not in grid:
+            raise InputError(f"{gw}: needs a maneuver axis")
+        axes = []
+        for axis in GRID_AXES:
+            values = grid.get(axis, [None])
+            if not isinstance(values, list) or not values:
+                raise InputError(f"{gw}: {axis} must be a non-empty list")
+            axes.append([(axis, v) for v in values])
+        for combo in itertools.product(*axes):
+            base = {k: v for k, v in combo if v is not None}
+            base.setdefault("plant", "jsbsim")
+            base.setdefault("aircraft", "f16")
+            for d in range(draws):
+                settings = dict(base, **{k: v for k, v in run.items() if k != "timeseries"})
+                if mc:
+                    settings.update(draw=d, seed=seed, **{k: v for k, v in rels.items() if v})
+                key = json.dumps(settings, sort_keys=True)
+                cid = "-".join(str(base[a]) for a in ("maneuver", "plant", "fc") if a in base) + \
+                      (f"-d{d:03d}" if mc else "") + "-" + hashlib.sha256(key.encode()).hexdigest()[:8]
+                cid = cid.replace("/", "_").replace(".toml", "")
+                if cid in seen:
+                    continue
+                seen.add(cid)
+                cases.append(CaseSpec(cid, settings, {**bounds, **gb}))
+    meta = {"name": data.get("name", path.stem), "timeseries": bool(run.get("timeseries", False)),
+            "record_hz": float(run.get("record_hz", 100.0)), "n_cases": len(cases)}
+    return meta, cases
+
+
+def _draw(settings: dict) -> dict:
+    """The case's perturbations, from its seed and its own settings only."""
+    if "draw" not in settings:
+        return {}
+    digest = hashlib.sha256(json.dumps({k: v for k, v in settings.items()}, sort_keys=True).encode()).digest()
+    rng = np.random.default_rng([settings["seed"], int.from_bytes(digest[:8], "little")])
+    out = {}
+    p, e, f = (settings.get(k, 0.0) for k in ("params_rel", "estimates_rel", "fc_rel"))
+    # always draw all three, so adding one perturbation does not shift the others
+    ps, es, fs = rng.uniform(-1, 1, 23), rng.uniform(-1, 1, 23), rng.uniform(-1, 1)
+    if p and settings.get("plant") == "surrogate":    # JSBSim's truth is its own
+        out["params_scale"] = tuple(1.0 + p * ps)
+    if e:
+        out["estimates_scale"] = tuple(1.0 + e * es)
+    if f:
+        out["mach_scale"] = float(1.0 + f * fs)
+    return out
+
+
+def make_case(settings: dict):
+    from .runner import Case, law_config
+    law = law_config(settings.get("law", {}))
+    kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
+                                   "autothrottle", "sampled") if settings.get(k) is not None}
+    if settings.get("rate_hz") is not None:
+        kw["rate_hz"] = float(settings["rate_hz"])
+    return Case(law=law, **kw, **_draw(settings))
+
+
+def judge(summary: dict, bounds: dict) -> list[str]:
+    """The bounds a case's summary breaks (empty: it passed)."""
+    broken = []
+    if summary.get("error"):
+        return [f"error: {summary['error']}"]
+    if summary["diverged"] and not bounds.get("diverged", False):
+        broken.append(f"diverged at {summary['diverged_at_s']:.3f} s: {summary['reason']}")
+    e = summary["e_max_deg"]
+    factor = bounds.get("e_max_paper_factor")
+    paper = (summary.get("reference") or {}).get("e_max_deg")
+    if factor is not None and paper:
+        for name, v, p in zip(summary["outputs"], e, paper):
+            if not v <= factor * p:
+                broken.append(f"e_max {name} {v:.4g} deg > {factor:g} x paper {p:g}")
+    if "e_max_deg" in bounds:
+        lim = np.broadcast_to(np.asarray(bounds["e_max_deg"], float), (3,))
+        for name, v, b in zip(summary["outputs"], e, lim):
+            if not v <= b:
+                broken.append(f"e_max {name} {v:.4g} deg > {b:g}")
+    if "final_error_deg" in bounds and not summary["diverged"]:
+        if not max(summary["final_error_deg"]) <= bounds["final_error_deg"]:
+            broken.append(f"final error {max(summary['final_error_deg']):.3g} deg > {bounds['final_error_deg']:g}")
+    sat = summary.get("saturation")
+    if "saturation_max" in bounds and sat:
+        worst = max(max(sat["position"]), max(sat["rate"]))
+        if worst > bounds["saturation_max"]:
+            broken.append(f"saturated {worst:.2%} of steps > {bounds['saturation_max']:.2%}")
+    return broken
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> dict:
+    """Fly one case and write its summary (atomically, last); a case that raises is recorded as failed."""
+    from .runner import fly, write_run
+    case_dir = Path(out_dir) / "cases" / spec.id
+    case_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    try:
+        case = make_case(spec.settings)
+        result, summary = fly(case)
+        if timeseries:
+            tmp = case_dir / ".timeseries.csv.tmp"
+            result.write_timeseries(tmp, every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))
+            os.replace(tmp, case_dir / "timeseries.csv")
+        summary.pop("wall_time_s", None)
+        summary.pop("loop_wall_s", None)
+    except Exception as exc:    # recorded, and the campaign goes on
+        summary = {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=5)}
+    summary["case_id"] = spec.id
+    summary["settings"] = spec.settings
+    summary["bounds"] = spec.bounds
+    broken = judge(summary, spec.bounds)
+    summary["passed"] = not broken
+    summary["broken"] = broken
+    _atomic_write(case_dir / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
+    # timing is kept beside the summary, out of the results, which must not depend on the machine
+    _atomic_write(case_dir / "timing.json", json.dumps({"wall_time_s": time.perf_counter() - t0}) + "\n")
+    return summary
+
+
+def done_ids(out_dir: Path) -> set[str]:
+    cases = out_dir / "cases"
+    if not cases.is_dir():
+        return set()
+    return {p.parent.name for p in cases.glob("*/summary.json")}
+
+
+def _progress(total: int, initial: int):
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, unit="case", desc="cases", file=sys.stderr,
+                mininterval=0.5, smoothing=0.1, dynamic_ncols=True)
+
+
+def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None = None,
+                 scheduler: str | None = None, progress: bool = True) -> dict:
+    """Fly every case not yet done; then write ``results.csv`` and ``summary.json``; return the summary."""
+    meta, cases = load_campaign(campaign)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(out / "campaign.json", json.dumps({"campaign": str(campaign), **meta}, indent=1) + "\n")
+    done = done_ids(out)
+    todo = [c for c in cases if c.id not in done]
+    failed = 0
+    bar = _progress(len(cases), len(cases) - len(todo)) if progress else None
+
+    def finished(summary: dict) -> None:
+        nonlocal failed
+        failed += not summary["passed"]
+        if bar is not None:
+            bar.set_postfix(failed=failed, refresh=False)
+            bar.update(1)
+
+    args = (str(out), meta["timeseries"], meta["record_hz"])
+    if scheduler:
+        _run_dask(todo, args, scheduler, finished)
+    elif todo:
+        workers = workers or os.cpu_count() or 1
+        if workers == 1:
+            for spec in todo:
+                finished(run_case(spec, *args))
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                pending = {pool.submit(run_case, spec, *args) for spec in todo}
+                while pending:
+                    ready, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in ready:
+                        finished(fut.result())
+    if bar is not None:
+        bar.close()
+    return summarise(out, cases, meta)
+
+
+def _run_dask(todo, args, address: str, finished) -> None:
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise InputError("--scheduler needs Dask: pip install 'jsbadapt[dask]'") from None
+    try:
+        client = Client(address, timeout="10s")
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    with client:
+        futures = [client.submit(run_case, spec, *args, key=f"jsbadapt-{spec.id}", pure=False) for spec in todo]
+        for fut in as_completed(futures):
+            finished(fut.result())
+
+
+def _flat(summary: dict) -> dict:
+    """One row of results.csv: the case's settings, figures and verdict."""
+    row = {"case_id": summary["case_id"]}
+    for k, v in sorted(summary["settings"].items()):
+        if not isinstance(v, (dict, list)):
+            row[k] = v
+    outputs = summary.get("outputs") or ("y1", "y2", "y3")
+    names = {"e_max_deg": outputs, "final_error_deg": outputs, "u_max_deg": ("da", "dr", "de")}
+    for key in FIGURES:
+        v = summary.get(key)
+        if isinstance(v, list):
+            for name, x in zip(names[key], v):
+                row[f"{key[:-4]}_{name}_deg"] = x
+        elif v is not None:
+            row[key] = v
+    sat = summary.get("saturation")
+    row["saturation_max"] = max(max(sat["position"]), max(sat["rate"])) if sat else ""
+    row["diverged"] = summary.get("diverged", "")
+    row["diverged_at_s"] = summary.get("diverged_at_s") if summary.get("diverged") else ""
+    row["reason"] = summary.get("reason", "") or summary.get("error", "")
+    row["passed"] = summary["passed"]
+    row["broken"] = "; ".join(summary["broken"])
+    return row
+
+
+def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
+    import csv
+    summaries = []
+    for spec in sorted(cases, key=lambda c: c.id):
+        path = out / "cases" / spec.id / "summary.json"
+        if path.is_file():
+            summaries.append(json.loads(path.read_text()))
+    rows = [_flat(s) for s in summaries]
+    columns = []
+    for r in rows:
+        columns += [c for c in r if c not in columns]
+    with open(out / ".results.csv.tmp", "w", newline="") as f:
+        w = csv.DictWriter(f, columns, restval="")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(out / ".results.csv.tmp", out / "results.csv")
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        pq.write_table(pa.Table.from_pylist(rows), out / "results.parquet")
+    except ImportError:
+        pass
+    passed = [s for s in summaries if s["passed"]]
+    errors = [s for s in summaries if s.get("error")]
+    flown = [s for s in summaries if not s.get("error")]
+    pct = {}
+    for key in FIGURES:
+        vals = np.array([s[key] for s in flown if not s["diverged"]], float)
+        if vals.size:
+            qs = np.percentile(vals, [50, 90, 95, 99, 100], axis=0)
+            pct[key] = {name: (q.tolist() if np.ndim(q) else float(q))
+                        for name, q in zip(("p50", "p90", "p95", "p99", "max"), qs)}
+
+    def badness(s):
+        if s.get("error") or s["diverged"]:
+            return math.inf
+        paper = (s.get("reference") or {}).get("e_max_deg")
+        return max(e / p for e, p in zip(s["e_max_deg"], paper)) if paper else max(s["e_max_deg"])
+
+    worst = sorted(summaries, key=lambda s: (not s["passed"], badness(s)), reverse=True)[:5]
+    result = {
+        "campaign": meta["name"], "cases": len(cases), "done": len(summaries), "passed": len(passed),
+        "failed": len(summaries) - len(passed), "errors": len(errors),
+        "diverged": sum(1 for s in flown if s["diverged"]),
+        "pass_rate": len(passed) / len(summaries) if summaries else 0.0,
+        "percentiles": pct,
+        "worst": [{"case_id": s["case_id"], "broken": s["broken"], "e_max_deg": s.get("e_max_deg")} for s in worst],
+    }
+    _atomic_write(out / "summary.json", json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def report(summary: dict) -> str:
+    lines = [f"campaign {summary['campaign']}: {summary['done']}/{summary['cases']} cases done, "
+             f"{summary['passed']} passed, {summary['failed']} failed ({summary['diverged']} diverged, "
+             f"{summary['errors']} errors), pass rate {summary['pass_rate']:.1%}"]
+    for key, p in summary["percentiles"].items():
+        fmt = (lambda v: " ".join(f"{x:8.4g}" for x in v)) if isinstance(p["p50"], list) else (lambda v: f"{v:8.4g}")
+        lines.append(f"  {key:<16} p50 {fmt(p['p50'])}   p95 {fmt(p['p95'])}   max {fmt(p['max'])}")
+    for w in summary["worst"]:
+        if w["broken"]:
+            lines.append(f"  FAILED {w['case_id']}: {'; '.join(w['broken'])}")
+    return "\n".join(lines)

@@ -1,0 +1,97 @@
+"""Campaigns: killed and resumed without loss, the same on a process pool and a Dask cluster."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+CAMPAIGN = """name = "test"
+[run]
+duration_s = {duration}
+[bounds]
+e_max_paper_factor = 2.0
+[[grid]]
+plant = ["surrogate"]
+maneuver = ["paper-fig1", "paper-fig3"]
+[monte_carlo]
+draws = {draws}
+seed = 11
+params_rel = 0.3
+estimates_rel = 0.2
+fc_rel = 0.02
+"""
+
+
+def write_campaign(tmp_path, draws, duration, extra=""):
+    path = tmp_path / "campaign.toml"
+    path.write_text(CAMPAIGN.format(draws=draws, duration=duration) + extra)
+    return path
+
+
+def batch(*argv, **kw):
+    return subprocess.run([sys.executable, "-m", "jsbadapt", "batch", *map(str, argv), "--no-progress"],
+                          capture_output=True, text=True, **kw)
+
+
+def test_killed_campaign_resumes_and_loses_nothing(tmp_path):
+    campaign = write_campaign(tmp_path, draws=15, duration=6.0)
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "jsbadapt", "batch", str(campaign), "--out", str(killed),
+                             "--workers", "2", "--no-progress"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(killed.glob("cases/*/summary.json"))) < 6:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = len(list(killed.glob("cases/*/summary.json")))
+    assert 6 <= before < 30, before
+    res = batch(campaign, "--out", killed, "--workers", "2")
+    assert res.returncode in (0, 1), res.stderr
+    summaries = list(killed.glob("cases/*/summary.json"))
+    assert len(summaries) == 30
+    rows = (killed / "results.csv").read_text().splitlines()
+    ids = [r.split(",")[0] for r in rows[1:]]
+    assert len(ids) == 30 and len(set(ids)) == 30
+    # an uninterrupted run, on one worker: the same results
+    fresh = tmp_path / "fresh"
+    res2 = batch(campaign, "--out", fresh, "--workers", "1")
+    assert res2.returncode == res.returncode, res2.stderr
+    assert (fresh / "results.csv").read_text() == (killed / "results.csv").read_text()
+    s = json.loads((fresh / "summary.json").read_text())
+    assert s["cases"] == s["done"] == 30 and s["passed"] + s["failed"] == 30
+
+
+def test_dask_local_cluster_gives_the_process_pool_results(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    campaign = write_campaign(tmp_path, draws=3, duration=2.0)
+    res = batch(campaign, "--out", tmp_path / "pool", "--workers", "2")
+    assert res.returncode == 0, res.stdout + res.stderr
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        res = batch(campaign, "--out", tmp_path / "dask", "--scheduler", cluster.scheduler_address)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert (tmp_path / "dask" / "results.csv").read_text() == (tmp_path / "pool" / "results.csv").read_text()
+
+
+def test_exit_codes_and_a_case_that_raises(tmp_path):
+    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra='[[grid]]\nplant = ["surrogate"]\n'
+                              'aircraft = ["no-such-aircraft"]\nmaneuver = ["paper-fig1"]\n')
+    res = batch(campaign, "--out", tmp_path / "out", "--workers", "1")
+    assert res.returncode == 1
+    assert "1 failed" in res.stdout and "unknown aircraft 'no-such-aircraft'" in res.stdout
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["done"] == 3 and s["errors"] == 1 and s["passed"] == 2
+    # bounds a case cannot meet: exit 1
+    tight = write_campaign(tmp_path, draws=1, duration=1.0, extra="")
+    tight.write_text(tight.read_text().replace("e_max_paper_factor = 2.0", "e_max_deg = 1e-6"))
+    assert batch(tight, "--out", tmp_path / "tight", "--workers", "1").returncode == 1
+    # bad input: exit 2, one line
+    bad = tmp_path / "bad.toml"
+    bad.write_text(CAMPAIGN.format(draws=1, duration=1.0).replace("[bounds]", "[bounds]\ne_max_pct = 3"))
+    res = batch(bad, "--out", tmp_path / "bad")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "unknown key 'e_max_pct'" in res.stderr
