@@ -281,6 +281,8 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
             for spec in todo:
                 finished(run_case(spec, *args))
         else:
+            from .runner import warm_up
+            warm_up()   # forked workers inherit the loaded kernels
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 pending = {pool.submit(run_case, spec, *args) for spec in todo}
                 while pending:

@@ -21,6 +21,7 @@ from numba import njit
 
 from . import model
 from .errors import InputError
+from .model import _mm, _mtv, _mv
 from .outputs import (PHI_ALPHA_BETA, B_of, OutputSet, Phi0_of, Phi_of, jac_B_of, jac_Phi0_of, jac_Phi_of,
                       y_of)
 from .params import Known
@@ -137,42 +138,6 @@ def _inv3(M):
 
 
 @njit(cache=True)
-def _mv(A, v):
-    """A v for small dense arrays, without a BLAS call."""
-    out = np.zeros(A.shape[0])
-    for i in range(A.shape[0]):
-        acc = 0.0
-        for j in range(A.shape[1]):
-            acc += A[i, j] * v[j]
-        out[i] = acc
-    return out
-
-
-@njit(cache=True)
-def _mtv(A, v):
-    """A^T v."""
-    out = np.zeros(A.shape[1])
-    for j in range(A.shape[1]):
-        acc = 0.0
-        for i in range(A.shape[0]):
-            acc += A[i, j] * v[i]
-        out[j] = acc
-    return out
-
-
-@njit(cache=True)
-def _mm(A, B):
-    out = np.zeros((A.shape[0], B.shape[1]))
-    for i in range(A.shape[0]):
-        for j in range(B.shape[1]):
-            acc = 0.0
-            for m in range(A.shape[1]):
-                acc += A[i, m] * B[m, j]
-            out[i, j] = acc
-    return out
-
-
-@njit(cache=True)
 def law_kernel(x, xi, zc, out_id, k, g):
     """The law, compiled: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``.
 
@@ -240,11 +205,3 @@ def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: K
     if status:
         raise SingularityError("B" if status == 1 else "Dh", ratio, cfg.singular_tol)
     return LawOutput(*arrays)
-
-
-def lyapunov_U2(lo: LawOutput, xi: np.ndarray, w_true: np.ndarray, cfg: LawConfig) -> float:
-    """``U2`` of controller.md for the true parameters ``w_true = (w1, w2, wu)`` (23,)."""
-    wt = w_true - xi[3:]
-    w1t, w2t, wut = wt[0:2], wt[2:16], wt[16:23]
-    return 0.5 * (lo.s @ lo.s + w1t @ (cfg.L1 * w1t) + lo.omega_t @ lo.omega_t
-                  + w2t @ (cfg.L2 * w2t) + wut @ (cfg.L3 * wut))

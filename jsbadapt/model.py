@@ -22,6 +22,42 @@ from .params import Known, ParameterSet
 
 
 @njit(cache=True)
+def _mv(A, v):
+    """A v for small dense arrays, without a BLAS call."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * v[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _mtv(A, v):
+    """A^T v."""
+    out = np.zeros(A.shape[1])
+    for j in range(A.shape[1]):
+        acc = 0.0
+        for i in range(A.shape[0]):
+            acc += A[i, j] * v[i]
+        out[j] = acc
+    return out
+
+
+@njit(cache=True)
+def _mm(A, B):
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
+            acc = 0.0
+            for m in range(A.shape[1]):
+                acc += A[i, m] * B[m, j]
+            out[i, j] = acc
+    return out
+
+
+@njit(cache=True)
 def gravity_terms(x, k):
     """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
     ct = math.cos(x[6])
@@ -96,7 +132,7 @@ def F1(x, k):
 def xdot_w(x, u, w1, w2, wu, plant_only, k):
     """The Eq. 28 plant, ``dx/dt`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
     and the plant-only control forces ``(y_delta_a, y_delta_r, z_delta_e)`` (3,)."""
-    omd = psi0(x, k) + psi1(x, k) @ w2 + D(x, wu, k) @ u
+    omd = psi0(x, k) + _mv(psi1(x, k), w2) + _mv(D(x, wu, k), u)
     x1d = F0(x, k)
     out = np.empty(7)
     out[0:3] = omd

@@ -27,7 +27,7 @@ from numba import njit
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError
-from .law import W1H, W2H, WUH, LawConfig, initial_state, law_kernel
+from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state, law_kernel
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_of
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
@@ -138,7 +138,9 @@ def _record(R, n, t, x, zc, lo, xi, g, w_true, use_U2):
     if use_U2:      # controller.md's U2 for the true parameters w_true (23,)
         L1, L2, L3 = g[5:7], g[7:21], g[21:28]
         wt = w_true - xi[3:26]
-        U2 = s @ s + ot @ ot
+        U2 = 0.0
+        for i in range(3):
+            U2 += s[i] ** 2 + ot[i] ** 2
         for i in range(2):
             U2 += L1[i] * wt[i] ** 2
         for i in range(14):
@@ -251,6 +253,19 @@ def sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g,
         zc[i] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar
     xi += dt * lo[3]
     return 0, ratio
+
+
+def warm_up() -> None:
+    """Load the compiled loop kernels now (from numba's cache): a process pool forked after
+    this call starts its workers with them loaded."""
+    k = Known(0.8, 0.9, 0.7, 0.0, 0.0, 0.03)
+    g, x, xi, zc = LawConfig().packed, np.zeros(7), np.zeros(XI_SIZE), np.zeros((3, 3))
+    xi[WUH] = 1.0
+    R, w = np.zeros((1, REC_COLS)), np.zeros(23)
+    continuous_step(R, 0, 0.0, x, xi, zc, np.zeros(3), np.ones(3), 0, k, g, np.zeros(2), np.zeros(14),
+                    np.ones(7), np.zeros(3), 1e-3, w, False)
+    sampled_step(R, 0, 0.0, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
+                 k, 32.0, 900.0, g, w, False)
 
 
 def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
