@@ -83,7 +83,7 @@ def cmd_fly(args) -> int:
 def cmd_identify(args) -> int:
     from . import params as params_mod
     from .aircraft import load_aircraft
-    from .identify import JSBSimEvaluator, identify
+    from .identify import POORLY_EXCITED, JSBSimEvaluator, identify
     from .params import PLANT_ONLY_NAMES, W1_NAMES, W2_NAMES, WU_NAMES
 
     if args.samples < 100:
@@ -105,7 +105,7 @@ def cmd_identify(args) -> int:
     print(f"{'parameter':<16} {'value':>11} {'rel std err':>12}")
     for name in W1_NAMES + W2_NAMES + WU_NAMES + PLANT_ONLY_NAMES:
         rse = q["rel_std_error"][name]
-        flag = "  poorly excited" if rse > 0.1 else ""
+        flag = "  poorly excited" if name in q["poorly_excited"] else ""
         print(f"{name:<16} {ps.value(name):11.5g} {rse:12.3g}{flag}")
     print(f"wrote {out}")
     return 0
@@ -136,6 +136,25 @@ def cmd_batch(args) -> int:
     print(report(summary))
     print(f"wrote {args.out}/results.csv, {args.out}/summary.json")
     return 0 if summary["failed"] == 0 and summary["done"] == summary["cases"] else 1
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare, headline
+    from .runner import Case
+    case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
+                initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle)
+    out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
+    report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
+    print(headline(report))
+    print(f"wrote {out}/compare.json")
+    return 0
+
+
+def cmd_make_aircraft(args) -> int:
+    from .make_aircraft import make_aircraft
+    out = make_aircraft(args.params, args.dir, name=args.name, weight_lbs=args.weight_lbs, ixx=args.ixx)
+    print(f"wrote {out}/ (aircraft.toml, {out.name if not args.name else args.name}.xml and its parameter set)")
+    return 0
 
 
 def cmd_bench(args) -> int:
@@ -199,6 +218,28 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument("--scheduler", help="address of a Dask distributed scheduler (pip install 'jsbadapt[dask]')")
     batch.add_argument("--no-progress", action="store_true", help="no progress bar")
     batch.set_defaults(func=cmd_batch)
+
+    cmp_ = sub.add_parser("compare", help="fly the same law on JSBSim and on the surrogate; their differences")
+    cmp_.add_argument("--aircraft", default="f16")
+    cmp_.add_argument("--fc", help="flight condition (default: the maneuver's)")
+    cmp_.add_argument("--maneuver", default="f16-fig1")
+    cmp_.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
+    cmp_.add_argument("--rate", type=_positive, default=1000.0)
+    cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5)")
+    cmp_.add_argument("--no-autothrottle", action="store_true")
+    cmp_.add_argument("--open-loop", action="store_true",
+                      help="replay JSBSim's recorded deflections through the surrogate instead")
+    cmp_.add_argument("--no-plots", action="store_true")
+    cmp_.add_argument("--out", help="output directory")
+    cmp_.set_defaults(func=cmd_compare)
+
+    mk = sub.add_parser("make-aircraft", help="a JSBSim aircraft whose aerodynamics is an Eq. 28 parameter set")
+    mk.add_argument("params", help="surrogate parameter file (TOML)")
+    mk.add_argument("dir", help="aircraft directory to write (its name is the aircraft's)")
+    mk.add_argument("--name", help="aircraft name (default: the directory's)")
+    mk.add_argument("--weight-lbs", type=_positive, default=21000.0)
+    mk.add_argument("--ixx", type=_positive, default=12289.0, help="roll inertia, slug ft^2 (the others follow i1-i3)")
+    mk.set_defaults(func=cmd_make_aircraft)
 
     bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
     bench.set_defaults(func=cmd_bench)

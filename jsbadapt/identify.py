@@ -22,6 +22,8 @@ from .params import (FlightCondition, Known, ParameterSet, PLANT_ONLY_NAMES, W1_
                      WQ_NAMES, WR_NAMES, WU_NAMES)
 
 EQUATIONS = ("pdot", "qdot", "rdot", "alphadot", "betadot")
+# a parameter whose relative standard error exceeds this is reported as poorly excited
+POORLY_EXCITED = 0.1
 
 
 @dataclass(frozen=True)
@@ -175,7 +177,8 @@ def identify(evaluator, n_samples: int = 3000, seed: int = 0, env: Envelope = En
     x, u = sample_states(n_samples, k, evaluator.limits_rad, evaluator.trim_u, seed, env)
     rates, u_reached = evaluator.evaluate(x, u)
     values, quality = fit(x, u_reached, rates, k)
-    quality.update(n_samples=n_samples, seed=seed)
+    quality.update(n_samples=n_samples, seed=seed,
+                   poorly_excited=sorted(n for n, e in quality["rel_std_error"].items() if e > POORLY_EXCITED))
     if isinstance(evaluator, JSBSimEvaluator):
         fc, inertia = evaluator.fc, evaluator.inertia
         throttle = evaluator.trim["throttle"]

@@ -183,3 +183,23 @@ def overlay_set(run_dirs, out_dir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     return [roll_rate(runs, out / "overlay_roll_rate.png"), outputs(runs, out / "overlay_outputs.png"),
             errors(runs, out / "overlay_errors.png"), controls(runs, out / "overlay_controls.png")]
+
+
+def difference(run_a: str | Path, run_b: str | Path, path: Path) -> Path:
+    """The difference of two runs (a - b) in the states the law flies: p, outputs, and the controls."""
+    a, b = Run(run_a), Run(run_b)
+    n = min(len(a.t), len(b.t))
+    t = a.t[:n]
+    fig, axes = plt.subplots(3, 1, figsize=FIGSIZE, sharex=True)
+    axes[0].plot(t, a["p_deg_s"][:n] - b["p_deg_s"][:n], label="p (deg/s)")
+    for name in a.outputs:
+        axes[1].plot(t, a[f"{name}_deg"][:n] - b[f"{name}_deg"][:n], label=f"{name} (deg)")
+    for short, long in SURFACES:
+        axes[2].plot(t, a[f"{short}_deg"][:n] - b[f"{short}_deg"][:n], label=f"{long} (deg)")
+    for ax, what in zip(axes, ("roll rate", "outputs", "deflections")):
+        ax.set_ylabel(f"{what}, difference")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+    axes[-1].set_xlabel("t (s)")
+    return _finish(fig, path, f"{a.summary['plant']} minus {b.summary['plant']}: {a.summary['aircraft']} at "
+                              f"{a.summary['fc']}, {a.summary['maneuver']}")

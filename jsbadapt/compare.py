@@ -1,0 +1,118 @@
+"""``jsbadapt compare``: the same law on JSBSim and on the surrogate, and how far apart they fly.
+
+Both plants are flown the same way (the law sampled at the loop rate, u held over each step),
+with the same gains and initial estimates; the surrogate is the aircraft's identified set at the
+flight condition. ``open_loop`` instead replays JSBSim's recorded deflections through the
+surrogate, so that the model error is seen apart from the law's reaction to it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from . import params as params_mod
+from .aircraft import load_aircraft
+from .runner import ESTIMATE_NAMES, STATE_NAMES, Case, RunResult, fly, write_run
+from .surrogate import SurrogatePlant
+
+ANGLE = {"p", "q", "r", "alpha", "beta", "phi", "theta"}
+
+
+def _stats(t: np.ndarray, a: np.ndarray, b: np.ndarray, scale: float) -> dict:
+    d = (a - b) * scale
+    i = int(np.argmax(np.abs(d)))
+    return {"max": float(abs(d[i])), "rms": float(np.sqrt(np.mean(d ** 2))), "t_max_s": float(t[i])}
+
+
+def differences(a: RunResult, b: RunResult) -> dict:
+    """Max and RMS difference (deg, deg/s, or the estimate's unit) and the time of the max, for
+    every state, output, control and estimate, over the time both runs cover."""
+    n = min(len(a.t), len(b.t))
+    t = a.t[:n]
+    deg = math.degrees(1.0)
+    out = {"states": {}, "outputs": {}, "controls": {}, "estimates": {}}
+    for i, name in enumerate(STATE_NAMES):
+        out["states"][name + ("_deg_s" if name in "pqr" else "_deg")] = _stats(t, a.x[:n, i], b.x[:n, i], deg)
+    for i, name in enumerate(a.outputs.labels):
+        out["outputs"][f"e_{name}_deg"] = _stats(t, a.e[:n, i], b.e[:n, i], deg)
+    for i, name in enumerate(("da", "dr", "de")):
+        out["controls"][f"{name}_deg"] = _stats(t, a.u[:n, i], b.u[:n, i], deg)
+    for i, name in enumerate(ESTIMATE_NAMES):
+        out["estimates"][f"{name}_hat"] = _stats(t, a.xi[:n, 3 + i], b.xi[:n, 3 + i], 1.0)
+    pa, pb = np.degrees(np.abs(a.x[:n, 0]).max()), np.degrees(np.abs(b.x[:n, 0]).max())
+    out["p_max_deg_s"] = {"jsbsim": float(pa), "surrogate": float(pb), "rel_diff": float(abs(pa - pb) / max(pb, 1e-12))}
+    out["compared_s"] = float(t[-1]) if n else 0.0
+    return out
+
+
+def replay(result: RunResult, truth: params_mod.ParameterSet) -> np.ndarray:
+    """The surrogate's states (n, 7) under JSBSim's recorded deflections (from trim), held over each step."""
+    plant = SurrogatePlant(truth)
+    x = [plant.reset()]
+    u = result.surfaces - plant.trim_u
+    for n in range(len(result.t) - 1):
+        plant.apply(u[n])
+        plant.advance(result.dt_s)
+        x.append(plant.state())
+    return np.array(x)
+
+
+def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: bool = True) -> dict:
+    """Fly ``case`` on both plants (or replay it), write both runs and ``compare.json``; return it."""
+    out = Path(out_dir)
+    js_result, js_summary = fly(replace(case, plant="jsbsim"))
+    write_run(out / "jsbsim", js_result, js_summary)
+    report = {"aircraft": js_summary["aircraft"], "fc": js_summary["fc"], "maneuver": js_summary["maneuver"],
+              "rate_hz": case.rate_hz, "initial_wu_fraction": js_summary["initial_wu_fraction"],
+              "mode": "open-loop" if open_loop else "closed-loop",
+              "jsbsim": {k: js_summary[k] for k in ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "reason")}}
+    if open_loop:
+        ac = load_aircraft(case.aircraft)
+        truth = params_mod.load(case.params or ac.params_path(js_summary["fc"]))
+        xs = replay(js_result, truth)
+        t = js_result.t
+        deg = math.degrees(1.0)
+        report["states"] = {name + ("_deg_s" if name in "pqr" else "_deg"): _stats(t, js_result.x[:, i], xs[:, i], deg)
+                            for i, name in enumerate(STATE_NAMES)}
+        with open(out / "open_loop.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["t"] + [f"jsbsim_{n}" for n in STATE_NAMES] + [f"surrogate_{n}" for n in STATE_NAMES])
+            for row in np.column_stack([t, np.degrees(js_result.x), np.degrees(xs)])[::10]:
+                w.writerow([f"{v:.8g}" for v in row])
+    else:
+        sg_result, sg_summary = fly(replace(case, plant="surrogate", sampled=True,
+                                            initial_wu_fraction=js_summary["initial_wu_fraction"]))
+        write_run(out / "surrogate", sg_result, sg_summary)
+        report["surrogate"] = {k: sg_summary[k] for k in ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "reason")}
+        report.update(differences(js_result, sg_result))
+        if plots:
+            from .plots import difference, overlay_set
+            overlay_set([out / "jsbsim", out / "surrogate"], out)
+            difference(out / "jsbsim", out / "surrogate", out / "difference.png")
+    (out / "compare.json").write_text(json.dumps(report, indent=1) + "\n")
+    return report
+
+
+def headline(report: dict) -> str:
+    """The rows a user looks at first."""
+    lines = [f"{report['maneuver']} on {report['aircraft']} at {report['fc']}: JSBSim minus surrogate "
+             f"({report['mode']}, {report['rate_hz']:g} Hz, wuh(0) = {report['initial_wu_fraction']:g} x FC1 wu)"]
+    lines.append(f"{'':<14} {'max':>10} {'rms':>10} {'at t (s)':>9}")
+    for name, st in report["states"].items():
+        lines.append(f"{name:<14} {st['max']:10.4f} {st['rms']:10.4f} {st['t_max_s']:9.3f}")
+    for name, st in report.get("controls", {}).items():
+        lines.append(f"{name:<14} {st['max']:10.4f} {st['rms']:10.4f} {st['t_max_s']:9.3f}")
+    if "p_max_deg_s" in report:
+        p = report["p_max_deg_s"]
+        lines.append(f"p_max: JSBSim {p['jsbsim']:.1f} deg/s, surrogate {p['surrogate']:.1f} deg/s "
+                     f"({p['rel_diff']:.2%} apart)")
+    for plant in ("jsbsim", "surrogate"):
+        if report.get(plant, {}).get("diverged"):
+            lines.append(f"{plant} diverged: {report[plant]['reason']}")
+    return "\n".join(lines)
