@@ -59,6 +59,17 @@ class Aircraft:
     derived_properties: dict
     initial_properties: dict
     flight_conditions: dict
+    control_signs: dict | None = None   # Remark 1: signs, alpha_envelope_deg, margin
+
+    def control_constraints(self, wu_reference):
+        """The projection constraints of the aircraft's known control signs, or None."""
+        from .law import control_constraints
+        if not self.control_signs:
+            return None
+        cs = self.control_signs
+        lo, hi = cs.get("alpha_envelope_deg", (-6.0, 20.0))
+        return control_constraints(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs.get("margin", 0.05),
+                                   cs.get("ceiling", 5.0))
 
     def flight_condition(self, fc: str) -> FlightConditionSpec:
         try:
@@ -139,6 +150,7 @@ def load_aircraft(name: str) -> Aircraft:
             derived_properties=dict(data.get("derived_properties", {})),
             initial_properties=dict(data.get("initial_properties", {})),
             flight_conditions=fcs,
+            control_signs=dict(data["control_signs"]) if "control_signs" in data else None,
         )
     except KeyError as exc:
         raise InputError(f"{path}: missing {exc.args[0]!r}") from None

@@ -45,13 +45,14 @@ def case_from_args(args):
     from .runner import Case, law_config, load_law_file
     law_data = load_law_file(args.law) if args.law else {}
     gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
-    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3") if getattr(args, k) is not None})
+    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol")
+                  if getattr(args, k) is not None})
     fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
     return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                 rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
                 law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
-                oracle=args.oracle, sampled=args.sampled)
+                oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection)
 
 
 def cmd_fly(args) -> int:
@@ -186,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")
+    fly.add_argument("--no-projection", action="store_true",
+                     help="the paper's plain law: no projection of the control estimates (Remark 1)")
+    fly.add_argument("--sigma", type=float, help="sigma-modification: estimates leak to their initial values at this rate, 1/s")
+    fly.add_argument("--singular-tol", type=float, dest="singular_tol",
+                     help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "
+                          "(default 0.1: it stops a bank towards 90 deg in (phi, theta, beta) at 84 deg; 1 is orthogonal rows, 0 singular)")
     fly.add_argument("--oracle", action="store_true", help="surrogate: start every estimate at the truth")
     fly.add_argument("--sampled", action="store_true",
                      help="surrogate: run the law as a sampled controller at --rate (u held over each "

@@ -24,15 +24,19 @@ from .errors import InputError
 from .model import _mm, _mtv, _mv
 from .outputs import (PHI_ALPHA_BETA, B_of, OutputSet, Phi0_of, Phi_of, jac_B_of, jac_Phi0_of, jac_Phi_of,
                       y_of)
-from .params import Known
+from .params import WU_NAMES, Known
 
 XS = slice(0, 3)
 W1H = slice(3, 5)
 W2H = slice(5, 19)
 WUH = slice(19, 26)
 XI_SIZE = 26
-# LawConfig.packed: c11, c22, K0 (3), L1 (2), L2 (14), L3 (7), adapt, singular_tol
-GAINS_SIZE = 30
+# LawConfig.packed: c11, c22, K0 (3), L1 (2), L2 (14), L3 (7), adapt, singular_tol [0:30],
+# sigma [30], number of constraints m [31], constraint rows (MAX_CONSTRAINTS x 8: 7 coefficients
+# of wu, then the bound) [32:REF0], sigma's reference estimates (23) [REF0:REF0 + 23]
+MAX_CONSTRAINTS = 24
+REF0 = 32 + 8 * MAX_CONSTRAINTS
+GAINS_SIZE = REF0 + 23
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -52,7 +56,15 @@ class LawConfig:
     ``adapt=False`` freezes the estimates at their initial values (a dynamic inversion on
     those parameters). ``singular_tol`` is the smallest Hadamard ratio
     ``|det M| / prod(row norms of M)`` (1 for orthogonal rows, 0 for singular) accepted for
-    ``B`` and ``Dh`` before the law refuses to invert them.
+    ``B`` and ``Dh`` before the law refuses to invert them: "near singular" is below 0.1 by
+    default. Along the paper's maneuvers B stays above 0.38 and Dh, scale-free, near 1; in
+    (phi, theta, beta) the ratio of B is about |cos phi| at low pitch, so a bank towards 90 deg
+    stops near 84 deg, before the inverse commands huge deflections.
+
+    The paper's Remark 1, selectable: ``constraints`` (m, 8), rows ``a`` (7) and ``b`` of
+    ``a . wuh >= b``, keep the control-effectiveness estimates in a convex set by projecting
+    their update (see :func:`control_constraints`); ``sigma`` (1/s) leaks every estimate
+    towards ``sigma_reference`` (23,), its initial value by default (sigma-modification).
     """
 
     c11: float = 12.726
@@ -62,7 +74,10 @@ class LawConfig:
     L2: np.ndarray = field(default=10.0)
     L3: np.ndarray = field(default=10.0)
     adapt: bool = True
-    singular_tol: float = 1e-6
+    singular_tol: float = 0.1
+    sigma: float = 0.0
+    constraints: np.ndarray | None = None
+    sigma_reference: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -73,8 +88,20 @@ class LawConfig:
                 raise InputError(f"gain {name} must be positive and finite, got {v}")
         if not 0 <= self.singular_tol < 1:
             raise InputError(f"singular_tol must be in [0, 1), got {self.singular_tol}")
+        if not (math.isfinite(self.sigma) and self.sigma >= 0):
+            raise InputError(f"sigma must be a non-negative number, got {self.sigma}")
+        rows = np.zeros((MAX_CONSTRAINTS, 8))
+        m = 0
+        if self.constraints is not None:
+            c = np.atleast_2d(np.asarray(self.constraints, float))
+            if c.shape[1] != 8 or len(c) > MAX_CONSTRAINTS or not np.all(np.isfinite(c)):
+                raise InputError(f"constraints: at most {MAX_CONSTRAINTS} finite rows of 7 coefficients and a bound")
+            m = len(c)
+            rows[:m] = c
+        ref = np.zeros(23) if self.sigma_reference is None else np.asarray(self.sigma_reference, float)
         object.__setattr__(self, "packed", np.concatenate([
-            [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol]]))
+            [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
+            [self.sigma, float(m)], rows.ravel(), ref]))
 
 
 
@@ -82,7 +109,7 @@ class SingularityError(ArithmeticError):
     """B or Dh is too close to singular to invert; ``which`` names it, ``ratio`` is its measure."""
 
     def __init__(self, which: str, ratio: float, tol: float) -> None:
-        super().__init__(f"{which} is singular (Hadamard ratio {ratio:.2e} < {tol:.0e})")
+        super().__init__(f"{which} is singular (Hadamard ratio {ratio:.3g} < {tol:g})")
         self.which, self.ratio = which, ratio
 
 
@@ -146,7 +173,7 @@ def law_kernel(x, xi, zc, out_id, k, g):
     gains packed (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
     c11, c22, K0, L1, L2, L3 = g[0], g[1], g[2:5], g[5:7], g[7:21], g[21:28]
-    adapt, tol = g[28] != 0.0, g[29]
+    adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     yc, ycdot, ycddot = zc[0], zc[1], zc[2]
     xs, w1h, w2h, wuh = xi[0:3], xi[3:5], xi[5:19], xi[19:26]
     u = np.zeros(3)
@@ -179,6 +206,8 @@ def law_kernel(x, xi, zc, out_id, k, g):
     w1h_dot = np.zeros(2)
     if adapt:
         w1h_dot = (_mtv(Phi, s) + _mtv(psi1d, omega_t)) / L1                        # Eq. 21
+        if sigma > 0.0:
+            w1h_dot -= sigma * (w1h - g[REF0:REF0 + 2])
     psi0d = _mv(Binv, _mv(G, model.F0(x, k)) + cK * ycdot - c11 * K0 * e - _mv(Phi, w1h_dot) + ycddot)
     psi1 = model.psi1(x, k)
     psi0a = model.psi0(x, k) - psi0d + _mv(psi1d, w1h) + _mv(psi1, w2h)
@@ -193,7 +222,89 @@ def law_kernel(x, xi, zc, out_id, k, g):
         xi_dot[3:5] = w1h_dot
         xi_dot[5:19] = _mtv(psi1, omega_t) / L2                                      # Eq. 25
         xi_dot[19:26] = _mtv(model.Psi_u(x, u, k), omega_t) / L3                     # Eq. 25 (L3, as Eq. 38)
+        if sigma > 0.0:
+            xi_dot[5:26] -= sigma * (xi[5:26] - g[REF0 + 2:REF0 + 23])
+        _project_rate(xi_dot[19:26], wuh, g, L3)
     return 0, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+
+
+@njit(cache=True)
+def _project_rate(d, wuh, g, L3):
+    """Remark 1: on an active constraint ``a . wuh <= b``, remove the update's outward part (in
+    place), in the metric of the adaptation gain, so U2 still cannot rise."""
+    for j in range(int(g[31])):
+        row = g[32 + 8 * j: 40 + 8 * j]
+        a, b = row[0:7], row[7]
+        slack, push, norm = -b, 0.0, 0.0
+        for i in range(7):
+            slack += a[i] * wuh[i]
+            push += a[i] * d[i]
+            norm += a[i] * a[i] / L3[i]
+        if slack <= 0.0 and push < 0.0 and norm > 0.0:
+            for i in range(7):
+                d[i] -= push * a[i] / L3[i] / norm
+
+
+@njit(cache=True)
+def project_estimates(xi, g):
+    """Bring ``wuh`` back onto the constraints an integration step overshot (in place)."""
+    L3 = g[21:28]
+    for j in range(int(g[31])):
+        row = g[32 + 8 * j: 40 + 8 * j]
+        slack, norm = -row[7], 0.0
+        for i in range(7):
+            slack += row[i] * xi[19 + i]
+            norm += row[i] * row[i] / L3[i]
+        if slack < 0.0 and norm > 0.0:
+            for i in range(7):
+                xi[19 + i] -= slack * row[i] / L3[i] / norm
+
+
+def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,
+                        margin: float = 0.05, ceiling: float = 5.0) -> np.ndarray:
+    """Constraint rows (m, 8) that keep ``Dh`` invertible by construction (Remark 1).
+
+    ``signs`` gives the known sign (+1 or -1) of ``l_delta_a``, ``l_delta_r``, ``m_delta_e``,
+    ``n_delta_a`` and ``n_delta_r``; ``l_delta_a`` and ``n_delta_a`` hold it with their alpha terms
+    (``l_delta_a + l_alpha_delta_a dalpha``) at both ends of the envelope, so over all of it.
+    ``m_delta_e``, ``n_delta_r`` and the effective ``l_delta_a`` stay at least ``margin`` times their
+    reference magnitude from zero; ``l_delta_r`` and the effective ``n_delta_a`` may reach zero; every
+    control estimate stays within ``ceiling`` times its reference magnitude, which bounds the
+    conditioning of ``Dh`` as well as its determinant.
+    ``det Dh = -m_delta_e (l_a n_delta_r - l_delta_r n_a)``: the signs must make the two products
+    of the bracket of opposite sign, or the set would hold a singular Dh.
+    """
+    need = ("l_delta_a", "l_delta_r", "m_delta_e", "n_delta_a", "n_delta_r")
+    missing = [n for n in need if n not in signs]
+    if missing:
+        raise InputError(f"control signs: missing {missing[0]!r}")
+    sg = {n: int(signs[n]) for n in need}
+    if any(v not in (1, -1) for v in sg.values()):
+        raise InputError("control signs are +1 or -1")
+    if sg["l_delta_a"] * sg["n_delta_r"] != -sg["l_delta_r"] * sg["n_delta_a"]:
+        raise InputError("control signs: l_delta_a n_delta_r and l_delta_r n_delta_a have the same sign, "
+                         "so the constrained set holds a singular Dh")
+    idx = {n: i for i, n in enumerate(WU_NAMES)}
+    ref = np.abs(np.asarray(wu_reference, float))
+    rows = []
+
+    def row(coefs: dict, bound: float) -> None:
+        r = np.zeros(8)
+        for name, c in coefs.items():
+            r[idx[name]] = c
+        r[7] = bound
+        rows.append(r)
+
+    for name, alpha_term, strict in (("l_delta_a", "l_alpha_delta_a", True), ("n_delta_a", "n_alpha_delta_a", False)):
+        for dal in alpha_envelope_rad:
+            row({name: sg[name], alpha_term: sg[name] * dal}, margin * ref[idx[name]] if strict else 0.0)
+    row({"l_delta_r": sg["l_delta_r"]}, 0.0)
+    for name in ("m_delta_e", "n_delta_r"):
+        row({name: sg[name]}, margin * ref[idx[name]])
+    for name in WU_NAMES:      # |estimate| <= ceiling x |reference|
+        row({name: 1.0}, -ceiling * ref[idx[name]])
+        row({name: -1.0}, -ceiling * ref[idx[name]])
+    return np.array(rows)
 
 
 def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: Known,

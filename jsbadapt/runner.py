@@ -18,7 +18,7 @@ import json
 import math
 import time
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +27,7 @@ from numba import njit
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError
-from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state, law_kernel
+from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, control_constraints, initial_state, law_kernel, project_estimates
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_of
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
@@ -177,7 +177,7 @@ def departure_code(x, u):
 
 def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: float = math.nan) -> str:
     if code in (1, 2):
-        return f"singular: {'B' if code == 1 else 'Dh'} is singular (Hadamard ratio {ratio:.2e} < {tol:.0e})"
+        return f"singular: {'B' if code == 1 else 'Dh'} is singular (Hadamard ratio {ratio:.3g} < {tol:g})"
     if code == 4:
         return f"departure: |alpha| = {math.degrees(abs(x[3])):.1f} deg > {ALPHA_DEPARTURE_DEG:g} deg"
     if code == 5:
@@ -225,11 +225,15 @@ def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, 
     """
     status, ratio, lo, xn, xin, zn = rk4_step(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h)
     u = lo[2]
-    if status == 0:
+    departed = departure_code(x, np.zeros(3))      # reported as such, whatever the law says
+    if departed != 0:
+        status = departed
+    elif status == 0:
         status = departure_code(x, u)
     if status != 0:
         return status, ratio, u, x, xi, zc
     _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
+    project_estimates(xin, g)
     return 0, ratio, u, xn, xin, zn
 
 
@@ -240,6 +244,9 @@ def sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g,
     ``zc`` exactly (``Ad``, ``Bd``). ``g0/V`` uses the measured speed ``V``. Returns
     ``(status, ratio)``; arrays are updated only when ``status`` is 0."""
     k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
+    status = departure_code(x, u)      # a departed state is reported as such, whatever the law says
+    if status != 0:
+        return status, math.nan
     lo = law_kernel(x, xi, zc, out_id, k, g)
     status, ratio = lo[0], lo[1]
     if status == 0:
@@ -252,6 +259,7 @@ def sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g,
     for i in range(3):
         zc[i] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar
     xi += dt * lo[3]
+    project_estimates(xi, g)
     return 0, ratio
 
 
@@ -360,6 +368,7 @@ def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h,
             if n == n_steps:
                 e_final[c] = np.abs(e)
                 break
+            project_estimates(xin, g)
             x, xi, zc = xn, xin, zn
 
 
@@ -396,7 +405,8 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
-LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "initial_wu_fraction", "initial_estimates"}
+LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
+            "initial_estimates"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -425,6 +435,7 @@ class Case:
     autothrottle: bool = True
     oracle: bool = False
     sampled: bool = False
+    projection: bool = True                # Remark 1, where the aircraft gives its control signs
     params_scale: tuple | None = None      # (23,) multipliers of the surrogate's true (w1, w2, wu)
     estimates_scale: tuple | None = None   # (23,) multipliers of the initial estimates
     mach_scale: float = 1.0                # the flight condition's Mach (JSBSim) or V (surrogate)
@@ -487,7 +498,6 @@ def _scale(values, name: str) -> np.ndarray:
 
 def perturbed(truth: params_mod.ParameterSet, params_scale=None, mach_scale: float = 1.0) -> params_mod.ParameterSet:
     """A surrogate set with its (w1, w2, wu) scaled and its speed (so g0/V) scaled by ``mach_scale``."""
-    from dataclasses import replace
     if params_scale is not None:
         w = truth.w * _scale(params_scale, "params_scale")
         truth = replace(truth, w1=w[0:2], w2=w[2:16], wu=w[16:23])
@@ -528,14 +538,25 @@ def fly(case: Case) -> tuple[RunResult, dict]:
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     xi0, fraction = _initial_xi(case, reference, truth)
+    cfg = case.law
+    if case.projection and case.law.adapt:
+        constraints = ac.control_constraints(reference.wu)
+        if constraints is not None:
+            cfg = replace(cfg, constraints=constraints)
+            # initial estimates outside the set start on its boundary (a few passes: the rows interact)
+            for _ in range(10):
+                project_estimates(xi0, cfg.packed)
+    if cfg.sigma > 0 and cfg.sigma_reference is None:
+        cfg = replace(cfg, sigma_reference=xi0[3:].copy())
     plant = make_plant(case, ac, fc, truth)
-    result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=case.law, rate_hz=case.rate_hz,
+    result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=cfg, rate_hz=case.rate_hz,
                                                   w_true=None if truth is None else truth.w,
                                                   sampled=case.sampled))
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
              "initial_wu_fraction": fraction,
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
              "oracle": case.oracle, "adapt": case.law.adapt, "reference": maneuver.reference,
+             "projection": cfg.constraints is not None, "sigma": cfg.sigma,
              "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous"}
     if case.plant == "jsbsim":
         extra["autothrottle"] = case.autothrottle

@@ -67,7 +67,7 @@ def test_omega_d_derivative_is_psi0d_minus_psi1d_w1(name, rng, f16_sets):
     design model, whose true w1 the analytic form takes.
     """
     ps = f16_sets["FC1"].design_model()
-    k, out, cfg = ps.known, output_set(name), LawConfig()
+    k, out, cfg = ps.known, output_set(name), LawConfig(singular_tol=1e-9)   # any state, however near singular
     a = np.array([5.0604, 7.8736, 4.5])
     for _ in range(10):
         x = random_state(rng, k)

@@ -1,0 +1,98 @@
+"""Remark 1 (projection keeps Dh invertible) and the guards that stop a run with a clear reason."""
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from jsbadapt import maneuvers, model
+from jsbadapt.errors import InputError
+from jsbadapt.law import LawConfig, control_constraints, hadamard_ratio, initial_state, law, project_estimates
+from jsbadapt.outputs import output_set
+from jsbadapt.runner import RunOptions, simulate
+from jsbadapt.surrogate import SurrogatePlant
+
+SIGNS = {"l_delta_a": 1, "l_delta_r": 1, "m_delta_e": -1, "n_delta_a": 1, "n_delta_r": -1}
+ENVELOPE = (math.radians(-6.0), math.radians(20.0))
+
+
+def test_constrained_estimates_never_make_Dh_singular(f16_sets, rng):
+    ref = f16_sets["FC1"].wu
+    C = control_constraints(SIGNS, ENVELOPE, ref)
+    k = f16_sets["FC1"].known
+    x0 = np.array([0, 0, 0, k.alpha0, 0, 0, 0.0])
+    sign = np.sign(np.linalg.det(model.D(x0, ref, k)))
+    found = 0
+    while found < 300:
+        wu = rng.uniform(-5, 5, 7) * np.abs(ref)
+        if np.any(C[:, :7] @ wu < C[:, 7]):
+            continue
+        found += 1
+        for dal in np.linspace(*ENVELOPE, 7):
+            x = np.array([0, 0, 0, k.alpha0 + dal, 0, 0, 0.0])
+            Dh = model.D(x, wu, k)
+            assert np.sign(np.linalg.det(Dh)) == sign      # the truth's sign throughout: never through zero
+            assert hadamard_ratio(Dh) > 1e-5
+
+
+def test_sign_pattern_that_admits_a_singular_Dh_is_refused(f16_sets):
+    with pytest.raises(InputError, match="singular Dh"):
+        control_constraints(dict(SIGNS, l_delta_r=-1), ENVELOPE, f16_sets["FC1"].wu)
+
+
+def test_projection_keeps_U2_from_rising_and_the_estimates_in_the_set(f16_sets):
+    """A margin the paper's 10 % estimates violate: they start on the boundary, and the projection
+    acts through the run; on the design model U2 must still never rise."""
+    truth = f16_sets["FC1"]
+    C = control_constraints(SIGNS, ENVELOPE, f16_sets["FC1"].wu, margin=0.09)
+    cfg = LawConfig(constraints=C)
+    xi0 = initial_state(f16_sets["FC1"].wu, 0.1)
+    assert np.any(C[:, :7] @ xi0[19:] < C[:, 7])
+    for _ in range(10):
+        project_estimates(xi0, cfg.packed)
+    r = simulate(SurrogatePlant(truth, design=True), maneuvers.load("paper-fig1"),
+                 RunOptions(xi0=xi0, law=cfg, w_true=truth.w))
+    assert not r.diverged, r.reason
+    assert np.diff(r.U2).max() < 1e-6
+    slack = r.xi[:, 19:] @ C[:, :7].T - C[:, 7]
+    assert slack.min() > -1e-9
+    assert np.sum(np.abs(slack) < 1e-6) > 10       # it was active
+
+
+def test_guard_B_singular(cli, tmp_path):
+    m = tmp_path / "bank.toml"
+    m.write_text('name = "bank-95"\noutputs = "phi-theta-beta"\nduration_s = 8.0\n'
+                 '[[segment]]\nstart_s = 0.0\ntarget_deg = [95.0, 0.0, 0.0]\n')
+    rc, out, err = cli("fly", "--plant", "surrogate", "--fc", "FC2", "--maneuver", m, "--no-plots", "--out", tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert rc == 1 and "B is singular (Hadamard ratio" in err and "< 0.1" in err
+    assert max(s["u_max_deg"]) < 20, "stopped before commanding huge deflections"
+    rows = (tmp_path / "timeseries.csv").read_text().splitlines()
+    assert 80 < float(rows[-1].split(",")[6]) < 90     # phi when it stopped
+
+
+def test_guard_Dh_singular(cli, tmp_path):
+    rc, out, err = cli("fly", "--maneuver", "f16-fig1", "--rate", "120", "--no-projection", "--no-plots",
+                       "--out", tmp_path)
+    assert rc == 1 and "Dh is singular (Hadamard ratio" in err
+
+
+def test_guard_ground_contact(cli, tmp_path, f16):
+    ac = tmp_path / "f16-low"
+    shutil.copytree(f16.directory, ac)
+    with open(ac / "aircraft.toml", "a") as f:
+        f.write("\n[flight_condition.LOW]\nmach = 0.5\naltitude_ft = 60.0\n")
+    m = tmp_path / "dive.toml"
+    m.write_text('name = "dive"\noutputs = "phi-theta-beta"\nduration_s = 6.0\n'
+                 '[[segment]]\nstart_s = 0.0\ntarget_deg = [0.0, -20.0, 0.0]\n')
+    rc, out, err = cli("fly", "--aircraft", ac, "--fc", "LOW", "--maneuver", m, "--no-plots", "--out", tmp_path / "r")
+    assert rc == 1 and "ground contact" in err
+
+
+def test_guard_non_finite_state(f16_sets):
+    ps = f16_sets["FC1"]
+    x = np.array([np.nan, 0, 0, ps.known.alpha0, 0, 0, 0])
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        law(x, initial_state(ps.wu, 0.5), np.zeros((3, 3)), output_set("phi-alpha-beta"), ps.known, LawConfig())
