@@ -21,6 +21,9 @@ A campaign file (TOML)::
     maneuver = ["f16-fig1"]
     rate_hz = [1000.0]
     initial_wu_fraction = [0.5]
+    turbulence = ["light", "moderate"]   # JSBSim cases: MIL-F-8785C turbulence
+    turbulence_seed = [1, 2, 3]
+    projection = [true]                  # Remark 1 (false: the paper's plain law)
     [grid.bounds]                        # bounds of this grid's cases, over the campaign's
     e_max_paper_factor = 1.0
     [monte_carlo]                        # optional: draws of every grid case
@@ -55,8 +58,9 @@ import numpy as np
 
 from .errors import InputError
 
-GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction")
-RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled"}
+GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
+             "turbulence_seed", "projection")
+RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection"}
 BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
@@ -169,7 +173,10 @@ def make_case(settings: dict):
     from .runner import Case, law_config
     law = law_config(settings.get("law", {}))
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
-                                   "autothrottle", "sampled") if settings.get(k) is not None}
+                                   "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection")
+          if settings.get(k) is not None}
+    if settings.get("wind_ned_fps") is not None:
+        kw["wind_ned_fps"] = tuple(settings["wind_ned_fps"])
     if settings.get("rate_hz") is not None:
         kw["rate_hz"] = float(settings["rate_hz"])
     return Case(law=law, **kw, **_draw(settings))

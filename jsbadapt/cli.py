@@ -40,6 +40,24 @@ def _gain_list(text: str) -> list[float]:
     return vals[0] if len(vals) == 1 else vals
 
 
+def _wind(text: str) -> list[float]:
+    try:
+        vals = [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"three comma-separated numbers, got {text!r}") from None
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise argparse.ArgumentTypeError(f"three finite numbers north,east,down in ft/s, got {text!r}")
+    return vals
+
+
+def _disturbance_options(p) -> None:
+    p.add_argument("--turbulence", choices=("light", "moderate", "severe"),
+                   help="jsbsim: MIL-F-8785C turbulence (JSBSim's Dryden model)")
+    p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
+    p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
+                   help="jsbsim: steady wind, ft/s north, east, down")
+
+
 def case_from_args(args):
     """The :class:`jsbadapt.runner.Case` that ``fly``'s options describe (options over the --law file)."""
     from .runner import Case, law_config, load_law_file
@@ -52,7 +70,8 @@ def case_from_args(args):
                 rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
                 law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
-                oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection)
+                oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
+                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind))
 
 
 def cmd_fly(args) -> int:
@@ -143,7 +162,8 @@ def cmd_compare(args) -> int:
     from .compare import compare, headline
     from .runner import Case
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
-                initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle)
+                initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
+                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind))
     out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
     report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))
@@ -198,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="surrogate: run the law as a sampled controller at --rate (u held over each "
                           "step, the plant integrated by RK4 at 1 ms), as on JSBSim")
     fly.add_argument("--no-autothrottle", action="store_true", help="jsbsim: fly without the speed hold")
+    _disturbance_options(fly)
     fly.add_argument("--record-hz", type=_positive, default=100.0, help="timeseries.csv sample rate (default 100)")
     fly.set_defaults(func=cmd_fly)
 
@@ -234,6 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--rate", type=_positive, default=1000.0)
     cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5)")
     cmp_.add_argument("--no-autothrottle", action="store_true")
+    _disturbance_options(cmp_)
     cmp_.add_argument("--open-loop", action="store_true",
                       help="replay JSBSim's recorded deflections through the surrogate instead")
     cmp_.add_argument("--no-plots", action="store_true")

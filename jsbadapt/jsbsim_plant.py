@@ -16,8 +16,13 @@ from dataclasses import replace
 import numpy as np
 
 from .aircraft import Aircraft
+from .errors import InputError
 from .params import Known
 from .passthrough import new_fdm, trim_level
+
+# MIL-F-8785C turbulence as JSBSim models it (atmosphere/turb-type 3, Dryden): wind at 20 ft
+# (below 1,000 ft) and the probability-of-exceedance index of the intensity (above 2,000 ft)
+TURBULENCE = {"light": (25.3, 3), "moderate": (50.6, 4), "severe": (75.9, 6)}
 
 STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
                     "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
@@ -45,7 +50,14 @@ class JSBSimPlant:
     continuous = False
 
     def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True,
-                 mach_scale: float = 1.0) -> None:
+                 mach_scale: float = 1.0, turbulence: str | None = None, turbulence_seed: int = 0,
+                 wind_ned_fps=(0.0, 0.0, 0.0)) -> None:
+        if turbulence is not None and turbulence not in TURBULENCE:
+            raise InputError(f"unknown turbulence {turbulence!r} (known: {', '.join(TURBULENCE)})")
+        self.turbulence, self.turbulence_seed = turbulence, int(turbulence_seed)
+        self.wind_ned_fps = tuple(float(w) for w in wind_ned_fps)
+        if len(self.wind_ned_fps) != 3 or not all(math.isfinite(w) for w in self.wind_ned_fps):
+            raise InputError(f"wind is three finite numbers (north, east, down) in ft/s, got {wind_ned_fps!r}")
         self.aircraft = aircraft
         self.fc = aircraft.flight_condition(fc)
         if mach_scale != 1.0:
@@ -63,6 +75,16 @@ class JSBSimPlant:
         """Load and trim a fresh FDM (so runs are reproducible); the trimmed state."""
         self.fdm = fdm = new_fdm(self.aircraft, 1.0 / self.rate_hz)
         self.trim = trim_level(fdm, self.aircraft, self.fc)
+        # disturbances start after the trim, from the trimmed state
+        for prop, value in zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
+                               self.wind_ned_fps):
+            fdm[prop] = value
+        if self.turbulence:
+            w20, severity = TURBULENCE[self.turbulence]
+            fdm["simulation/randomseed"] = self.turbulence_seed
+            fdm["atmosphere/turb-type"] = 3
+            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = w20
+            fdm["atmosphere/turbulence/milspec/severity"] = severity
         self.u0 = np.array(self.trim["u0_rad"])
         ixx, iyy, izz = (fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
         self.inertia = ((izz - iyy) / ixx, (izz - ixx) / iyy, (iyy - ixx) / izz)

@@ -439,6 +439,9 @@ class Case:
     params_scale: tuple | None = None      # (23,) multipliers of the surrogate's true (w1, w2, wu)
     estimates_scale: tuple | None = None   # (23,) multipliers of the initial estimates
     mach_scale: float = 1.0                # the flight condition's Mach (JSBSim) or V (surrogate)
+    turbulence: str | None = None          # JSBSim: light, moderate or severe (MIL-F-8785C, Dryden)
+    turbulence_seed: int = 0
+    wind_ned_fps: tuple = (0.0, 0.0, 0.0)  # JSBSim: steady wind, north, east, down
 
 
 def load_law_file(path: str | Path) -> dict:
@@ -510,10 +513,14 @@ def perturbed(truth: params_mod.ParameterSet, params_scale=None, mach_scale: flo
 def make_plant(case: Case, ac, fc: str, truth):
     if case.plant == "surrogate":
         from .surrogate import SurrogatePlant
+        if case.turbulence or any(case.wind_ned_fps):
+            raise InputError("turbulence and wind are JSBSim's: fly them on --plant jsbsim")
         return SurrogatePlant(truth)
     if case.plant == "jsbsim":
         from .jsbsim_plant import JSBSimPlant
-        return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle, mach_scale=case.mach_scale)
+        return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle, mach_scale=case.mach_scale,
+                           turbulence=case.turbulence, turbulence_seed=case.turbulence_seed,
+                           wind_ned_fps=case.wind_ned_fps)
     raise InputError(f"unknown plant {case.plant!r} (known: jsbsim, surrogate)")
 
 
@@ -560,6 +567,9 @@ def fly(case: Case) -> tuple[RunResult, dict]:
              "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous"}
     if case.plant == "jsbsim":
         extra["autothrottle"] = case.autothrottle
+        extra["turbulence"] = case.turbulence
+        extra["turbulence_seed"] = case.turbulence_seed if case.turbulence else None
+        extra["wind_ned_fps"] = list(case.wind_ned_fps)
         extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
                                                  plant.rate_limits_rad_s)
     return result, metrics.summary(result, **extra)

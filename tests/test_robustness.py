@@ -96,3 +96,18 @@ def test_guard_non_finite_state(f16_sets):
     x = np.array([np.nan, 0, 0, ps.known.alpha0, 0, 0, 0])
     with pytest.raises(FloatingPointError, match="non-finite"):
         law(x, initial_state(ps.wu, 0.5), np.zeros((3, 3)), output_set("phi-alpha-beta"), ps.known, LawConfig())
+
+
+def test_turbulence_is_seeded_and_jsbsims_alone(cli, tmp_path):
+    runs = {}
+    for name, seed in (("a", 1), ("b", 1), ("c", 2)):
+        rc, _, err = cli("fly", "--maneuver", "f16-fig1", "--duration", "0.3", "--turbulence", "light",
+                         "--turbulence-seed", seed, "--no-plots", "--out", tmp_path / name)
+        runs[name] = (tmp_path / name / "timeseries.csv").read_text()
+        s = json.loads((tmp_path / name / "summary.json").read_text())
+        assert s["turbulence"] == "light" and s["turbulence_seed"] == seed
+    assert runs["a"] == runs["b"] and runs["a"] != runs["c"]
+    rc, _, quiet = cli("fly", "--maneuver", "f16-fig1", "--duration", "0.3", "--no-plots", "--out", tmp_path / "q")
+    assert (tmp_path / "q" / "timeseries.csv").read_text() != runs["a"]
+    rc, _, err = cli("fly", "--plant", "surrogate", "--turbulence", "light", "--no-plots", "--out", tmp_path / "s")
+    assert rc == 2 and "turbulence and wind are JSBSim's" in err and err.count("\n") == 1
