@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, read_toml
 
 SOURCE_AIRCRAFT_DIR = Path(__file__).resolve().parent.parent / "aircraft"
 
@@ -111,10 +110,7 @@ def load_aircraft(name: str) -> Aircraft:
     """Read ``aircraft/<name>/aircraft.toml`` (or a directory path)."""
     directory = find_aircraft_dir(name)
     path = directory / "aircraft.toml"
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    data = read_toml(path, "aircraft file")
     try:
         surfaces = tuple(
             Surface(

@@ -48,7 +48,6 @@ import math
 import os
 import sys
 import time
-import tomllib
 import traceback
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -56,7 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
              "turbulence_seed", "projection")
@@ -95,12 +94,7 @@ def _rel(mc: dict, key: str, where: str) -> float:
 def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
     """Read and expand a campaign file into its cases (every problem an :class:`InputError`)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read campaign {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    data = read_toml(path, "campaign")
     where = str(path)
     _check_table(data, TOP_KEYS, where)
     run = _check_table(data.get("run", {}), RUN_KEYS, f"{where} [run]")
@@ -138,8 +132,12 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                 if mc:
                     settings.update(draw=d, seed=seed, **{k: v for k, v in rels.items() if v})
                 key = json.dumps(settings, sort_keys=True)
-                cid = "-".join(str(base[a]) for a in ("maneuver", "plant", "fc") if a in base) + \
-                      (f"-d{d:03d}" if mc else "") + "-" + hashlib.sha256(key.encode()).hexdigest()[:8]
+                tags = [str(base[a]) for a in ("maneuver", "plant", "fc", "turbulence") if a in base]
+                tags += [f"{fmt}".format(base[a]) for a, fmt in (("turbulence_seed", "s{}"), ("rate_hz", "{:g}Hz"),
+                                                                   ("initial_wu_fraction", "wu{:g}")) if a in base]
+                if base.get("projection") is False:
+                    tags.append("plain")
+                cid = "-".join(tags) + (f"-d{d:03d}" if mc else "") + "-" + hashlib.sha256(key.encode()).hexdigest()[:8]
                 cid = cid.replace("/", "_").replace(".toml", "")
                 if cid in seen:
                     continue

@@ -22,14 +22,13 @@ The built-in maneuvers are the files in the ``maneuvers/`` folder of the source 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from .command import PAPER_POLES, coefficients
-from .errors import InputError
+from .errors import InputError, read_toml
 from .outputs import OUTPUT_SETS
 
 BUILTIN_DIR = Path(__file__).resolve().parent.parent / "maneuvers"
@@ -133,10 +132,5 @@ def load(name_or_path: str) -> Maneuver:
         elif path.suffix != ".toml":
             raise InputError(f"unknown maneuver {name_or_path!r} (built-in: {', '.join(builtin_names())}; "
                              "or give a .toml file)")
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read maneuver file {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    data = read_toml(path, "maneuver file")
     return from_dict(data, str(path))

@@ -8,7 +8,6 @@ TOML file of the contract (``[flight_condition]``, ``[inertia]``, ``[w1]``, ``[w
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -16,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 import tomli_w
 
-from .errors import InputError
+from .errors import InputError, read_toml
 
 W1_NAMES = ("z_alpha", "y_beta")
 WP_NAMES = ("l_beta", "l_p", "l_q", "l_r", "l_beta_alpha", "l_r_alpha")
@@ -178,15 +177,7 @@ def from_dict(data: dict, where: str = "parameter set") -> ParameterSet:
 
 
 def load(path: str | Path) -> ParameterSet:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read parameter file {path}: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    data = read_toml(path, "parameter file")
     return from_dict(data, str(path))
 
 

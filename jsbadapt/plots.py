@@ -97,51 +97,37 @@ def roll_rate(runs: list[Run], path: Path) -> Path:
     return _finish(fig, path, f"Roll rate: {runs[0].title}" if len(runs) == 1 else "Roll rate")
 
 
-def outputs(runs: list[Run], path: Path) -> Path:
-    """Fig. 1b-d / 3a: each output against its command."""
-    names = runs[0].outputs
+def _three_panels(runs: list[Run], path: Path, panels, title: str, command: bool = False) -> Path:
+    """Three stacked panels, one curve a run: ``panels`` is (column, y label) for each."""
     fig, axes = plt.subplots(3, 1, figsize=FIGSIZE, sharex=True)
-    for ax, name in zip(axes, names):
+    for ax, (column, ylabel) in zip(axes, panels):
         for i, run in enumerate(runs):
-            line, = ax.plot(run.t, run[f"{name}_deg"], label=f"{name} {run.label}")
-            if i == 0:
-                ax.plot(run.t, run[f"{name}_c_deg"], "k--", lw=1, label=f"{name}_c (command)")
+            ax.plot(run.t, run[column], label=run.label)
+            if command and i == 0:
+                ax.plot(run.t, run[column.replace("_deg", "_c_deg")], "k--", lw=1, label="command")
             _diverged_mark(ax, run)
-        ax.set_ylabel(f"{name} (deg)")
+        ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=7)
     axes[-1].set_xlabel("t (s)")
-    return _finish(fig, path, f"Outputs and commands: {runs[0].title}" if len(runs) == 1 else "Outputs and commands")
+    return _finish(fig, path, f"{title}: {runs[0].title}" if len(runs) == 1 else title)
+
+
+def outputs(runs: list[Run], path: Path) -> Path:
+    """Fig. 1b-d / 3a: each output against its command."""
+    return _three_panels(runs, path, [(f"{n}_deg", f"{n} (deg)") for n in runs[0].outputs], "Outputs and commands",
+                         command=True)
 
 
 def errors(runs: list[Run], path: Path) -> Path:
     """Fig. 1e-g / 2 / 3b: tracking errors."""
-    names = runs[0].outputs
-    fig, axes = plt.subplots(3, 1, figsize=FIGSIZE, sharex=True)
-    for ax, name in zip(axes, names):
-        for run in runs:
-            ax.plot(run.t, run[f"e_{name}_deg"], label=run.label)
-            _diverged_mark(ax, run)
-        ax.set_ylabel(f"e_{name} (deg)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
-    axes[-1].set_xlabel("t (s)")
-    return _finish(fig, path, f"Tracking errors: {runs[0].title}" if len(runs) == 1 else "Tracking errors")
+    return _three_panels(runs, path, [(f"e_{n}_deg", f"e_{n} (deg)") for n in runs[0].outputs], "Tracking errors")
 
 
 def controls(runs: list[Run], path: Path) -> Path:
     """Fig. 1h: the law's deflections (from trim)."""
-    fig, axes = plt.subplots(3, 1, figsize=FIGSIZE, sharex=True)
-    for ax, (short, long) in zip(axes, SURFACES):
-        for run in runs:
-            ax.plot(run.t, run[f"{short}_deg"], label=run.label)
-            _diverged_mark(ax, run)
-        ax.set_ylabel(f"{long} {short} (deg)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
-    axes[-1].set_xlabel("t (s)")
-    return _finish(fig, path, f"Control deflections from trim: {runs[0].title}" if len(runs) == 1
-                   else "Control deflections from trim")
+    return _three_panels(runs, path, [(f"{short}_deg", f"{long} {short} (deg)") for short, long in SURFACES],
+                         "Control deflections from trim")
 
 
 def estimates(run: Run, path: Path) -> Path:

@@ -17,7 +17,6 @@ import csv
 import json
 import math
 import time
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -26,7 +25,7 @@ from numba import njit
 
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
-from .errors import InputError
+from .errors import InputError, read_toml
 from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, control_constraints, initial_state, law_kernel, project_estimates
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_of
@@ -446,12 +445,7 @@ class Case:
 
 def load_law_file(path: str | Path) -> dict:
     """A TOML file of gains and initial estimates (keys ``LAW_KEYS``)."""
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except OSError as exc:
-        raise InputError(f"cannot read law file {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    data = read_toml(path, "law file")
     unknown = [k for k in data if k not in LAW_KEYS]
     if unknown:
         raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(sorted(LAW_KEYS))})")
