@@ -71,6 +71,7 @@ def case_from_args(args):
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
                 law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
+                command_filter=args.command_filter,
                 turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind))
 
 
@@ -209,6 +210,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")
     fly.add_argument("--no-projection", action="store_true",
                      help="the paper's plain law: no projection of the control estimates (Remark 1)")
+    fly.add_argument("--command-filter", action="store_true",
+                     help="the constraint-aware law: command filters on omega_d and u with the aircraft's limits, "
+                          "compensated errors for the adaptation (Farrell et al. 2009)")
     fly.add_argument("--sigma", type=float, help="sigma-modification: estimates leak to their initial values at this rate, 1/s")
     fly.add_argument("--singular-tol", type=float, dest="singular_tol",
                      help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "

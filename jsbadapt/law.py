@@ -36,7 +36,14 @@ XI_SIZE = 26
 # of wu, then the bound) [32:REF0], sigma's reference estimates (23) [REF0:REF0 + 23]
 MAX_CONSTRAINTS = 24
 REF0 = 32 + 8 * MAX_CONSTRAINTS
-GAINS_SIZE = REF0 + 23
+# then the command-filtered law [CF0:CF0 + 16]: on, filter natural frequency (rad/s) and damping,
+# actuator-model bandwidth (rad/s), |omega_c| limits (3, rad/s), u limits low (3) and high (3)
+# (rad, from trim), u rate limits (3, rad/s)
+CF0 = REF0 + 23
+GAINS_SIZE = CF0 + 16
+# the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
+# chi1, chi2 (the compensating signals) and u_c (the deflections, within their limits)
+XI_CFB_SIZE = XI_SIZE + 15
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -65,6 +72,15 @@ class LawConfig:
     ``a . wuh >= b``, keep the control-effectiveness estimates in a convex set by projecting
     their update (see :func:`control_constraints`); ``sigma`` (1/s) leaks every estimate
     towards ``sigma_reference`` (23,), its initial value by default (sigma-modification).
+
+    ``command_filter=True`` is the constraint-aware law (command-filtered backstepping, Farrell,
+    Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
+    (``filter_wn``, ``filter_zeta``, magnitudes ``omega_max`` rad/s) whose output rate replaces its
+    analytic derivative; the deflections pass a model of the actuators (bandwidth ``actuator_wn``,
+    limits ``u_lower``/``u_upper`` rad from trim and ``u_rate`` rad/s); the estimates learn from the
+    tracking errors less what the filters and limits did (the compensated errors), so saturation
+    is not learnt as a parameter error. Its Lyapunov function (z1, z2 and the parameter errors)
+    never rises on the design model, limits or not.
     """
 
     c11: float = 12.726
@@ -78,6 +94,14 @@ class LawConfig:
     sigma: float = 0.0
     constraints: np.ndarray | None = None
     sigma_reference: np.ndarray | None = None
+    command_filter: bool = False
+    filter_wn: float = 300.0
+    filter_zeta: float = 0.9
+    actuator_wn: float = 1000.0
+    omega_max: np.ndarray = field(default=5.0)
+    u_lower: np.ndarray = field(default=-np.inf)
+    u_upper: np.ndarray = field(default=np.inf)
+    u_rate: np.ndarray = field(default=np.inf)
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -99,9 +123,16 @@ class LawConfig:
             m = len(c)
             rows[:m] = c
         ref = np.zeros(23) if self.sigma_reference is None else np.asarray(self.sigma_reference, float)
+        cf = [np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy()
+              for n in ("omega_max", "u_lower", "u_upper", "u_rate")]
+        if np.any(cf[0] <= 0) or np.any(cf[1] >= 0) or np.any(cf[2] <= 0) or np.any(cf[3] <= 0):
+            raise InputError("command filter: omega_max and u_rate positive, u_lower < 0 < u_upper")
+        if not (self.filter_wn > 0 and 0 < self.filter_zeta and self.actuator_wn > 0):
+            raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         object.__setattr__(self, "packed", np.concatenate([
             [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
-            [self.sigma, float(m)], rows.ravel(), ref]))
+            [self.sigma, float(m)], rows.ravel(), ref,
+            [float(self.command_filter), self.filter_wn, self.filter_zeta, self.actuator_wn], *cf]))
 
 
 
@@ -124,9 +155,10 @@ class LawOutput(NamedTuple):
     psi1d: np.ndarray    # (3, 2)
 
 
-def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1) -> np.ndarray:
-    """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's)."""
-    xi = np.zeros(XI_SIZE)
+def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False) -> np.ndarray:
+    """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
+    with the command filter, its states at rest after them."""
+    xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     return xi
 
@@ -177,7 +209,7 @@ def law_kernel(x, xi, zc, out_id, k, g):
     yc, ycdot, ycddot = zc[0], zc[1], zc[2]
     xs, w1h, w2h, wuh = xi[0:3], xi[3:5], xi[5:19], xi[19:26]
     u = np.zeros(3)
-    xi_dot = np.zeros(XI_SIZE)
+    xi_dot = np.zeros(len(xi))
     omega_d = np.zeros(3)
     omega_t = np.zeros(3)
     psi0d = np.zeros(3)
@@ -195,6 +227,8 @@ def law_kernel(x, xi, zc, out_id, k, g):
     Phi = Phi_of(out_id, x, k)
     v = Phi0_of(out_id, x, k) - ycdot + K0 * e
     omega_d = _mv(Binv, -c11 * s - _mv(Phi, w1h) - v)                             # Eq. 13
+    if g[CF0] != 0.0:
+        return _command_filtered(x, xi, e, s, B, Phi, omega_d, out_id, k, g)
 
     cK = c11 + K0
     G = -jac_Phi_of(out_id, x, w1h, k) - jac_Phi0_of(out_id, x, k) - jac_B_of(out_id, x, omega_d, k)
@@ -226,6 +260,47 @@ def law_kernel(x, xi, zc, out_id, k, g):
             xi_dot[5:26] -= sigma * (xi[5:26] - g[REF0 + 2:REF0 + 23])
         _project_rate(xi_dot[19:26], wuh, g, L3)
     return 0, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+
+
+@njit(cache=True)
+def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
+    """The rest of the law, command filtered (Farrell et al. 2009), from the raw virtual control."""
+    c11, c22, L1, L2, L3 = g[0], g[1], g[5:7], g[7:21], g[21:28]
+    adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
+    wn, zeta, wa = g[CF0 + 1], g[CF0 + 2], g[CF0 + 3]
+    omax, ulo, uhi, urate = g[CF0 + 4:CF0 + 7], g[CF0 + 7:CF0 + 10], g[CF0 + 10:CF0 + 13], g[CF0 + 13:CF0 + 16]
+    w1h, w2h, wuh = xi[3:5], xi[5:19], xi[19:26]
+    wc, wcd, chi1, chi2, uc = xi[26:29], xi[29:32], xi[32:35], xi[35:38], xi[38:41]
+    xi_dot = np.zeros(len(xi))
+    psi0d = np.zeros(3)
+    psi1d = np.zeros((3, 2))
+    z1 = s - chi1
+    omega_t = x[0:3] - wc
+    z2 = omega_t - chi2
+    psi1 = model.psi1(x, k)
+    Dh = model.D(x, wuh, k)
+    ratio = hadamard_ratio(Dh)
+    if not ratio >= tol:
+        return 2, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
+    u0 = _mv(_inv3(Dh), -_mtv(B, z1) - model.psi0(x, k) - _mv(psi1, w2h) + wcd - c22 * omega_t)
+    for i in range(3):
+        target = min(max(omega_d0[i], -omax[i]), omax[i])
+        xi_dot[26 + i] = wcd[i]                                              # omega_c
+        xi_dot[29 + i] = wn * wn * (target - wc[i]) - 2.0 * zeta * wn * wcd[i]   # its rate
+        ulim = min(max(u0[i], ulo[i]), uhi[i])
+        xi_dot[38 + i] = min(max(wa * (ulim - uc[i]), -urate[i]), urate[i])  # u_c: the actuators' model
+    xi_dot[32:35] = -c11 * chi1 + _mv(B, wc - omega_d0) + _mv(B, chi2)         # chi1
+    xi_dot[35:38] = -c22 * chi2 + _mv(Dh, uc - u0)                           # chi2
+    xi_dot[0:3] = e
+    if adapt:
+        xi_dot[3:5] = _mtv(Phi, z1) / L1
+        xi_dot[5:19] = _mtv(psi1, z2) / L2
+        xi_dot[19:26] = _mtv(model.Psi_u(x, uc, k), z2) / L3
+        if sigma > 0.0:
+            xi_dot[3:26] -= sigma * (xi[3:26] - g[REF0:REF0 + 23])
+        _project_rate(xi_dot[19:26], wuh, g, L3)
+    # the Lyapunov function's errors take the places of s and omega_t
+    return 0, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
 
 
 @njit(cache=True)

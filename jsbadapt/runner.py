@@ -131,7 +131,7 @@ def _record(R, n, t, x, zc, lo, xi, g, w_true, use_U2):
     R[n, 8:11] = zc[0]
     R[n, 11:14] = e
     R[n, 14:17] = u
-    R[n, 20:46] = xi
+    R[n, 20:46] = xi[0:26]
     R[n, 46:49] = s
     R[n, 49:52] = ot
     if use_U2:      # controller.md's U2 for the true parameters w_true (23,)
@@ -435,6 +435,7 @@ class Case:
     oracle: bool = False
     sampled: bool = False
     projection: bool = True                # Remark 1, where the aircraft gives its control signs
+    command_filter: bool = False           # the constraint-aware (command-filtered) law
     params_scale: tuple | None = None      # (23,) multipliers of the surrogate's true (w1, w2, wu)
     estimates_scale: tuple | None = None   # (23,) multipliers of the initial estimates
     mach_scale: float = 1.0                # the flight condition's Mach (JSBSim) or V (surrogate)
@@ -470,13 +471,13 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) \
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
-    xi0 = initial_state(reference.wu, float(fraction))
+    xi0 = initial_state(reference.wu, float(fraction), case.command_filter)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
-        xi0[3:] = truth.w
+        xi0[3:26] = truth.w
     if case.estimates_scale is not None:
-        xi0[3:] *= _scale(case.estimates_scale, "estimates_scale")
+        xi0[3:26] *= _scale(case.estimates_scale, "estimates_scale")
     for name, value in case.initial_estimates.items():
         if name not in _ESTIMATE_SLOTS:
             raise InputError(f"[initial_estimates]: unknown parameter {name!r}")
@@ -547,8 +548,15 @@ def fly(case: Case) -> tuple[RunResult, dict]:
             # initial estimates outside the set start on its boundary (a few passes: the rows interact)
             for _ in range(10):
                 project_estimates(xi0, cfg.packed)
+    if case.command_filter:
+        # the actuators' limits about the trim deflections of the set at this condition
+        trim_u = np.radians(params_mod.load(ac.params_path(fc)).trim_u_deg if not case.params
+                            else reference.trim_u_deg)
+        limits = np.array([sf.limit_rad for sf in ac.surfaces])
+        cfg = replace(cfg, command_filter=True, u_lower=-limits - trim_u, u_upper=limits - trim_u,
+                      u_rate=np.array([sf.rate_limit_rad_s for sf in ac.surfaces]))
     if cfg.sigma > 0 and cfg.sigma_reference is None:
-        cfg = replace(cfg, sigma_reference=xi0[3:].copy())
+        cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
     plant = make_plant(case, ac, fc, truth)
     result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=cfg, rate_hz=case.rate_hz,
                                                   w_true=None if truth is None else truth.w,
@@ -557,7 +565,7 @@ def fly(case: Case) -> tuple[RunResult, dict]:
              "initial_wu_fraction": fraction,
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
              "oracle": case.oracle, "adapt": case.law.adapt, "reference": maneuver.reference,
-             "projection": cfg.constraints is not None, "sigma": cfg.sigma,
+             "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
              "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous"}
     if case.plant == "jsbsim":
         extra["autothrottle"] = case.autothrottle

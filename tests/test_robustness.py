@@ -111,3 +111,18 @@ def test_turbulence_is_seeded_and_jsbsims_alone(cli, tmp_path):
     assert (tmp_path / "q" / "timeseries.csv").read_text() != runs["a"]
     rc, _, err = cli("fly", "--plant", "surrogate", "--turbulence", "light", "--no-plots", "--out", tmp_path / "s")
     assert rc == 2 and "turbulence and wind are JSBSim's" in err and err.count("\n") == 1
+
+
+def test_command_filtered_law_keeps_its_lyapunov_function_through_saturation(f16, f16_sets):
+    """The constraint-aware law: with the F-16's surface limits the paper's Fig. 1 saturates the
+    aileron, yet the Lyapunov function of the compensated errors never rises on the design model."""
+    truth = f16_sets["FC1"]
+    limits = np.array([s.limit_rad for s in f16.surfaces])
+    trim_u = np.radians(truth.trim_u_deg)
+    cfg = LawConfig(command_filter=True, u_lower=-limits - trim_u, u_upper=limits - trim_u,
+                    u_rate=np.array([s.rate_limit_rad_s for s in f16.surfaces]))
+    r = simulate(SurrogatePlant(truth, design=True), maneuvers.load("paper-fig1").with_duration(2.0),
+                 RunOptions(xi0=initial_state(truth.wu, 0.1, command_filter=True), law=cfg, w_true=truth.w))
+    assert np.max(np.abs(r.u[:, 0] + trim_u[0])) == pytest.approx(limits[0], rel=1e-9)   # the aileron saturated
+    assert np.diff(r.U2).max() < 1e-6
+    assert np.all(np.abs(r.u + trim_u) <= limits * (1 + 1e-9))
