@@ -36,11 +36,11 @@ XI_SIZE = 26
 # of wu, then the bound) [32:REF0], sigma's reference estimates (23) [REF0:REF0 + 23]
 MAX_CONSTRAINTS = 24
 REF0 = 32 + 8 * MAX_CONSTRAINTS
-# then the command-filtered law [CF0:CF0 + 16]: on, filter natural frequency (rad/s) and damping,
+# then the command-filtered law [CF0:CF0 + 19]: on, filter natural frequency (rad/s) and damping,
 # actuator-model bandwidth (rad/s), |omega_c| limits (3, rad/s), u limits low (3) and high (3)
-# (rad, from trim), u rate limits (3, rad/s)
+# (rad, from trim), u rate limits (3, rad/s), |omega_c_dot| limits (3, rad/s^2)
 CF0 = REF0 + 23
-GAINS_SIZE = CF0 + 16
+GAINS_SIZE = CF0 + 19
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
 # chi1, chi2 (the compensating signals) and u_c (the deflections, within their limits)
 XI_CFB_SIZE = XI_SIZE + 15
@@ -75,7 +75,8 @@ class LawConfig:
 
     ``command_filter=True`` is the constraint-aware law (command-filtered backstepping, Farrell,
     Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
-    (``filter_wn``, ``filter_zeta``, magnitudes ``omega_max`` rad/s) whose output rate replaces its
+    (``filter_wn``, ``filter_zeta``, magnitudes ``omega_max`` rad/s, rates ``omegadot_max`` rad/s^2)
+    whose output rate replaces its
     analytic derivative; the deflections pass a model of the actuators (bandwidth ``actuator_wn``,
     limits ``u_lower``/``u_upper`` rad from trim and ``u_rate`` rad/s); the estimates learn from the
     tracking errors less what the filters and limits did (the compensated errors), so saturation
@@ -99,6 +100,7 @@ class LawConfig:
     filter_zeta: float = 0.9
     actuator_wn: float = 1000.0
     omega_max: np.ndarray = field(default=5.0)
+    omegadot_max: np.ndarray = field(default=50.0)
     u_lower: np.ndarray = field(default=-np.inf)
     u_upper: np.ndarray = field(default=np.inf)
     u_rate: np.ndarray = field(default=np.inf)
@@ -124,9 +126,9 @@ class LawConfig:
             rows[:m] = c
         ref = np.zeros(23) if self.sigma_reference is None else np.asarray(self.sigma_reference, float)
         cf = [np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy()
-              for n in ("omega_max", "u_lower", "u_upper", "u_rate")]
-        if np.any(cf[0] <= 0) or np.any(cf[1] >= 0) or np.any(cf[2] <= 0) or np.any(cf[3] <= 0):
-            raise InputError("command filter: omega_max and u_rate positive, u_lower < 0 < u_upper")
+              for n in ("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max")]
+        if np.any(cf[0] <= 0) or np.any(cf[1] >= 0) or np.any(cf[2] <= 0) or np.any(cf[3] <= 0) or np.any(cf[4] <= 0):
+            raise InputError("command filter: omega_max, omegadot_max and u_rate positive, u_lower < 0 < u_upper")
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and self.actuator_wn > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         object.__setattr__(self, "packed", np.concatenate([
@@ -269,6 +271,7 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     wn, zeta, wa = g[CF0 + 1], g[CF0 + 2], g[CF0 + 3]
     omax, ulo, uhi, urate = g[CF0 + 4:CF0 + 7], g[CF0 + 7:CF0 + 10], g[CF0 + 10:CF0 + 13], g[CF0 + 13:CF0 + 16]
+    odmax = g[CF0 + 16:CF0 + 19]
     w1h, w2h, wuh = xi[3:5], xi[5:19], xi[19:26]
     wc, wcd, chi1, chi2, uc = xi[26:29], xi[29:32], xi[32:35], xi[35:38], xi[38:41]
     xi_dot = np.zeros(len(xi))
@@ -286,7 +289,9 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     for i in range(3):
         target = min(max(omega_d0[i], -omax[i]), omax[i])
         xi_dot[26 + i] = wcd[i]                                              # omega_c
-        xi_dot[29 + i] = wn * wn * (target - wc[i]) - 2.0 * zeta * wn * wcd[i]   # its rate
+        # Farrell et al.'s filter: magnitude limited, then rate limited, second order
+        rate = min(max(wn / (2.0 * zeta) * (target - wc[i]), -odmax[i]), odmax[i])
+        xi_dot[29 + i] = 2.0 * zeta * wn * (rate - wcd[i])
         ulim = min(max(u0[i], ulo[i]), uhi[i])
         xi_dot[38 + i] = min(max(wa * (ulim - uc[i]), -urate[i]), urate[i])  # u_c: the actuators' model
     xi_dot[32:35] = -c11 * chi1 + _mv(B, wc - omega_d0) + _mv(B, chi2)         # chi1

@@ -405,7 +405,7 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
-            "initial_estimates"}
+            "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
