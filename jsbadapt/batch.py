@@ -218,7 +218,7 @@ def _atomic_write(path: Path, text: str) -> None:
 
 def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> dict:
     """Fly one case and write its summary (atomically, last); a case that raises is recorded as failed."""
-    from .runner import fly, write_run
+    from .runner import fly
     case_dir = Path(out_dir) / "cases" / spec.id
     case_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

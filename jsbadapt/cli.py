@@ -128,6 +128,8 @@ def cmd_identify(args) -> int:
         rse = q["rel_std_error"][name]
         flag = "  poorly excited" if name in q["poorly_excited"] else ""
         print(f"{name:<16} {ps.value(name):11.5g} {rse:12.3g}{flag}")
+    if q["poorly_excited"]:
+        print(f"poorly excited (relative standard error over {POORLY_EXCITED:g}): {', '.join(q['poorly_excited'])}")
     print(f"wrote {out}")
     return 0
 

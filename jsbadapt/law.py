@@ -272,7 +272,7 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     wn, zeta, wa = g[CF0 + 1], g[CF0 + 2], g[CF0 + 3]
     omax, ulo, uhi, urate = g[CF0 + 4:CF0 + 7], g[CF0 + 7:CF0 + 10], g[CF0 + 10:CF0 + 13], g[CF0 + 13:CF0 + 16]
     odmax = g[CF0 + 16:CF0 + 19]
-    w1h, w2h, wuh = xi[3:5], xi[5:19], xi[19:26]
+    w2h, wuh = xi[5:19], xi[19:26]
     wc, wcd, chi1, chi2, uc = xi[26:29], xi[29:32], xi[32:35], xi[35:38], xi[38:41]
     xi_dot = np.zeros(len(xi))
     psi0d = np.zeros(3)

@@ -26,7 +26,7 @@ from numba import njit
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
-from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, control_constraints, initial_state, law_kernel, project_estimates
+from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state, law_kernel, project_estimates
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_of
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known

@@ -1,7 +1,6 @@
 """Identification: exact on the surrogate, faithful on the JSBSim F-16."""
 
 import numpy as np
-import pytest
 
 from jsbadapt import params
 from jsbadapt.identify import JSBSimEvaluator, SurrogateEvaluator, identify

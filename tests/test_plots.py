@@ -6,7 +6,6 @@ import json
 from html.parser import HTMLParser
 
 import matplotlib.image as mpimg
-import numpy as np
 import pytest
 
 SIZES = {"roll_rate.png": (350, 900), "outputs.png": (650, 900), "errors.png": (650, 900),
