@@ -33,6 +33,9 @@ A campaign file (TOML)::
     estimates_rel = 0.2                  # initial estimates x U(1 - r, 1 + r)
     fc_rel = 0.02                        # flight condition: Mach (JSBSim) or V (surrogate) x U(1 - r, 1 + r)
 
+``[run]`` also takes ``wind_ned_fps``, ``sensor_noise_deg`` (1 or 7), ``sensor_delay_s``,
+``sensor_seed`` and ``projection``.
+
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
 Each finished case's summary is written atomically to ``DIR/cases/<id>/summary.json``; a
@@ -59,7 +62,8 @@ from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
              "turbulence_seed", "projection")
-RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection"}
+RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection",
+            "sensor_noise_deg", "sensor_delay_s", "sensor_seed"}
 BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
@@ -173,8 +177,12 @@ def make_case(settings: dict):
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
                                    "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection")
           if settings.get(k) is not None}
-    if settings.get("wind_ned_fps") is not None:
-        kw["wind_ned_fps"] = tuple(settings["wind_ned_fps"])
+    for key in ("wind_ned_fps", "sensor_noise_deg"):
+        if settings.get(key) is not None:
+            kw[key] = tuple(np.atleast_1d(settings[key]))
+    for key in ("sensor_delay_s", "sensor_seed"):
+        if settings.get(key) is not None:
+            kw[key] = settings[key]
     if settings.get("rate_hz") is not None:
         kw["rate_hz"] = float(settings["rate_hz"])
     return Case(law=law, **kw, **_draw(settings))

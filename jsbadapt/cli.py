@@ -50,12 +50,24 @@ def _wind(text: str) -> list[float]:
     return vals
 
 
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"comma-separated numbers, got {text!r}") from None
+
+
 def _disturbance_options(p) -> None:
     p.add_argument("--turbulence", choices=("light", "moderate", "severe"),
                    help="jsbsim: MIL-F-8785C turbulence (JSBSim's Dryden model)")
     p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
     p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
                    help="jsbsim: steady wind, ft/s north, east, down")
+    p.add_argument("--sensor-noise", type=_numbers, metavar="SD",
+                   help="white noise on the state the law measures: 1 or 7 standard deviations "
+                        "(p, q, r deg/s; alpha, beta, phi, theta deg)")
+    p.add_argument("--sensor-delay", type=float, default=0.0, metavar="S", help="delay of the measured state, s")
+    p.add_argument("--sensor-seed", type=int, default=0)
 
 
 def case_from_args(args):
@@ -72,7 +84,9 @@ def case_from_args(args):
                 law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
                 command_filter=args.command_filter,
-                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind))
+                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind),
+                sensor_noise_deg=None if args.sensor_noise is None else tuple(args.sensor_noise),
+                sensor_delay_s=args.sensor_delay, sensor_seed=args.sensor_seed)
 
 
 def cmd_fly(args) -> int:
@@ -166,7 +180,9 @@ def cmd_compare(args) -> int:
     from .runner import Case
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
                 initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
-                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind))
+                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind),
+                sensor_noise_deg=None if args.sensor_noise is None else tuple(args.sensor_noise),
+                sensor_delay_s=args.sensor_delay, sensor_seed=args.sensor_seed)
     out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
     report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))

@@ -13,6 +13,7 @@ state by forward Euler and the command generator exactly (its matrix exponential
 
 from __future__ import annotations
 
+import collections
 import csv
 import json
 import math
@@ -44,7 +45,9 @@ class RunOptions:
 
     ``xi0`` is the law's initial state (26,) (see :func:`jsbadapt.law.initial_state`);
     ``w_true`` (23,), when known, adds the Lyapunov function U2 to the record. ``sampled``
-    flies a continuous plant under the sampled law too, as JSBSim is flown.
+    flies a continuous plant under the sampled law too, as JSBSim is flown. The sampled law may
+    see the state through a sensor: ``sensor_noise`` (7,) standard deviations (rad, rad/s) of
+    white noise drawn from ``sensor_seed``, and ``sensor_delay_steps`` loop steps of delay.
     """
 
     xi0: np.ndarray
@@ -52,6 +55,9 @@ class RunOptions:
     rate_hz: float = 1000.0
     w_true: np.ndarray | None = None
     sampled: bool = False
+    sensor_noise: np.ndarray | None = None
+    sensor_delay_steps: int = 0
+    sensor_seed: int = 0
 
 
 @dataclass
@@ -237,22 +243,24 @@ def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, 
 
 
 @njit(cache=True)
-def sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2):
+def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2):
     """The law as a sampled controller: record step ``n`` and, in place, set ``u`` to hold over
     the next step, advance the law's state ``xi`` by forward Euler and the command generator
-    ``zc`` exactly (``Ad``, ``Bd``). ``g0/V`` uses the measured speed ``V``. Returns
+    ``zc`` exactly (``Ad``, ``Bd``). The law sees the measured state ``xm``; the record and the
+    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``. Returns
     ``(status, ratio)``; arrays are updated only when ``status`` is 0."""
     k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
     status = departure_code(x, u)      # a departed state is reported as such, whatever the law says
     if status != 0:
         return status, math.nan
-    lo = law_kernel(x, xi, zc, out_id, k, g)
+    lo = law_kernel(xm, xi, zc, out_id, k, g)
     status, ratio = lo[0], lo[1]
     if status == 0:
         status = departure_code(x, lo[2])
     if status != 0:
         return status, ratio
     _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
+    R[n, 11:14] = y_of(out_id, x) - zc[0]       # the true tracking error
     u[:] = lo[2]
     z0, z1, z2 = zc[0].copy(), zc[1].copy(), zc[2].copy()
     for i in range(3):
@@ -271,7 +279,7 @@ def warm_up() -> None:
     R, w = np.zeros((1, REC_COLS)), np.zeros(23)
     continuous_step(R, 0, 0.0, x, xi, zc, np.zeros(3), np.ones(3), 0, k, g, np.zeros(2), np.zeros(14),
                     np.ones(7), np.zeros(3), 1e-3, w, False)
-    sampled_step(R, 0, 0.0, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
+    sampled_step(R, 0, 0.0, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
                  k, 32.0, 900.0, g, w, False)
 
 
@@ -301,6 +309,14 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
     R = np.zeros((n_steps + 1, REC_COLS))
     reason, t_fail, n_rec = "", None, n_steps + 1
     continuous = getattr(plant, "continuous", False) and not options.sampled
+    sensed = options.sensor_noise is not None or options.sensor_delay_steps > 0
+    if sensed and continuous:
+        raise InputError("sensor noise and delay need the law sampled: fly the surrogate with --sampled")
+    if sensed:
+        noise = np.zeros(7) if options.sensor_noise is None else np.asarray(options.sensor_noise, float)
+        rng = np.random.default_rng(options.sensor_seed)
+        past = collections.deque([x.copy()] * (options.sensor_delay_steps + 1),
+                                 maxlen=options.sensor_delay_steps + 1)
     if continuous:
         pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
     else:
@@ -317,7 +333,12 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
             status, ratio, u, x, xi, zc = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt,
                                                           w_true, use_U2)
         else:
-            status, ratio = sampled_step(R, n, t, x, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
+            if sensed:
+                past.append(x)
+                xm = past[0] + noise * rng.standard_normal(7)
+            else:
+                xm = x
+            status, ratio = sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
                                          w_true, use_U2)
         if status:
             reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
@@ -442,6 +463,9 @@ class Case:
     turbulence: str | None = None          # JSBSim: light, moderate or severe (MIL-F-8785C, Dryden)
     turbulence_seed: int = 0
     wind_ned_fps: tuple = (0.0, 0.0, 0.0)  # JSBSim: steady wind, north, east, down
+    sensor_noise_deg: tuple | None = None  # (7,) std of the measured p, q, r (deg/s), alpha, beta, phi, theta (deg)
+    sensor_delay_s: float = 0.0
+    sensor_seed: int = 0
 
 
 def load_law_file(path: str | Path) -> dict:
@@ -505,6 +529,20 @@ def perturbed(truth: params_mod.ParameterSet, params_scale=None, mach_scale: flo
     return truth
 
 
+def _sensor(case: Case) -> dict:
+    if case.sensor_noise_deg is None and not case.sensor_delay_s:
+        return {}
+    noise = None
+    if case.sensor_noise_deg is not None:
+        noise = np.broadcast_to(np.radians(np.asarray(case.sensor_noise_deg, float)), (7,)).copy()
+        if not np.all(np.isfinite(noise)) or np.any(noise < 0):
+            raise InputError(f"sensor noise: 1 or 7 non-negative numbers, got {case.sensor_noise_deg!r}")
+    if not (math.isfinite(case.sensor_delay_s) and case.sensor_delay_s >= 0):
+        raise InputError(f"sensor delay must be a non-negative number of seconds, got {case.sensor_delay_s!r}")
+    return {"sensor_noise": noise, "sensor_delay_steps": int(round(case.sensor_delay_s * case.rate_hz)),
+            "sensor_seed": int(case.sensor_seed)}
+
+
 def make_plant(case: Case, ac, fc: str, truth):
     if case.plant == "surrogate":
         from .surrogate import SurrogatePlant
@@ -560,13 +598,16 @@ def fly(case: Case) -> tuple[RunResult, dict]:
     plant = make_plant(case, ac, fc, truth)
     result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=cfg, rate_hz=case.rate_hz,
                                                   w_true=None if truth is None else truth.w,
-                                                  sampled=case.sampled))
+                                                  sampled=case.sampled, **_sensor(case)))
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
              "initial_wu_fraction": fraction,
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
              "oracle": case.oracle, "adapt": case.law.adapt, "reference": maneuver.reference,
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
-             "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous"}
+             "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous",
+             "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(
+                 np.asarray(case.sensor_noise_deg, float), (7,))),
+             "sensor_delay_s": case.sensor_delay_s}
     if case.plant == "jsbsim":
         extra["autothrottle"] = case.autothrottle
         extra["turbulence"] = case.turbulence

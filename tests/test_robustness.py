@@ -126,3 +126,26 @@ def test_command_filtered_law_keeps_its_lyapunov_function_through_saturation(f16
     assert np.max(np.abs(r.u[:, 0] + trim_u[0])) == pytest.approx(limits[0], rel=1e-9)   # the aileron saturated
     assert np.diff(r.U2).max() < 1e-6
     assert np.all(np.abs(r.u + trim_u) <= limits * (1 + 1e-9))
+
+
+def test_sensor_noise_and_delay_reach_the_law_not_the_record(cli, tmp_path):
+    base = ["fly", "--plant", "surrogate", "--sampled", "--maneuver", "paper-fig3", "--duration", "2",
+            "--no-plots", "--record-hz", "1000", "--initial-wu-fraction", "0.5"]
+    figures = {}
+    for name, extra in (("clean", []), ("delayed", ["--sensor-delay", "0.003"]),
+                        ("noisy", ["--sensor-noise", "0.002", "--sensor-seed", "4"]),
+                        ("noisy2", ["--sensor-noise", "0.002", "--sensor-seed", "4"])):
+        rc, _, err = cli(*base, *extra, "--out", tmp_path / name)
+        assert rc == 0, err
+        figures[name] = json.loads((tmp_path / name / "summary.json").read_text())
+        figures[name]["csv"] = (tmp_path / name / "timeseries.csv").read_text()
+    assert figures["delayed"]["sensor_delay_s"] == 0.003
+    assert figures["delayed"]["e_max_deg"][0] > 1.5 * figures["clean"]["e_max_deg"][0]
+    assert figures["noisy"]["csv"] == figures["noisy2"]["csv"] != figures["clean"]["csv"]
+    # the record holds the true state and error: e = y - yc of the recorded columns
+    rows = figures["noisy"]["csv"].splitlines()
+    head = rows[0].split(",")
+    last = dict(zip(head, map(float, rows[-1].split(","))))
+    assert last["e_phi_deg"] == pytest.approx(last["phi_deg"] - last["phi_c_deg"], abs=1e-6)
+    rc, _, err = cli("fly", "--plant", "surrogate", "--sensor-noise", "0.01", "--no-plots", "--out", tmp_path / "c")
+    assert rc == 2 and "need the law sampled" in err
