@@ -21,9 +21,9 @@ from numba import njit
 
 from . import model
 from .errors import InputError
-from .model import _mm, _mtv, _mv
-from .outputs import (PHI_ALPHA_BETA, B_of, OutputSet, Phi0_of, Phi_of, jac_B_of, jac_Phi0_of, jac_Phi_of,
-                      y_of)
+from .model import _mtv, _mv
+from .outputs import (PHI_ALPHA_BETA, B_t, OutputSet, Phi0_t, Phi_of, Phi_w_t, PhiT_t, jac_B_t, jac_Phi0_t,
+                      jac_Phi_t, y_t)
 from .params import WU_NAMES, Known
 
 XS = slice(0, 3)
@@ -198,70 +198,175 @@ def _inv3(M):
     return out
 
 
+# law_into's output layout: u, e, s, omega_d, omega_t, psi0d (3 each), psi1d (3 x 2), then xi_dot
+OUT_U, OUT_E, OUT_S, OUT_OD, OUT_OT, OUT_P0D, OUT_P1D, OUT_XID = 0, 3, 6, 9, 12, 15, 18, 24
+
+
 @njit(cache=True)
-def law_kernel(x, xi, zc, out_id, k, g):
-    """The law, compiled: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``.
+def _mv3(M, v):
+    return (M[0] * v[0] + M[1] * v[1] + M[2] * v[2], M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
+            M[6] * v[0] + M[7] * v[1] + M[8] * v[2])
+
+
+@njit(cache=True)
+def _mtv3(M, v):
+    return (M[0] * v[0] + M[3] * v[1] + M[6] * v[2], M[1] * v[0] + M[4] * v[1] + M[7] * v[2],
+            M[2] * v[0] + M[5] * v[1] + M[8] * v[2])
+
+
+@njit(cache=True)
+def _det9(M):
+    return (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6])
+            + M[2] * (M[3] * M[7] - M[4] * M[6]))
+
+
+@njit(cache=True)
+def _ratio9(M):
+    """Hadamard ratio of a row-major 3 x 3 tuple."""
+    denom = (math.sqrt(M[0] ** 2 + M[1] ** 2 + M[2] ** 2) * math.sqrt(M[3] ** 2 + M[4] ** 2 + M[5] ** 2)
+             * math.sqrt(M[6] ** 2 + M[7] ** 2 + M[8] ** 2))
+    return abs(_det9(M)) / denom if denom > 0 else 0.0
+
+
+@njit(cache=True)
+def _inv9(M):
+    d = _det9(M)
+    return ((M[4] * M[8] - M[5] * M[7]) / d, (M[2] * M[7] - M[1] * M[8]) / d, (M[1] * M[5] - M[2] * M[4]) / d,
+            (M[5] * M[6] - M[3] * M[8]) / d, (M[0] * M[8] - M[2] * M[6]) / d, (M[2] * M[3] - M[0] * M[5]) / d,
+            (M[3] * M[7] - M[4] * M[6]) / d, (M[1] * M[6] - M[0] * M[7]) / d, (M[0] * M[4] - M[1] * M[3]) / d)
+
+
+@njit(cache=True)
+def law_into(x, xi, zc, out_id, k, g, out):
+    """The law, compiled and allocation-free: writes ``out`` (layout ``OUT_*``: u, e, s, omega_d,
+    omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``.
 
     ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio), 3 a non-finite
-    state or estimate; the arrays not yet computed are then zero. Arguments as :func:`law`, with the output set's id and the
-    gains packed (:attr:`LawConfig.packed`). The comments name the paper's equations.
+    state or estimate. Arguments as :func:`law`, with the output set's id and the gains packed
+    (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
-    c11, c22, K0, L1, L2, L3 = g[0], g[1], g[2:5], g[5:7], g[7:21], g[21:28]
+    c11, c22 = g[0], g[1]
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
-    yc, ycdot, ycddot = zc[0], zc[1], zc[2]
-    xs, w1h, w2h, wuh = xi[0:3], xi[3:5], xi[5:19], xi[19:26]
-    u = np.zeros(3)
-    xi_dot = np.zeros(len(xi))
-    omega_d = np.zeros(3)
-    omega_t = np.zeros(3)
-    psi0d = np.zeros(3)
-    psi1d = np.zeros((3, 2))
-
-    e = y_of(out_id, x) - yc
-    s = e + K0 * xs
-    if not (math.isfinite(np.sum(x)) and math.isfinite(np.sum(xi))):
-        return 3, math.nan, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
-    B = B_of(out_id, x, k)
-    ratio = hadamard_ratio(B)
+    n = len(xi)
+    for i in range(OUT_XID + n):
+        out[i] = 0.0
+    y = y_t(out_id, x)
+    e = (y[0] - zc[0, 0], y[1] - zc[0, 1], y[2] - zc[0, 2])
+    s = (e[0] + g[2] * xi[0], e[1] + g[3] * xi[1], e[2] + g[4] * xi[2])
+    for i in range(3):
+        out[OUT_E + i] = e[i]
+        out[OUT_S + i] = s[i]
+    total = 0.0
+    for v in x:
+        total += v
+    for v in xi:
+        total += v
+    if not math.isfinite(total):
+        return 3, math.nan
+    B = B_t(out_id, x, k)
+    ratio = _ratio9(B)
     if not ratio >= tol:
-        return 1, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
-    Binv = _inv3(B)
-    Phi = Phi_of(out_id, x, k)
-    v = Phi0_of(out_id, x, k) - ycdot + K0 * e
-    omega_d = _mv(Binv, -c11 * s - _mv(Phi, w1h) - v)                             # Eq. 13
+        return 1, ratio
+    Binv = _inv9(B)
+    w1h = (xi[3], xi[4])
+    Pw = Phi_w_t(out_id, x, w1h, k)
+    P0 = Phi0_t(out_id, x, k)
+    a = (-c11 * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
+         -c11 * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
+         -c11 * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
+    od = _mv3(Binv, a)                                                              # Eq. 13
     if g[CF0] != 0.0:
-        return _command_filtered(x, xi, e, s, B, Phi, omega_d, out_id, k, g)
+        res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
+                                Phi_of(out_id, x, k), np.array(od), out_id, k, g)
+        for i in range(3):
+            out[OUT_U + i], out[OUT_S + i], out[OUT_OD + i], out[OUT_OT + i] = res[2][i], res[5][i], res[6][i], res[7][i]
+        out[OUT_XID:OUT_XID + n] = res[3]
+        return res[0], res[1]
+    for i in range(3):
+        out[OUT_OD + i] = od[i]
 
-    cK = c11 + K0
-    G = -jac_Phi_of(out_id, x, w1h, k) - jac_Phi0_of(out_id, x, k) - jac_B_of(out_id, x, omega_d, k)
-    G[0, 2] -= cK[0]                                # -(c11 I + K0) C: y = (phi, alpha|theta, beta)
-    G[1, 0 if out_id == PHI_ALPHA_BETA else 3] -= cK[1]
-    G[2, 1] -= cK[2]
-    psi1d = -_mm(Binv, _mm(G, model.F1(x, k)))                                     # Eq. 17
-    omega_t = x[0:3] - omega_d
-    w1h_dot = np.zeros(2)
+    # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
+    JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k), jac_B_t(out_id, x, od, k)
+    cK0, cK1, cK2 = c11 + g[2], c11 + g[3], c11 + g[4]
+    pab = out_id == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
+    G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
+         -(JP[3] + J0[3] + JB[3]),
+         -(JP[4] + J0[4] + JB[4]) - (cK1 if pab else 0.0), -(JP[5] + J0[5] + JB[5]), -(JP[6] + J0[6] + JB[6]),
+         -(JP[7] + J0[7] + JB[7]) - (0.0 if pab else cK1),
+         -(JP[8] + J0[8] + JB[8]), -(JP[9] + J0[9] + JB[9]) - cK2, -(JP[10] + J0[10] + JB[10]),
+         -(JP[11] + J0[11] + JB[11]))
+    dal, beta = x[3] - k.alpha0, x[4]
+    gf1a = (G[0] * dal, G[4] * dal, G[8] * dal)         # G F1: F1's only entries are dalpha, beta
+    gf1b = (G[1] * beta, G[5] * beta, G[9] * beta)
+    p1a, p1b = _mv3(Binv, gf1a), _mv3(Binv, gf1b)
+    psi1d = (-p1a[0], -p1b[0], -p1a[1], -p1b[1], -p1a[2], -p1b[2])                 # Eq. 17
+    ot = (x[0] - od[0], x[1] - od[1], x[2] - od[2])
+    w1d0, w1d1 = 0.0, 0.0
     if adapt:
-        w1h_dot = (_mtv(Phi, s) + _mtv(psi1d, omega_t)) / L1                        # Eq. 21
+        PTs = PhiT_t(out_id, x, s, k)
+        w1d0 = (PTs[0] + psi1d[0] * ot[0] + psi1d[2] * ot[1] + psi1d[4] * ot[2]) / g[5]   # Eq. 21
+        w1d1 = (PTs[1] + psi1d[1] * ot[0] + psi1d[3] * ot[1] + psi1d[5] * ot[2]) / g[6]
         if sigma > 0.0:
-            w1h_dot -= sigma * (w1h - g[REF0:REF0 + 2])
-    psi0d = _mv(Binv, _mv(G, model.F0(x, k)) + cK * ycdot - c11 * K0 * e - _mv(Phi, w1h_dot) + ycddot)
-    psi1 = model.psi1(x, k)
-    psi0a = model.psi0(x, k) - psi0d + _mv(psi1d, w1h) + _mv(psi1, w2h)
-    Dh = model.D(x, wuh, k)
-    ratio = hadamard_ratio(Dh)
+            w1d0 -= sigma * (xi[3] - g[REF0])
+            w1d1 -= sigma * (xi[4] - g[REF0 + 1])
+    f0 = model.F0_t(x, k)
+    Pwd = Phi_w_t(out_id, x, (w1d0, w1d1), k)
+    gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
+           G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
+           G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
+    rhs = (gf0[0] + cK0 * zc[1, 0] - c11 * g[2] * e[0] - Pwd[0] + zc[2, 0],
+           gf0[1] + cK1 * zc[1, 1] - c11 * g[3] * e[1] - Pwd[1] + zc[2, 1],
+           gf0[2] + cK2 * zc[1, 2] - c11 * g[4] * e[2] - Pwd[2] + zc[2, 2])
+    psi0d = _mv3(Binv, rhs)
+    p0 = model.psi0_t(x, k)
+    p1w = model.psi1_w_t(x, k, xi[5:19])
+    Bts = _mtv3(B, s)
+    v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c22 * ot[0],
+         -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
+         -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c22 * ot[2])
+    Dh = model.D_t(x, xi[19:26], k)
+    ratio = _ratio9(Dh)
     if not ratio >= tol:
-        return 2, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
-    u = _mv(_inv3(Dh), -_mtv(B, s) - psi0a - c22 * omega_t)                       # Eq. 21
+        for i in range(3):
+            out[OUT_OT + i], out[OUT_P0D + i] = ot[i], psi0d[i]
+        return 2, ratio
+    u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
+    for i in range(3):
+        out[OUT_U + i], out[OUT_OT + i], out[OUT_P0D + i] = u[i], ot[i], psi0d[i]
+    for i in range(6):
+        out[OUT_P1D + i] = psi1d[i]
 
-    xi_dot[0:3] = e
+    xd = OUT_XID
+    for i in range(3):
+        out[xd + i] = e[i]
     if adapt:
-        xi_dot[3:5] = w1h_dot
-        xi_dot[5:19] = _mtv(psi1, omega_t) / L2                                      # Eq. 25
-        xi_dot[19:26] = _mtv(model.Psi_u(x, u, k), omega_t) / L3                     # Eq. 25 (L3, as Eq. 38)
+        out[xd + 3], out[xd + 4] = w1d0, w1d1
+        pp, pq, pr = model.psi_rows_t(x, k)                                         # Eq. 25
+        for i in range(6):
+            out[xd + 5 + i] = pp[i] * ot[0] / g[7 + i]
+        for i in range(3):
+            out[xd + 11 + i] = pq[i] * ot[1] / g[13 + i]
+        for i in range(5):
+            out[xd + 14 + i] = pr[i] * ot[2] / g[16 + i]
+        pu = (u[0] * ot[0], u[0] * dal * ot[0], u[1] * ot[0], u[2] * ot[1],          # Eq. 25 (L3, as Eq. 38)
+              u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
+        for i in range(7):
+            out[xd + 19 + i] = pu[i] / g[21 + i]
         if sigma > 0.0:
-            xi_dot[5:26] -= sigma * (xi[5:26] - g[REF0 + 2:REF0 + 23])
-        _project_rate(xi_dot[19:26], wuh, g, L3)
-    return 0, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d
+            for i in range(5, 26):
+                out[xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
+        _project_rate(out[xd + 19:xd + 26], xi[19:26], g, g[21:28])
+    return 0, ratio
+
+
+@njit(cache=True)
+def law_kernel(x, xi, zc, out_id, k, g):
+    """:func:`law_into` returning arrays: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``."""
+    out = np.zeros(OUT_XID + len(xi))
+    status, ratio = law_into(x, xi, zc, out_id, k, g, out)
+    return (status, ratio, out[OUT_U:OUT_U + 3].copy(), out[OUT_XID:].copy(), out[OUT_E:OUT_E + 3].copy(),
+            out[OUT_S:OUT_S + 3].copy(), out[OUT_OD:OUT_OD + 3].copy(), out[OUT_OT:OUT_OT + 3].copy(),
+            out[OUT_P0D:OUT_P0D + 3].copy(), out[OUT_P1D:OUT_P1D + 6].copy().reshape(3, 2))
 
 
 @njit(cache=True)

@@ -64,35 +64,81 @@ def gravity_terms(x, k):
     return k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0)), k.g0_V * ct * math.sin(x[5])
 
 
+# Each regressor comes as tuples (``*_t``: register values, no allocation, for the inner loops)
+# and as the arrays of the docstring built from them (for Python callers and tests).
+
+@njit(cache=True)
+def psi0_t(x, k):
+    p, q, r = x[0], x[1], x[2]
+    return -k.i1 * q * r, k.i2 * p * r, -k.i3 * p * q
+
+
+@njit(cache=True)
+def psi_rows_t(x, k):
+    """The blocks of psi1: psi_p (6), psi_q (3), psi_r (5)."""
+    p, q, r, beta = x[0], x[1], x[2], x[4]
+    da = x[3] - k.alpha0
+    gz = gravity_terms(x, k)[0]
+    return (beta, p, q, r, beta * da, r * da), (da, q, gz - p * beta), (beta, r, p, p * da, q)
+
+
+@njit(cache=True)
+def psi1_w_t(x, k, w2):
+    """psi1(x) w2 (3)."""
+    pp, pq, pr = psi_rows_t(x, k)
+    a = 0.0
+    for i in range(6):
+        a += pp[i] * w2[i]
+    b = pq[0] * w2[6] + pq[1] * w2[7] + pq[2] * w2[8]
+    c = 0.0
+    for i in range(5):
+        c += pr[i] * w2[9 + i]
+    return a, b, c
+
+
+@njit(cache=True)
+def D_t(x, wu, k):
+    """D (3 x 3, row-major), columns (da, dr, de)."""
+    da = x[3] - k.alpha0
+    return wu[0] + wu[1] * da, wu[2], 0.0, 0.0, 0.0, wu[3], wu[4] + wu[5] * da, wu[6], 0.0
+
+
+@njit(cache=True)
+def F0_t(x, k):
+    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
+    gz, gy = gravity_terms(x, k)
+    tt = math.tan(theta)
+    sp, cp = math.sin(phi), math.cos(phi)
+    return (q - p * beta + gz,
+            p * (math.sin(k.alpha0) + alpha - k.alpha0) - r * math.cos(k.alpha0) + gy,
+            p + q * tt * sp + r * tt * cp,
+            q * cp - r * sp)
+
+
 @njit(cache=True)
 def psi0(x, k):
     """Inertial coupling, known: ``(-i1 q r, i2 p r, -i3 p q)`` (rad/s^2), shape (3,)."""
-    p, q, r = x[0], x[1], x[2]
-    return np.array([-k.i1 * q * r, k.i2 * p * r, -k.i3 * p * q])
+    return np.array(psi0_t(x, k))
 
 
 @njit(cache=True)
 def psi1(x, k):
     """Regressor of ``w2 = (wp, wq, wr)``, shape (3, 14): blockdiag(psi_p, psi_q, psi_r)."""
-    p, q, r, beta = x[0], x[1], x[2], x[4]
-    da = x[3] - k.alpha0
-    gz = gravity_terms(x, k)[0]
+    pp, pq, pr = psi_rows_t(x, k)
     out = np.zeros((3, 14))
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3], out[0, 4], out[0, 5] = beta, p, q, r, beta * da, r * da
-    out[1, 6], out[1, 7], out[1, 8] = da, q, gz - p * beta
-    out[2, 9], out[2, 10], out[2, 11], out[2, 12], out[2, 13] = beta, r, p, p * da, q
+    for i in range(6):
+        out[0, i] = pp[i]
+    for i in range(3):
+        out[1, 6 + i] = pq[i]
+    for i in range(5):
+        out[2, 9 + i] = pr[i]
     return out
 
 
 @njit(cache=True)
 def D(x, wu, k):
     """Control effectiveness, shape (3, 3), columns (da, dr, de), from ``wu`` (7,)."""
-    da = x[3] - k.alpha0
-    out = np.zeros((3, 3))
-    out[0, 0], out[0, 1] = wu[0] + wu[1] * da, wu[2]
-    out[1, 2] = wu[3]
-    out[2, 0], out[2, 1] = wu[4] + wu[5] * da, wu[6]
-    return out
+    return np.array(D_t(x, wu, k)).reshape(3, 3)
 
 
 @njit(cache=True)
@@ -109,14 +155,7 @@ def Psi_u(x, u, k):
 @njit(cache=True)
 def F0(x, k):
     """Known part of ``x1dot = (alphadot, betadot, phidot, thetadot)`` (rad/s), shape (4,)."""
-    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
-    gz, gy = gravity_terms(x, k)
-    tt = math.tan(theta)
-    sp, cp = math.sin(phi), math.cos(phi)
-    return np.array([q - p * beta + gz,
-                     p * (math.sin(k.alpha0) + alpha - k.alpha0) - r * math.cos(k.alpha0) + gy,
-                     p + q * tt * sp + r * tt * cp,
-                     q * cp - r * sp])
+    return np.array(F0_t(x, k))
 
 
 @njit(cache=True)
@@ -129,17 +168,26 @@ def F1(x, k):
 
 
 @njit(cache=True)
-def xdot_w(x, u, w1, w2, wu, plant_only, k):
-    """The Eq. 28 plant, ``dx/dt`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
+def xdot_into(x, u, w1, w2, wu, plant_only, k, out):
+    """The Eq. 28 plant into ``out`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
     and the plant-only control forces ``(y_delta_a, y_delta_r, z_delta_e)`` (3,)."""
-    omd = psi0(x, k) + _mv(psi1(x, k), w2) + _mv(D(x, wu, k), u)
-    x1d = F0(x, k)
+    p0 = psi0_t(x, k)
+    p1 = psi1_w_t(x, k, w2)
+    d = D_t(x, wu, k)
+    f0 = F0_t(x, k)
+    for i in range(3):
+        out[i] = p0[i] + p1[i] + d[3 * i] * u[0] + d[3 * i + 1] * u[1] + d[3 * i + 2] * u[2]
+    out[3] = f0[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]
+    out[4] = f0[1] + w1[1] * x[4] + plant_only[0] * u[0] + plant_only[1] * u[1]
+    out[5] = f0[2]
+    out[6] = f0[3]
+
+
+@njit(cache=True)
+def xdot_w(x, u, w1, w2, wu, plant_only, k):
+    """The Eq. 28 plant, ``dx/dt`` (7,) (see :func:`xdot_into`)."""
     out = np.empty(7)
-    out[0:3] = omd
-    out[3] = x1d[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]
-    out[4] = x1d[1] + w1[1] * x[4] + plant_only[0] * u[0] + plant_only[1] * u[1]
-    out[5] = x1d[2]
-    out[6] = x1d[3]
+    xdot_into(x, u, w1, w2, wu, plant_only, k, out)
     return out
 
 

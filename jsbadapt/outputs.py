@@ -21,24 +21,81 @@ PHI_ALPHA_BETA = 0
 PHI_THETA_BETA = 1
 
 
+# The compiled functions come twice: as tuples (``*_t``: register values, no allocation, for the
+# law's inner loop) and as arrays built from those tuples (``*_of``: for Python callers and tests).
+# Matrices as tuples are row-major: B (3 x 3) has 9 entries, a Jacobian (3 x 4) 12.
+
+@njit(cache=True)
+def y_t(out_id, x):
+    """Outputs (rad): (phi, alpha | theta, beta)."""
+    return x[5], (x[3] if out_id == PHI_ALPHA_BETA else x[6]), x[4]
+
+
+@njit(cache=True)
+def B_t(out_id, x, k):
+    phi, theta = x[5], x[6]
+    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
+    r2 = math.sin(k.alpha0) + x[3] - k.alpha0
+    if out_id == PHI_ALPHA_BETA:
+        return 1.0, tt * sp, tt * cp, -x[4], 1.0, 0.0, r2, 0.0, -math.cos(k.alpha0)
+    return 1.0, tt * sp, tt * cp, 0.0, cp, -sp, r2, 0.0, -math.cos(k.alpha0)
+
+
+@njit(cache=True)
+def Phi_w_t(out_id, x, w1, k):
+    """Phi(x1) w1 (3)."""
+    return 0.0, ((x[3] - k.alpha0) * w1[0] if out_id == PHI_ALPHA_BETA else 0.0), x[4] * w1[1]
+
+
+@njit(cache=True)
+def PhiT_t(out_id, x, v, k):
+    """Phi(x1)^T v (2)."""
+    return ((x[3] - k.alpha0) * v[1] if out_id == PHI_ALPHA_BETA else 0.0), x[4] * v[2]
+
+
+@njit(cache=True)
+def Phi0_t(out_id, x, k):
+    ct = math.cos(x[6])
+    gz = k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0)) if out_id == PHI_ALPHA_BETA else 0.0
+    return 0.0, gz, k.g0_V * ct * math.sin(x[5])
+
+
+@njit(cache=True)
+def jac_B_t(out_id, x, od, k):
+    """d(B(x1) od)/dx1 (3 x 4)."""
+    phi, theta = x[5], x[6]
+    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
+    j02 = tt * (cp * od[1] - sp * od[2])
+    j03 = (1.0 + tt * tt) * (sp * od[1] + cp * od[2])
+    if out_id == PHI_ALPHA_BETA:
+        return 0.0, 0.0, j02, j03, 0.0, -od[0], 0.0, 0.0, od[0], 0.0, 0.0, 0.0
+    return 0.0, 0.0, j02, j03, 0.0, 0.0, -sp * od[1] - cp * od[2], 0.0, od[0], 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def jac_Phi_t(out_id, x, w1h, k):
+    """d(Phi(x1) w1h)/dx1 (3 x 4)."""
+    j10 = w1h[0] if out_id == PHI_ALPHA_BETA else 0.0
+    return 0.0, 0.0, 0.0, 0.0, j10, 0.0, 0.0, 0.0, 0.0, w1h[1], 0.0, 0.0
+
+
+@njit(cache=True)
+def jac_Phi0_t(out_id, x, k):
+    """dPhi0(x1)/dx1 (3 x 4)."""
+    st, ct, sp, cp = math.sin(x[6]), math.cos(x[6]), math.sin(x[5]), math.cos(x[5])
+    j12, j13 = (-k.g0_V * ct * sp, -k.g0_V * st * cp) if out_id == PHI_ALPHA_BETA else (0.0, 0.0)
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, j12, j13, 0.0, 0.0, k.g0_V * ct * cp, -k.g0_V * st * sp
+
+
 @njit(cache=True)
 def y_of(out_id, x):
     """Outputs (rad), shape (3,)."""
-    return np.array([x[5], x[3] if out_id == PHI_ALPHA_BETA else x[6], x[4]])
+    return np.array(y_t(out_id, x))
 
 
 @njit(cache=True)
 def B_of(out_id, x, k):
-    phi, theta = x[5], x[6]
-    tt = math.tan(theta)
-    out = np.zeros((3, 3))
-    out[0, 0], out[0, 1], out[0, 2] = 1.0, tt * math.sin(phi), tt * math.cos(phi)
-    if out_id == PHI_ALPHA_BETA:
-        out[1, 0], out[1, 1] = -x[4], 1.0
-    else:
-        out[1, 1], out[1, 2] = math.cos(phi), -math.sin(phi)
-    out[2, 0], out[2, 2] = math.sin(k.alpha0) + x[3] - k.alpha0, -math.cos(k.alpha0)
-    return out
+    return np.array(B_t(out_id, x, k)).reshape(3, 3)
 
 
 @njit(cache=True)
@@ -52,49 +109,22 @@ def Phi_of(out_id, x, k):
 
 @njit(cache=True)
 def Phi0_of(out_id, x, k):
-    ct = math.cos(x[6])
-    out = np.zeros(3)
-    if out_id == PHI_ALPHA_BETA:
-        out[1] = k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0))
-    out[2] = k.g0_V * ct * math.sin(x[5])
-    return out
+    return np.array(Phi0_t(out_id, x, k))
 
 
 @njit(cache=True)
 def jac_B_of(out_id, x, od, k):
-    """d(B(x1) od)/dx1 (3, 4)."""
-    phi, theta = x[5], x[6]
-    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
-    J = np.zeros((3, 4))
-    J[0, 2] = tt * (cp * od[1] - sp * od[2])
-    J[0, 3] = (1.0 + tt * tt) * (sp * od[1] + cp * od[2])
-    if out_id == PHI_ALPHA_BETA:
-        J[1, 1] = -od[0]
-    else:
-        J[1, 2] = -sp * od[1] - cp * od[2]
-    J[2, 0] = od[0]
-    return J
+    return np.array(jac_B_t(out_id, x, od, k)).reshape(3, 4)
 
 
 @njit(cache=True)
 def jac_Phi_of(out_id, x, w1h, k):
-    """d(Phi(x1) w1h)/dx1 (3, 4)."""
-    J = np.zeros((3, 4))
-    if out_id == PHI_ALPHA_BETA:
-        J[1, 0] = w1h[0]
-    J[2, 1] = w1h[1]
-    return J
+    return np.array(jac_Phi_t(out_id, x, w1h, k)).reshape(3, 4)
 
 
 @njit(cache=True)
 def jac_Phi0_of(out_id, x, k):
-    """dPhi0(x1)/dx1 (3, 4)."""
-    st, ct, sp, cp = math.sin(x[6]), math.cos(x[6]), math.sin(x[5]), math.cos(x[5])
-    J = np.zeros((3, 4))
-    if out_id == PHI_ALPHA_BETA:
-        J[1, 2], J[1, 3] = -k.g0_V * ct * sp, -k.g0_V * st * cp
-    J[2, 2], J[2, 3] = k.g0_V * ct * cp, -k.g0_V * st * sp
-    return J
+    return np.array(jac_Phi0_t(out_id, x, k)).reshape(3, 4)
 
 
 class OutputSet:

@@ -27,9 +27,10 @@ from numba import njit
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
-from .law import W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state, law_kernel, project_estimates
+from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state,
+                  law_into, project_estimates)
 from .maneuvers import Maneuver
-from .outputs import OutputSet, output_set, y_of
+from .outputs import OutputSet, output_set, y_t
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
 
 ALPHA_DEPARTURE_DEG = 45.0
@@ -129,29 +130,22 @@ def _result_arrays(R: np.ndarray, n: int, with_U2: bool) -> dict:
 
 
 @njit(cache=True)
-def _record(R, n, t, x, zc, lo, xi, g, w_true, use_U2):
-    """Row ``n`` of the record from the state and the law's outputs ``lo`` (u, xi_dot, e, s, omega_d, omega_t, ...)."""
-    u, e, s, ot = lo[0], lo[2], lo[3], lo[5]
+def _record(R, n, t, x, zc, o, xi, g, w_true, use_U2):
+    """Row ``n`` of the record from the state and the law's outputs ``o`` (layout ``law.OUT_*``)."""
     R[n, 0] = t
     R[n, 1:8] = x
     R[n, 8:11] = zc[0]
-    R[n, 11:14] = e
-    R[n, 14:17] = u
+    R[n, 11:14] = o[OUT_E:OUT_E + 3]
+    R[n, 14:17] = o[OUT_U:OUT_U + 3]
     R[n, 20:46] = xi[0:26]
-    R[n, 46:49] = s
-    R[n, 49:52] = ot
+    R[n, 46:49] = o[OUT_S:OUT_S + 3]
+    R[n, 49:52] = o[OUT_OT:OUT_OT + 3]
     if use_U2:      # controller.md's U2 for the true parameters w_true (23,)
-        L1, L2, L3 = g[5:7], g[7:21], g[21:28]
-        wt = w_true - xi[3:26]
         U2 = 0.0
         for i in range(3):
-            U2 += s[i] ** 2 + ot[i] ** 2
-        for i in range(2):
-            U2 += L1[i] * wt[i] ** 2
-        for i in range(14):
-            U2 += L2[i] * wt[2 + i] ** 2
-        for i in range(7):
-            U2 += L3[i] * wt[16 + i] ** 2
+            U2 += o[OUT_S + i] ** 2 + o[OUT_OT + i] ** 2
+        for i in range(23):
+            U2 += g[5 + i] * (w_true[i] - xi[3 + i]) ** 2      # L1, L2, L3 follow each other in g
         R[n, 53] = 0.5 * U2
 
 
@@ -190,82 +184,117 @@ def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: flo
     return DEPARTURE_REASONS[code]
 
 
-@njit(cache=True)
-def rk4_step(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h):
-    """One classical RK4 step of plant (Eq. 28), law and command generator together.
-
-    Returns ``(status, ratio, law outputs at the step's start, x, xi, zc after it)``; a nonzero
-    ``status`` (1 B or 2 Dh singular, 3 non-finite) at any stage stops the step.
-    """
-    s1 = law_kernel(x, xi, zc, out_id, k, g)
-    if s1[0] != 0:
-        return s1[0], s1[1], s1, x, xi, zc
-    kx1, kxi1, kz1 = model.xdot_w(x, s1[2], w1, w2, wu, po, k), s1[3], command.derivative(zc, ystar, a)
-    x2, xi2, z2 = x + 0.5 * h * kx1, xi + 0.5 * h * kxi1, zc + 0.5 * h * kz1
-    s2 = law_kernel(x2, xi2, z2, out_id, k, g)
-    if s2[0] != 0:
-        return s2[0], s2[1], s1, x, xi, zc
-    kx2, kxi2, kz2 = model.xdot_w(x2, s2[2], w1, w2, wu, po, k), s2[3], command.derivative(z2, ystar, a)
-    x3, xi3, z3 = x + 0.5 * h * kx2, xi + 0.5 * h * kxi2, zc + 0.5 * h * kz2
-    s3 = law_kernel(x3, xi3, z3, out_id, k, g)
-    if s3[0] != 0:
-        return s3[0], s3[1], s1, x, xi, zc
-    kx3, kxi3, kz3 = model.xdot_w(x3, s3[2], w1, w2, wu, po, k), s3[3], command.derivative(z3, ystar, a)
-    x4, xi4, z4 = x + h * kx3, xi + h * kxi3, zc + h * kz3
-    s4 = law_kernel(x4, xi4, z4, out_id, k, g)
-    if s4[0] != 0:
-        return s4[0], s4[1], s1, x, xi, zc
-    kx4, kxi4, kz4 = model.xdot_w(x4, s4[2], w1, w2, wu, po, k), s4[3], command.derivative(z4, ystar, a)
-    xn = x + h / 6.0 * (kx1 + 2.0 * kx2 + 2.0 * kx3 + kx4)
-    xin = xi + h / 6.0 * (kxi1 + 2.0 * kxi2 + 2.0 * kxi3 + kxi4)
-    zn = zc + h / 6.0 * (kz1 + 2.0 * kz2 + 2.0 * kz3 + kz4)
-    return 0, s1[1], s1, xn, xin, zn
+def workspace(n_xi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Scratch of the compiled steps for a law state of ``n_xi``: per RK4 stage the law's outputs,
+    the plant's and the command generator's derivatives; and one stage state."""
+    return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7 + n_xi + 9)
 
 
 @njit(cache=True)
-def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2):
-    """Record step ``n`` and integrate plant, law and command generator over it (RK4).
+def _cmd_derivative_into(z, ystar, a, out):
+    for j in range(3):
+        out[j] = z[1, j]
+        out[3 + j] = z[2, j]
+        out[6 + j] = -a[2] * z[2, j] - a[1] * z[1, j] - a[0] * (z[0, j] - ystar[j])
 
-    Returns ``(status, ratio, u, x, xi, zc)``: ``u`` at the step's start, the states after it.
+
+@njit(cache=True)
+def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, S):
+    """The four RK4 stages of plant (Eq. 28), law and command generator, into ``O`` (one row a
+    stage: the law's outputs, then dx/dt (7) and the generator's dz/dt (9)). Returns
+    ``(status, ratio)``; a nonzero status (1 B or 2 Dh singular, 3 non-finite) stops at that stage
+    with the first stage's outputs kept."""
+    n = len(xi)
+    L = OUT_XID + n
+    xs, xis, zs = S[0:7], S[7:7 + n], S[7 + n:16 + n].reshape((3, 3))
+    status, ratio = law_into(x, xi, zc, out_id, k, g, O[0, :L])
+    if status != 0:
+        return status, ratio
+    model.xdot_into(x, O[0, 0:3], w1, w2, wu, po, k, O[0, L:L + 7])
+    _cmd_derivative_into(zc, ystar, a, O[0, L + 7:L + 16])
+    ratio0 = ratio
+    for st in range(1, 4):
+        c = h if st == 3 else 0.5 * h
+        prev = O[st - 1]
+        for i in range(7):
+            xs[i] = x[i] + c * prev[L + i]
+        for i in range(n):
+            xis[i] = xi[i] + c * prev[OUT_XID + i]
+        for i in range(3):
+            for j in range(3):
+                zs[i, j] = zc[i, j] + c * prev[L + 7 + 3 * i + j]
+        status, ratio = law_into(xs, xis, zs, out_id, k, g, O[st, :L])
+        if status != 0:
+            return status, ratio
+        model.xdot_into(xs, O[st, 0:3], w1, w2, wu, po, k, O[st, L:L + 7])
+        _cmd_derivative_into(zs, ystar, a, O[st, L + 7:L + 16])
+    return 0, ratio0
+
+
+@njit(cache=True)
+def _rk4_apply(x, xi, zc, h, O):
+    """x, xi, zc (in place) advanced by the stages in ``O``."""
+    n = len(xi)
+    L = OUT_XID + n
+    w = h / 6.0
+    for i in range(7):
+        x[i] += w * (O[0, L + i] + 2.0 * O[1, L + i] + 2.0 * O[2, L + i] + O[3, L + i])
+    for i in range(n):
+        j = OUT_XID + i
+        xi[i] += w * (O[0, j] + 2.0 * O[1, j] + 2.0 * O[2, j] + O[3, j])
+    for i in range(3):
+        for m in range(3):
+            j = L + 7 + 3 * i + m
+            zc[i, m] += w * (O[0, j] + 2.0 * O[1, j] + 2.0 * O[2, j] + O[3, j])
+
+
+@njit(cache=True)
+def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2, O, S):
+    """Record step ``n`` and integrate plant, law and command generator over it by RK4, in place.
+
+    Returns ``(status, ratio)``; the law's outputs at the step's start are ``O[0]``.
     """
-    status, ratio, lo, xn, xin, zn = rk4_step(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h)
-    u = lo[2]
-    departed = departure_code(x, np.zeros(3))      # reported as such, whatever the law says
+    departed = departure_code(x, S[0:0])   # the state alone, before the law: a departure is reported as such
+    status, ratio = _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, S)
     if departed != 0:
         status = departed
     elif status == 0:
-        status = departure_code(x, u)
+        status = departure_code(x, O[0, OUT_U:OUT_U + 3])
     if status != 0:
-        return status, ratio, u, x, xi, zc
-    _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
-    project_estimates(xin, g)
-    return 0, ratio, u, xn, xin, zn
+        return status, ratio
+    _record(R, n, t, x, zc, O[0], xi, g, w_true, use_U2)
+    _rk4_apply(x, xi, zc, h, O)
+    project_estimates(xi, g)
+    return 0, ratio
 
 
 @njit(cache=True)
-def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2):
+def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2, o):
     """The law as a sampled controller: record step ``n`` and, in place, set ``u`` to hold over
     the next step, advance the law's state ``xi`` by forward Euler and the command generator
     ``zc`` exactly (``Ad``, ``Bd``). The law sees the measured state ``xm``; the record and the
-    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``. Returns
-    ``(status, ratio)``; arrays are updated only when ``status`` is 0."""
+    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``; ``o`` is the
+    law's output scratch. Returns ``(status, ratio)``; arrays are updated only when it is 0."""
     k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
     status = departure_code(x, u)      # a departed state is reported as such, whatever the law says
     if status != 0:
         return status, math.nan
-    lo = law_kernel(xm, xi, zc, out_id, k, g)
-    status, ratio = lo[0], lo[1]
+    status, ratio = law_into(xm, xi, zc, out_id, k, g, o)
     if status == 0:
-        status = departure_code(x, lo[2])
+        status = departure_code(x, o[OUT_U:OUT_U + 3])
     if status != 0:
         return status, ratio
-    _record(R, n, t, x, zc, lo[2:], xi, g, w_true, use_U2)
-    R[n, 11:14] = y_of(out_id, x) - zc[0]       # the true tracking error
-    u[:] = lo[2]
-    z0, z1, z2 = zc[0].copy(), zc[1].copy(), zc[2].copy()
+    _record(R, n, t, x, zc, o, xi, g, w_true, use_U2)
+    y = y_t(out_id, x)
     for i in range(3):
-        zc[i] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar
-    xi += dt * lo[3]
+        R[n, 11 + i] = y[i] - zc[0, i]        # the true tracking error
+        u[i] = o[OUT_U + i]
+    for j in range(3):
+        z0, z1, z2 = zc[0, j], zc[1, j], zc[2, j]
+        for i in range(3):
+            zc[i, j] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar[j]
+    for i in range(len(xi)):
+        xi[i] += dt * o[OUT_XID + i]
     project_estimates(xi, g)
     return 0, ratio
 
@@ -277,10 +306,11 @@ def warm_up() -> None:
     g, x, xi, zc = LawConfig().packed, np.zeros(7), np.zeros(XI_SIZE), np.zeros((3, 3))
     xi[WUH] = 1.0
     R, w = np.zeros((1, REC_COLS)), np.zeros(23)
-    continuous_step(R, 0, 0.0, x, xi, zc, np.zeros(3), np.ones(3), 0, k, g, np.zeros(2), np.zeros(14),
-                    np.ones(7), np.zeros(3), 1e-3, w, False)
+    O, S = workspace(XI_SIZE)
+    continuous_step(R, 0, 0.0, x.copy(), xi.copy(), zc.copy(), np.zeros(3), np.ones(3), 0, k, g, np.zeros(2),
+                    np.zeros(14), np.ones(7), np.zeros(3), 1e-3, w, False, O, S)
     sampled_step(R, 0, 0.0, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
-                 k, 32.0, 900.0, g, w, False)
+                 k, 32.0, 900.0, g, w, False, O[0])
 
 
 def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
@@ -317,12 +347,15 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         rng = np.random.default_rng(options.sensor_seed)
         past = collections.deque([x.copy()] * (options.sensor_delay_steps + 1),
                                  maxlen=options.sensor_delay_steps + 1)
+    O, S = workspace(len(xi))
     if continuous:
         pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
+        u = O[0, OUT_U:OUT_U + 3]
     else:
         Ad, Bd = command.discretised(a, dt)
         g0 = k.g0_V * plant.V_fps()
         u = np.zeros(3)
+        o = O[0, :OUT_XID + len(xi)]
     loop0 = time.perf_counter()
 
     for n in range(n_steps + 1):
@@ -330,8 +363,8 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         ystar = targets[segment[n]]
         V = plant.V_fps()
         if continuous:
-            status, ratio, u, x, xi, zc = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt,
-                                                          w_true, use_U2)
+            status, ratio = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt, w_true, use_U2,
+                                            O, S)
         else:
             if sensed:
                 past.append(x)
@@ -339,7 +372,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
             else:
                 xm = x
             status, ratio = sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
-                                         w_true, use_U2)
+                                         w_true, use_U2, o)
         if status:
             reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
             break
@@ -366,30 +399,34 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
 @njit(cache=True)
 def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
-                  e_max, u_max, p_max, e_final, status, t_fail):
+                  e_max, u_max, p_max, e_final, status, t_fail, O, S):
     for c in range(X0.shape[0]):
         k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5])
         x, xi = X0[c].copy(), XI0[c].copy()
         zc = np.zeros((3, 3))
-        zc[0] = y_of(out_id, x)
+        y = y_t(out_id, x)
+        for j in range(3):
+            zc[0, j] = y[j]
         for n in range(n_steps + 1):
-            st, ratio, lo, xn, xin, zn = rk4_step(x, xi, zc, targets[c, segment[n]], a, out_id, k, g,
-                                                  W1[c], W2[c], WU[c], PO[c], h)
-            u, e = lo[2], lo[4]
+            st = departure_code(x, S[0:0])
             if st == 0:
-                st = departure_code(x, u)
+                st, ratio = _rk4_stages(x, xi, zc, targets[c, segment[n]], a, out_id, k, g,
+                                        W1[c], W2[c], WU[c], PO[c], h, O, S)
+            if st == 0:
+                st = departure_code(x, O[0, OUT_U:OUT_U + 3])
             if st != 0:
                 status[c], t_fail[c] = st, n * h
                 break
             for j in range(3):
-                e_max[c, j] = max(e_max[c, j], abs(e[j]))
-                u_max[c, j] = max(u_max[c, j], abs(u[j]))
+                e_max[c, j] = max(e_max[c, j], abs(O[0, OUT_E + j]))
+                u_max[c, j] = max(u_max[c, j], abs(O[0, OUT_U + j]))
             p_max[c] = max(p_max[c], abs(x[0]))
             if n == n_steps:
-                e_final[c] = np.abs(e)
+                for j in range(3):
+                    e_final[c, j] = abs(O[0, OUT_E + j])
                 break
-            project_estimates(xin, g)
-            x, xi, zc = xn, xin, zn
+            _rk4_apply(x, xi, zc, h, O)
+            project_estimates(xi, g)
 
 
 def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, cfg: LawConfig,
@@ -415,7 +452,7 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
                   np.array([p.w2 for p in truths]), np.array([p.wu for p in truths]),
                   np.array([p.plant_only for p in truths]), _step_targets(starts, n_steps, dt), targets,
                   maneuver.command_coefficients, out.id, cfg.packed, dt, n_steps,
-                  e_max, u_max, p_max, e_final, status, t_fail)
+                  e_max, u_max, p_max, e_final, status, t_fail, *workspace(xi0.shape[1]))
     return {"e_max_deg": np.degrees(e_max), "u_max_deg": np.degrees(u_max), "p_max_deg_s": np.degrees(p_max),
             "final_error_deg": np.degrees(e_final), "diverged": status != 0,
             "diverged_at_s": t_fail, "reason": [DEPARTURE_REASONS.get(int(c), "") for c in status]}
