@@ -263,14 +263,15 @@ def law_into(x, xi, zc, out_id, k, g, out):
         total += v
     if not math.isfinite(total):
         return 3, math.nan
-    B = B_t(out_id, x, k)
+    tr = model.trig_t(x, k)
+    B = B_t(out_id, x, k, tr)
     ratio = _ratio9(B)
     if not ratio >= tol:
         return 1, ratio
     Binv = _inv9(B)
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(out_id, x, w1h, k)
-    P0 = Phi0_t(out_id, x, k)
+    P0 = Phi0_t(out_id, x, k, tr)
     a = (-c11 * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
          -c11 * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
          -c11 * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
@@ -286,7 +287,7 @@ def law_into(x, xi, zc, out_id, k, g, out):
         out[OUT_OD + i] = od[i]
 
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
-    JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k), jac_B_t(out_id, x, od, k)
+    JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k, tr), jac_B_t(out_id, x, od, k, tr)
     cK0, cK1, cK2 = c11 + g[2], c11 + g[3], c11 + g[4]
     pab = out_id == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
@@ -309,7 +310,7 @@ def law_into(x, xi, zc, out_id, k, g, out):
         if sigma > 0.0:
             w1d0 -= sigma * (xi[3] - g[REF0])
             w1d1 -= sigma * (xi[4] - g[REF0 + 1])
-    f0 = model.F0_t(x, k)
+    f0 = model.F0_t(x, k, tr)
     Pwd = Phi_w_t(out_id, x, (w1d0, w1d1), k)
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
@@ -319,7 +320,9 @@ def law_into(x, xi, zc, out_id, k, g, out):
            gf0[2] + cK2 * zc[1, 2] - c11 * g[4] * e[2] - Pwd[2] + zc[2, 2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, k)
-    p1w = model.psi1_w_t(x, k, xi[5:19])
+    rows = model.psi_rows_t(x, k, tr)
+    pp, pq, pr = rows
+    p1w = model.rows_w_t(rows, xi[5:19])
     Bts = _mtv3(B, s)
     v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c22 * ot[0],
          -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
@@ -341,7 +344,7 @@ def law_into(x, xi, zc, out_id, k, g, out):
         out[xd + i] = e[i]
     if adapt:
         out[xd + 3], out[xd + 4] = w1d0, w1d1
-        pp, pq, pr = model.psi_rows_t(x, k)                                         # Eq. 25
+                                                                                    # Eq. 25
         for i in range(6):
             out[xd + 5 + i] = pp[i] * ot[0] / g[7 + i]
         for i in range(3):

@@ -58,10 +58,23 @@ def _mm(A, B):
 
 
 @njit(cache=True)
+def trig_t(x, k):
+    """The trigonometry every regressor needs, once: sin phi, cos phi, sin theta, cos theta,
+    tan theta, sin alpha0, cos alpha0, cos theta0."""
+    sp, cp, st, ct = math.sin(x[5]), math.cos(x[5]), math.sin(x[6]), math.cos(x[6])
+    return sp, cp, st, ct, st / ct, math.sin(k.alpha0), math.cos(k.alpha0), math.cos(k.theta0)
+
+
+@njit(cache=True)
+def gravity_terms_t(k, tr):
+    """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
+    return k.g0_V * (tr[3] * tr[1] - tr[7]), k.g0_V * tr[3] * tr[0]
+
+
+@njit(cache=True)
 def gravity_terms(x, k):
     """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
-    ct = math.cos(x[6])
-    return k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0)), k.g0_V * ct * math.sin(x[5])
+    return gravity_terms_t(k, trig_t(x, k))
 
 
 # Each regressor comes as tuples (``*_t``: register values, no allocation, for the inner loops)
@@ -74,18 +87,24 @@ def psi0_t(x, k):
 
 
 @njit(cache=True)
-def psi_rows_t(x, k):
+def psi_rows_t(x, k, tr):
     """The blocks of psi1: psi_p (6), psi_q (3), psi_r (5)."""
     p, q, r, beta = x[0], x[1], x[2], x[4]
     da = x[3] - k.alpha0
-    gz = gravity_terms(x, k)[0]
+    gz = gravity_terms_t(k, tr)[0]
     return (beta, p, q, r, beta * da, r * da), (da, q, gz - p * beta), (beta, r, p, p * da, q)
 
 
 @njit(cache=True)
-def psi1_w_t(x, k, w2):
+def psi1_w_t(x, k, w2, tr):
     """psi1(x) w2 (3)."""
-    pp, pq, pr = psi_rows_t(x, k)
+    return rows_w_t(psi_rows_t(x, k, tr), w2)
+
+
+@njit(cache=True)
+def rows_w_t(rows, w2):
+    """psi1 w2 (3) from psi1's blocks."""
+    pp, pq, pr = rows
     a = 0.0
     for i in range(6):
         a += pp[i] * w2[i]
@@ -104,13 +123,12 @@ def D_t(x, wu, k):
 
 
 @njit(cache=True)
-def F0_t(x, k):
-    p, q, r, alpha, beta, phi, theta = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
-    gz, gy = gravity_terms(x, k)
-    tt = math.tan(theta)
-    sp, cp = math.sin(phi), math.cos(phi)
+def F0_t(x, k, tr):
+    p, q, r, alpha, beta = x[0], x[1], x[2], x[3], x[4]
+    gz, gy = gravity_terms_t(k, tr)
+    sp, cp, tt = tr[0], tr[1], tr[4]
     return (q - p * beta + gz,
-            p * (math.sin(k.alpha0) + alpha - k.alpha0) - r * math.cos(k.alpha0) + gy,
+            p * (tr[5] + alpha - k.alpha0) - r * tr[6] + gy,
             p + q * tt * sp + r * tt * cp,
             q * cp - r * sp)
 
@@ -124,7 +142,7 @@ def psi0(x, k):
 @njit(cache=True)
 def psi1(x, k):
     """Regressor of ``w2 = (wp, wq, wr)``, shape (3, 14): blockdiag(psi_p, psi_q, psi_r)."""
-    pp, pq, pr = psi_rows_t(x, k)
+    pp, pq, pr = psi_rows_t(x, k, trig_t(x, k))
     out = np.zeros((3, 14))
     for i in range(6):
         out[0, i] = pp[i]
@@ -155,7 +173,7 @@ def Psi_u(x, u, k):
 @njit(cache=True)
 def F0(x, k):
     """Known part of ``x1dot = (alphadot, betadot, phidot, thetadot)`` (rad/s), shape (4,)."""
-    return np.array(F0_t(x, k))
+    return np.array(F0_t(x, k, trig_t(x, k)))
 
 
 @njit(cache=True)
@@ -171,10 +189,11 @@ def F1(x, k):
 def xdot_into(x, u, w1, w2, wu, plant_only, k, out):
     """The Eq. 28 plant into ``out`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
     and the plant-only control forces ``(y_delta_a, y_delta_r, z_delta_e)`` (3,)."""
+    tr = trig_t(x, k)
     p0 = psi0_t(x, k)
-    p1 = psi1_w_t(x, k, w2)
+    p1 = psi1_w_t(x, k, w2, tr)
     d = D_t(x, wu, k)
-    f0 = F0_t(x, k)
+    f0 = F0_t(x, k, tr)
     for i in range(3):
         out[i] = p0[i] + p1[i] + d[3 * i] * u[0] + d[3 * i + 1] * u[1] + d[3 * i + 2] * u[2]
     out[3] = f0[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]

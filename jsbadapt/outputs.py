@@ -9,12 +9,11 @@ state ``x`` (7,) and a :class:`jsbadapt.params.Known`; Jacobians are with respec
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from .errors import InputError
+from .model import gravity_terms_t, trig_t
 from .params import Known
 
 PHI_ALPHA_BETA = 0
@@ -32,13 +31,13 @@ def y_t(out_id, x):
 
 
 @njit(cache=True)
-def B_t(out_id, x, k):
-    phi, theta = x[5], x[6]
-    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
-    r2 = math.sin(k.alpha0) + x[3] - k.alpha0
+def B_t(out_id, x, k, tr):
+    """``tr``: :func:`jsbadapt.model.trig_t` of the state."""
+    sp, cp, tt = tr[0], tr[1], tr[4]
+    r2 = tr[5] + x[3] - k.alpha0
     if out_id == PHI_ALPHA_BETA:
-        return 1.0, tt * sp, tt * cp, -x[4], 1.0, 0.0, r2, 0.0, -math.cos(k.alpha0)
-    return 1.0, tt * sp, tt * cp, 0.0, cp, -sp, r2, 0.0, -math.cos(k.alpha0)
+        return 1.0, tt * sp, tt * cp, -x[4], 1.0, 0.0, r2, 0.0, -tr[6]
+    return 1.0, tt * sp, tt * cp, 0.0, cp, -sp, r2, 0.0, -tr[6]
 
 
 @njit(cache=True)
@@ -54,17 +53,15 @@ def PhiT_t(out_id, x, v, k):
 
 
 @njit(cache=True)
-def Phi0_t(out_id, x, k):
-    ct = math.cos(x[6])
-    gz = k.g0_V * (ct * math.cos(x[5]) - math.cos(k.theta0)) if out_id == PHI_ALPHA_BETA else 0.0
-    return 0.0, gz, k.g0_V * ct * math.sin(x[5])
+def Phi0_t(out_id, x, k, tr):
+    gz, gy = gravity_terms_t(k, tr)
+    return 0.0, (gz if out_id == PHI_ALPHA_BETA else 0.0), gy
 
 
 @njit(cache=True)
-def jac_B_t(out_id, x, od, k):
+def jac_B_t(out_id, x, od, k, tr):
     """d(B(x1) od)/dx1 (3 x 4)."""
-    phi, theta = x[5], x[6]
-    tt, sp, cp = math.tan(theta), math.sin(phi), math.cos(phi)
+    sp, cp, tt = tr[0], tr[1], tr[4]
     j02 = tt * (cp * od[1] - sp * od[2])
     j03 = (1.0 + tt * tt) * (sp * od[1] + cp * od[2])
     if out_id == PHI_ALPHA_BETA:
@@ -80,9 +77,9 @@ def jac_Phi_t(out_id, x, w1h, k):
 
 
 @njit(cache=True)
-def jac_Phi0_t(out_id, x, k):
+def jac_Phi0_t(out_id, x, k, tr):
     """dPhi0(x1)/dx1 (3 x 4)."""
-    st, ct, sp, cp = math.sin(x[6]), math.cos(x[6]), math.sin(x[5]), math.cos(x[5])
+    sp, cp, st, ct = tr[0], tr[1], tr[2], tr[3]
     j12, j13 = (-k.g0_V * ct * sp, -k.g0_V * st * cp) if out_id == PHI_ALPHA_BETA else (0.0, 0.0)
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, j12, j13, 0.0, 0.0, k.g0_V * ct * cp, -k.g0_V * st * sp
 
@@ -95,7 +92,7 @@ def y_of(out_id, x):
 
 @njit(cache=True)
 def B_of(out_id, x, k):
-    return np.array(B_t(out_id, x, k)).reshape(3, 3)
+    return np.array(B_t(out_id, x, k, trig_t(x, k))).reshape(3, 3)
 
 
 @njit(cache=True)
@@ -109,12 +106,12 @@ def Phi_of(out_id, x, k):
 
 @njit(cache=True)
 def Phi0_of(out_id, x, k):
-    return np.array(Phi0_t(out_id, x, k))
+    return np.array(Phi0_t(out_id, x, k, trig_t(x, k)))
 
 
 @njit(cache=True)
 def jac_B_of(out_id, x, od, k):
-    return np.array(jac_B_t(out_id, x, od, k)).reshape(3, 4)
+    return np.array(jac_B_t(out_id, x, od, k, trig_t(x, k))).reshape(3, 4)
 
 
 @njit(cache=True)
@@ -124,7 +121,7 @@ def jac_Phi_of(out_id, x, w1h, k):
 
 @njit(cache=True)
 def jac_Phi0_of(out_id, x, k):
-    return np.array(jac_Phi0_t(out_id, x, k)).reshape(3, 4)
+    return np.array(jac_Phi0_t(out_id, x, k, trig_t(x, k))).reshape(3, 4)
 
 
 class OutputSet:
