@@ -237,9 +237,10 @@ def _inv9(M):
 
 
 @njit(cache=True)
-def law_into(x, xi, zc, out_id, k, g, out):
-    """The law, compiled and allocation-free: writes ``out`` (layout ``OUT_*``: u, e, s, omega_d,
-    omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``.
+def law_into(x, xi, zc, out_id, k, g, out, r):
+    """The law, compiled and allocation-free: writes row ``r`` of ``out`` (layout ``OUT_*``: u, e,
+    s, omega_d, omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``. It takes no
+    slice of an array (a view costs two atomic reference counts in numba).
 
     ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio), 3 a non-finite
     state or estimate. Arguments as :func:`law`, with the output set's id and the gains packed
@@ -249,13 +250,13 @@ def law_into(x, xi, zc, out_id, k, g, out):
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     n = len(xi)
     for i in range(OUT_XID + n):
-        out[i] = 0.0
+        out[r, i] = 0.0
     y = y_t(out_id, x)
     e = (y[0] - zc[0, 0], y[1] - zc[0, 1], y[2] - zc[0, 2])
     s = (e[0] + g[2] * xi[0], e[1] + g[3] * xi[1], e[2] + g[4] * xi[2])
     for i in range(3):
-        out[OUT_E + i] = e[i]
-        out[OUT_S + i] = s[i]
+        out[r, OUT_E + i] = e[i]
+        out[r, OUT_S + i] = s[i]
     total = 0.0
     for v in x:
         total += v
@@ -280,11 +281,12 @@ def law_into(x, xi, zc, out_id, k, g, out):
         res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
                                 Phi_of(out_id, x, k), np.array(od), out_id, k, g)
         for i in range(3):
-            out[OUT_U + i], out[OUT_S + i], out[OUT_OD + i], out[OUT_OT + i] = res[2][i], res[5][i], res[6][i], res[7][i]
-        out[OUT_XID:OUT_XID + n] = res[3]
+            out[r, OUT_U + i], out[r, OUT_S + i], out[r, OUT_OD + i], out[r, OUT_OT + i] = res[2][i], res[5][i], res[6][i], res[7][i]
+        for i in range(n):
+            out[r, OUT_XID + i] = res[3][i]
         return res[0], res[1]
     for i in range(3):
-        out[OUT_OD + i] = od[i]
+        out[r, OUT_OD + i] = od[i]
 
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
     JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k, tr), jac_B_t(out_id, x, od, k, tr)
@@ -322,51 +324,52 @@ def law_into(x, xi, zc, out_id, k, g, out):
     p0 = model.psi0_t(x, k)
     rows = model.psi_rows_t(x, k, tr)
     pp, pq, pr = rows
-    p1w = model.rows_w_t(rows, xi[5:19])
+    p1w = model.rows_w_t(rows, xi, 5)
     Bts = _mtv3(B, s)
     v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c22 * ot[0],
          -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
          -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c22 * ot[2])
-    Dh = model.D_t(x, xi[19:26], k)
+    Dh = model.D_t(x, (xi[19], xi[20], xi[21], xi[22], xi[23], xi[24], xi[25]), k)
     ratio = _ratio9(Dh)
     if not ratio >= tol:
         for i in range(3):
-            out[OUT_OT + i], out[OUT_P0D + i] = ot[i], psi0d[i]
+            out[r, OUT_OT + i], out[r, OUT_P0D + i] = ot[i], psi0d[i]
         return 2, ratio
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
     for i in range(3):
-        out[OUT_U + i], out[OUT_OT + i], out[OUT_P0D + i] = u[i], ot[i], psi0d[i]
+        out[r, OUT_U + i], out[r, OUT_OT + i], out[r, OUT_P0D + i] = u[i], ot[i], psi0d[i]
     for i in range(6):
-        out[OUT_P1D + i] = psi1d[i]
+        out[r, OUT_P1D + i] = psi1d[i]
 
     xd = OUT_XID
     for i in range(3):
-        out[xd + i] = e[i]
+        out[r, xd + i] = e[i]
     if adapt:
-        out[xd + 3], out[xd + 4] = w1d0, w1d1
+        out[r, xd + 3], out[r, xd + 4] = w1d0, w1d1
                                                                                     # Eq. 25
         for i in range(6):
-            out[xd + 5 + i] = pp[i] * ot[0] / g[7 + i]
+            out[r, xd + 5 + i] = pp[i] * ot[0] / g[7 + i]
         for i in range(3):
-            out[xd + 11 + i] = pq[i] * ot[1] / g[13 + i]
+            out[r, xd + 11 + i] = pq[i] * ot[1] / g[13 + i]
         for i in range(5):
-            out[xd + 14 + i] = pr[i] * ot[2] / g[16 + i]
+            out[r, xd + 14 + i] = pr[i] * ot[2] / g[16 + i]
         pu = (u[0] * ot[0], u[0] * dal * ot[0], u[1] * ot[0], u[2] * ot[1],          # Eq. 25 (L3, as Eq. 38)
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
-            out[xd + 19 + i] = pu[i] / g[21 + i]
+            out[r, xd + 19 + i] = pu[i] / g[21 + i]
         if sigma > 0.0:
             for i in range(5, 26):
-                out[xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
-        _project_rate(out[xd + 19:xd + 26], xi[19:26], g, g[21:28])
+                out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
+        _project_rate(out, r, xd + 19, xi, g)
     return 0, ratio
 
 
 @njit(cache=True)
 def law_kernel(x, xi, zc, out_id, k, g):
     """:func:`law_into` returning arrays: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``."""
-    out = np.zeros(OUT_XID + len(xi))
-    status, ratio = law_into(x, xi, zc, out_id, k, g, out)
+    out2 = np.zeros((1, OUT_XID + len(xi)))
+    status, ratio = law_into(x, xi, zc, out_id, k, g, out2, 0)
+    out = out2[0]
     return (status, ratio, out[OUT_U:OUT_U + 3].copy(), out[OUT_XID:].copy(), out[OUT_E:OUT_E + 3].copy(),
             out[OUT_S:OUT_S + 3].copy(), out[OUT_OD:OUT_OD + 3].copy(), out[OUT_OT:OUT_OT + 3].copy(),
             out[OUT_P0D:OUT_P0D + 3].copy(), out[OUT_P1D:OUT_P1D + 6].copy().reshape(3, 2))
@@ -411,41 +414,39 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
         xi_dot[19:26] = _mtv(model.Psi_u(x, uc, k), z2) / L3
         if sigma > 0.0:
             xi_dot[3:26] -= sigma * (xi[3:26] - g[REF0:REF0 + 23])
-        _project_rate(xi_dot[19:26], wuh, g, L3)
+        _project_rate(xi_dot.reshape((1, len(xi))), 0, 19, xi, g)
     # the Lyapunov function's errors take the places of s and omega_t
     return 0, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
 
 
 @njit(cache=True)
-def _project_rate(d, wuh, g, L3):
-    """Remark 1: on an active constraint ``a . wuh <= b``, remove the update's outward part (in
-    place), in the metric of the adaptation gain, so U2 still cannot rise."""
+def _project_rate(d, r, o, xi, g):
+    """Remark 1: on an active constraint ``a . wuh <= b``, remove the outward part of the update
+    ``d[r, o:o + 7]`` (in place), in the metric of the adaptation gain, so U2 still cannot rise."""
     for j in range(int(g[31])):
-        row = g[32 + 8 * j: 40 + 8 * j]
-        a, b = row[0:7], row[7]
-        slack, push, norm = -b, 0.0, 0.0
+        c = 32 + 8 * j
+        slack, push, norm = -g[c + 7], 0.0, 0.0
         for i in range(7):
-            slack += a[i] * wuh[i]
-            push += a[i] * d[i]
-            norm += a[i] * a[i] / L3[i]
+            slack += g[c + i] * xi[19 + i]
+            push += g[c + i] * d[r, o + i]
+            norm += g[c + i] * g[c + i] / g[21 + i]
         if slack <= 0.0 and push < 0.0 and norm > 0.0:
             for i in range(7):
-                d[i] -= push * a[i] / L3[i] / norm
+                d[r, o + i] -= push * g[c + i] / g[21 + i] / norm
 
 
 @njit(cache=True)
 def project_estimates(xi, g):
     """Bring ``wuh`` back onto the constraints an integration step overshot (in place)."""
-    L3 = g[21:28]
     for j in range(int(g[31])):
-        row = g[32 + 8 * j: 40 + 8 * j]
-        slack, norm = -row[7], 0.0
+        c = 32 + 8 * j
+        slack, norm = -g[c + 7], 0.0
         for i in range(7):
-            slack += row[i] * xi[19 + i]
-            norm += row[i] * row[i] / L3[i]
+            slack += g[c + i] * xi[19 + i]
+            norm += g[c + i] * g[c + i] / g[21 + i]
         if slack < 0.0 and norm > 0.0:
             for i in range(7):
-                xi[19 + i] -= slack * row[i] / L3[i] / norm
+                xi[19 + i] -= slack * g[c + i] / g[21 + i] / norm
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

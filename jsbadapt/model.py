@@ -98,20 +98,20 @@ def psi_rows_t(x, k, tr):
 @njit(cache=True)
 def psi1_w_t(x, k, w2, tr):
     """psi1(x) w2 (3)."""
-    return rows_w_t(psi_rows_t(x, k, tr), w2)
+    return rows_w_t(psi_rows_t(x, k, tr), w2, 0)
 
 
 @njit(cache=True)
-def rows_w_t(rows, w2):
-    """psi1 w2 (3) from psi1's blocks."""
+def rows_w_t(rows, w2, o):
+    """psi1 w2 (3) from psi1's blocks, ``w2`` read from ``o`` on."""
     pp, pq, pr = rows
     a = 0.0
     for i in range(6):
-        a += pp[i] * w2[i]
-    b = pq[0] * w2[6] + pq[1] * w2[7] + pq[2] * w2[8]
+        a += pp[i] * w2[o + i]
+    b = pq[0] * w2[o + 6] + pq[1] * w2[o + 7] + pq[2] * w2[o + 8]
     c = 0.0
     for i in range(5):
-        c += pr[i] * w2[9 + i]
+        c += pr[i] * w2[o + 9 + i]
     return a, b, c
 
 
@@ -186,28 +186,29 @@ def F1(x, k):
 
 
 @njit(cache=True)
-def xdot_into(x, u, w1, w2, wu, plant_only, k, out):
-    """The Eq. 28 plant into ``out`` (7,), for parameter vectors ``w1`` (2,), ``w2`` (14,), ``wu`` (7,)
-    and the plant-only control forces ``(y_delta_a, y_delta_r, z_delta_e)`` (3,)."""
+def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o):
+    """The Eq. 28 plant into ``out[r, o:o + 7]``, under ``u`` (3 values), for parameter vectors
+    ``w1`` (2,), ``w2`` (14,), ``wu`` (7,) and the plant-only control forces (y_delta_a, y_delta_r,
+    z_delta_e) (3,)."""
     tr = trig_t(x, k)
     p0 = psi0_t(x, k)
     p1 = psi1_w_t(x, k, w2, tr)
     d = D_t(x, wu, k)
     f0 = F0_t(x, k, tr)
     for i in range(3):
-        out[i] = p0[i] + p1[i] + d[3 * i] * u[0] + d[3 * i + 1] * u[1] + d[3 * i + 2] * u[2]
-    out[3] = f0[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]
-    out[4] = f0[1] + w1[1] * x[4] + plant_only[0] * u[0] + plant_only[1] * u[1]
-    out[5] = f0[2]
-    out[6] = f0[3]
+        out[r, o + i] = p0[i] + p1[i] + d[3 * i] * u[0] + d[3 * i + 1] * u[1] + d[3 * i + 2] * u[2]
+    out[r, o + 3] = f0[0] + w1[0] * (x[3] - k.alpha0) + plant_only[2] * u[2]
+    out[r, o + 4] = f0[1] + w1[1] * x[4] + plant_only[0] * u[0] + plant_only[1] * u[1]
+    out[r, o + 5] = f0[2]
+    out[r, o + 6] = f0[3]
 
 
 @njit(cache=True)
 def xdot_w(x, u, w1, w2, wu, plant_only, k):
     """The Eq. 28 plant, ``dx/dt`` (7,) (see :func:`xdot_into`)."""
-    out = np.empty(7)
-    xdot_into(x, u, w1, w2, wu, plant_only, k, out)
-    return out
+    out = np.empty((1, 7))
+    xdot_into(x, u, w1, w2, wu, plant_only, k, out, 0, 0)
+    return out[0]
 
 
 def xdot(x: np.ndarray, u: np.ndarray, params: ParameterSet, k: Known | None = None) -> np.ndarray:

@@ -130,20 +130,23 @@ def _result_arrays(R: np.ndarray, n: int, with_U2: bool) -> dict:
 
 
 @njit(cache=True)
-def _record(R, n, t, x, zc, o, xi, g, w_true, use_U2):
-    """Row ``n`` of the record from the state and the law's outputs ``o`` (layout ``law.OUT_*``)."""
+def _record(R, n, t, x, zc, O, r, xi, g, w_true, use_U2):
+    """Row ``n`` of the record from the state and the law's outputs in row ``r`` of ``O``."""
     R[n, 0] = t
-    R[n, 1:8] = x
-    R[n, 8:11] = zc[0]
-    R[n, 11:14] = o[OUT_E:OUT_E + 3]
-    R[n, 14:17] = o[OUT_U:OUT_U + 3]
-    R[n, 20:46] = xi[0:26]
-    R[n, 46:49] = o[OUT_S:OUT_S + 3]
-    R[n, 49:52] = o[OUT_OT:OUT_OT + 3]
+    for i in range(7):
+        R[n, 1 + i] = x[i]
+    for i in range(3):
+        R[n, 8 + i] = zc[0, i]
+        R[n, 11 + i] = O[r, OUT_E + i]
+        R[n, 14 + i] = O[r, OUT_U + i]
+        R[n, 46 + i] = O[r, OUT_S + i]
+        R[n, 49 + i] = O[r, OUT_OT + i]
+    for i in range(26):
+        R[n, 20 + i] = xi[i]
     if use_U2:      # controller.md's U2 for the true parameters w_true (23,)
         U2 = 0.0
         for i in range(3):
-            U2 += o[OUT_S + i] ** 2 + o[OUT_OT + i] ** 2
+            U2 += O[r, OUT_S + i] ** 2 + O[r, OUT_OT + i] ** 2
         for i in range(23):
             U2 += g[5 + i] * (w_true[i] - xi[3 + i]) ** 2      # L1, L2, L3 follow each other in g
         R[n, 53] = 0.5 * U2
@@ -158,12 +161,10 @@ _BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
 
 
 @njit(cache=True)
-def departure_code(x, u):
+def departure_code(x):
     """0, or why this state ends a run: 3 non-finite, 4 alpha beyond 45 deg, 5 beta beyond 30 deg."""
     total = 0.0
     for v in x:
-        total += v
-    for v in u:
         total += v
     if not math.isfinite(total):
         return 3
@@ -172,6 +173,12 @@ def departure_code(x, u):
     if abs(x[4]) > _BETA_LIM:
         return 5
     return 0
+
+
+@njit(cache=True)
+def _u_code(O, r):
+    """3 if the law's u in row ``r`` is not finite."""
+    return 0 if math.isfinite(O[r, OUT_U] + O[r, OUT_U + 1] + O[r, OUT_U + 2]) else 3
 
 
 def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: float = math.nan) -> str:
@@ -184,50 +191,49 @@ def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: flo
     return DEPARTURE_REASONS[code]
 
 
-def workspace(n_xi: int) -> tuple[np.ndarray, np.ndarray]:
-    """Scratch of the compiled steps for a law state of ``n_xi``: per RK4 stage the law's outputs,
-    the plant's and the command generator's derivatives; and one stage state."""
-    return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7 + n_xi + 9)
+def workspace(n_xi: int) -> tuple:
+    """Scratch of the compiled steps for a law state of ``n_xi``: per RK4 stage a row of the
+    law's outputs, then the plant's dx/dt (7) and the command generator's dz/dt (9); and one
+    stage's state, law state and generator state."""
+    return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
 
 
 @njit(cache=True)
-def _cmd_derivative_into(z, ystar, a, out):
+def _cmd_derivative_into(z, ystar, a, out, r, o):
     for j in range(3):
-        out[j] = z[1, j]
-        out[3 + j] = z[2, j]
-        out[6 + j] = -a[2] * z[2, j] - a[1] * z[1, j] - a[0] * (z[0, j] - ystar[j])
+        out[r, o + j] = z[1, j]
+        out[r, o + 3 + j] = z[2, j]
+        out[r, o + 6 + j] = -a[2] * z[2, j] - a[1] * z[1, j] - a[0] * (z[0, j] - ystar[j])
 
 
 @njit(cache=True)
-def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, S):
+def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis, zs):
     """The four RK4 stages of plant (Eq. 28), law and command generator, into ``O`` (one row a
-    stage: the law's outputs, then dx/dt (7) and the generator's dz/dt (9)). Returns
-    ``(status, ratio)``; a nonzero status (1 B or 2 Dh singular, 3 non-finite) stops at that stage
-    with the first stage's outputs kept."""
+    stage: the law's outputs, then dx/dt (7) and the generator's dz/dt (9)); ``xs``, ``xis``,
+    ``zs`` hold a stage's states. Returns ``(status, ratio)``; a nonzero status (1 B or 2 Dh
+    singular, 3 non-finite) stops at that stage with the first stage's outputs kept."""
     n = len(xi)
     L = OUT_XID + n
-    xs, xis, zs = S[0:7], S[7:7 + n], S[7 + n:16 + n].reshape((3, 3))
-    status, ratio = law_into(x, xi, zc, out_id, k, g, O[0, :L])
+    status, ratio = law_into(x, xi, zc, out_id, k, g, O, 0)
     if status != 0:
         return status, ratio
-    model.xdot_into(x, O[0, 0:3], w1, w2, wu, po, k, O[0, L:L + 7])
-    _cmd_derivative_into(zc, ystar, a, O[0, L + 7:L + 16])
+    model.xdot_into(x, (O[0, 0], O[0, 1], O[0, 2]), w1, w2, wu, po, k, O, 0, L)
+    _cmd_derivative_into(zc, ystar, a, O, 0, L + 7)
     ratio0 = ratio
     for st in range(1, 4):
         c = h if st == 3 else 0.5 * h
-        prev = O[st - 1]
         for i in range(7):
-            xs[i] = x[i] + c * prev[L + i]
+            xs[i] = x[i] + c * O[st - 1, L + i]
         for i in range(n):
-            xis[i] = xi[i] + c * prev[OUT_XID + i]
+            xis[i] = xi[i] + c * O[st - 1, OUT_XID + i]
         for i in range(3):
             for j in range(3):
-                zs[i, j] = zc[i, j] + c * prev[L + 7 + 3 * i + j]
-        status, ratio = law_into(xs, xis, zs, out_id, k, g, O[st, :L])
+                zs[i, j] = zc[i, j] + c * O[st - 1, L + 7 + 3 * i + j]
+        status, ratio = law_into(xs, xis, zs, out_id, k, g, O, st)
         if status != 0:
             return status, ratio
-        model.xdot_into(xs, O[st, 0:3], w1, w2, wu, po, k, O[st, L:L + 7])
-        _cmd_derivative_into(zs, ystar, a, O[st, L + 7:L + 16])
+        model.xdot_into(xs, (O[st, 0], O[st, 1], O[st, 2]), w1, w2, wu, po, k, O, st, L)
+        _cmd_derivative_into(zs, ystar, a, O, st, L + 7)
     return 0, ratio0
 
 
@@ -249,52 +255,53 @@ def _rk4_apply(x, xi, zc, h, O):
 
 
 @njit(cache=True)
-def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2, O, S):
+def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2,
+                    O, xs, xis, zs):
     """Record step ``n`` and integrate plant, law and command generator over it by RK4, in place.
 
     Returns ``(status, ratio)``; the law's outputs at the step's start are ``O[0]``.
     """
-    departed = departure_code(x, S[0:0])   # the state alone, before the law: a departure is reported as such
-    status, ratio = _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, S)
+    departed = departure_code(x)        # the state alone, before the law: a departure is reported as such
+    status, ratio = _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis, zs)
     if departed != 0:
         status = departed
     elif status == 0:
-        status = departure_code(x, O[0, OUT_U:OUT_U + 3])
+        status = _u_code(O, 0)
     if status != 0:
         return status, ratio
-    _record(R, n, t, x, zc, O[0], xi, g, w_true, use_U2)
+    _record(R, n, t, x, zc, O, 0, xi, g, w_true, use_U2)
     _rk4_apply(x, xi, zc, h, O)
     project_estimates(xi, g)
     return 0, ratio
 
 
 @njit(cache=True)
-def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2, o):
+def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2, O):
     """The law as a sampled controller: record step ``n`` and, in place, set ``u`` to hold over
     the next step, advance the law's state ``xi`` by forward Euler and the command generator
     ``zc`` exactly (``Ad``, ``Bd``). The law sees the measured state ``xm``; the record and the
-    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``; ``o`` is the
-    law's output scratch. Returns ``(status, ratio)``; arrays are updated only when it is 0."""
+    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``; the law writes
+    row 0 of ``O``. Returns ``(status, ratio)``; arrays are updated only when it is 0."""
     k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
-    status = departure_code(x, u)      # a departed state is reported as such, whatever the law says
+    status = departure_code(x)          # a departed state is reported as such, whatever the law says
     if status != 0:
         return status, math.nan
-    status, ratio = law_into(xm, xi, zc, out_id, k, g, o)
+    status, ratio = law_into(xm, xi, zc, out_id, k, g, O, 0)
     if status == 0:
-        status = departure_code(x, o[OUT_U:OUT_U + 3])
+        status = _u_code(O, 0)
     if status != 0:
         return status, ratio
-    _record(R, n, t, x, zc, o, xi, g, w_true, use_U2)
+    _record(R, n, t, x, zc, O, 0, xi, g, w_true, use_U2)
     y = y_t(out_id, x)
     for i in range(3):
         R[n, 11 + i] = y[i] - zc[0, i]        # the true tracking error
-        u[i] = o[OUT_U + i]
+        u[i] = O[0, OUT_U + i]
     for j in range(3):
         z0, z1, z2 = zc[0, j], zc[1, j], zc[2, j]
         for i in range(3):
             zc[i, j] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar[j]
     for i in range(len(xi)):
-        xi[i] += dt * o[OUT_XID + i]
+        xi[i] += dt * O[0, OUT_XID + i]
     project_estimates(xi, g)
     return 0, ratio
 
@@ -306,11 +313,11 @@ def warm_up() -> None:
     g, x, xi, zc = LawConfig().packed, np.zeros(7), np.zeros(XI_SIZE), np.zeros((3, 3))
     xi[WUH] = 1.0
     R, w = np.zeros((1, REC_COLS)), np.zeros(23)
-    O, S = workspace(XI_SIZE)
+    ws = workspace(XI_SIZE)
     continuous_step(R, 0, 0.0, x.copy(), xi.copy(), zc.copy(), np.zeros(3), np.ones(3), 0, k, g, np.zeros(2),
-                    np.zeros(14), np.ones(7), np.zeros(3), 1e-3, w, False, O, S)
+                    np.zeros(14), np.ones(7), np.zeros(3), 1e-3, w, False, *ws)
     sampled_step(R, 0, 0.0, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
-                 k, 32.0, 900.0, g, w, False, O[0])
+                 k, 32.0, 900.0, g, w, False, ws[0])
 
 
 def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
@@ -347,7 +354,8 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         rng = np.random.default_rng(options.sensor_seed)
         past = collections.deque([x.copy()] * (options.sensor_delay_steps + 1),
                                  maxlen=options.sensor_delay_steps + 1)
-    O, S = workspace(len(xi))
+    ws = workspace(len(xi))
+    O = ws[0]
     if continuous:
         pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
         u = O[0, OUT_U:OUT_U + 3]
@@ -355,7 +363,6 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         Ad, Bd = command.discretised(a, dt)
         g0 = k.g0_V * plant.V_fps()
         u = np.zeros(3)
-        o = O[0, :OUT_XID + len(xi)]
     loop0 = time.perf_counter()
 
     for n in range(n_steps + 1):
@@ -364,7 +371,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         V = plant.V_fps()
         if continuous:
             status, ratio = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt, w_true, use_U2,
-                                            O, S)
+                                            *ws)
         else:
             if sensed:
                 past.append(x)
@@ -372,7 +379,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
             else:
                 xm = x
             status, ratio = sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
-                                         w_true, use_U2, o)
+                                         w_true, use_U2, O)
         if status:
             reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
             break
@@ -399,21 +406,25 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
 @njit(cache=True)
 def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
-                  e_max, u_max, p_max, e_final, status, t_fail, O, S):
+                  e_max, u_max, p_max, e_final, status, t_fail, O, xs, xis, zs):
     for c in range(X0.shape[0]):
         k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5])
         x, xi = X0[c].copy(), XI0[c].copy()
+        w1, w2, wu, po = W1[c], W2[c], WU[c], PO[c]      # views taken once a case, not once a step
+        ystar, seg = targets[c, 0], 0
         zc = np.zeros((3, 3))
         y = y_t(out_id, x)
         for j in range(3):
             zc[0, j] = y[j]
         for n in range(n_steps + 1):
-            st = departure_code(x, S[0:0])
+            st = departure_code(x)
+            if segment[n] != seg:
+                seg = segment[n]
+                ystar = targets[c, seg]
             if st == 0:
-                st, ratio = _rk4_stages(x, xi, zc, targets[c, segment[n]], a, out_id, k, g,
-                                        W1[c], W2[c], WU[c], PO[c], h, O, S)
+                st, ratio = _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis, zs)
             if st == 0:
-                st = departure_code(x, O[0, OUT_U:OUT_U + 3])
+                st = _u_code(O, 0)
             if st != 0:
                 status[c], t_fail[c] = st, n * h
                 break
