@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import model
-from .params import (FlightCondition, Known, ParameterSet, PLANT_ONLY_NAMES, W1_NAMES, WP_NAMES,
+from .params import (FlightCondition, Known, ParameterSet, known, PLANT_ONLY_NAMES, W1_NAMES, WP_NAMES,
                      WQ_NAMES, WR_NAMES, WU_NAMES)
 
 EQUATIONS = ("pdot", "qdot", "rdot", "alphadot", "betadot")
@@ -142,7 +142,7 @@ class JSBSimEvaluator:
                                   V_fps=self.trim["V_fps"], alpha0_deg=math.degrees(self.trim["alpha_rad"]),
                                   theta0_deg=math.degrees(self.trim["theta_rad"]),
                                   g0_fps2=fdm["accelerations/gravity-ft_sec2"])
-        self.k = Known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"],
+        self.k = known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"],
                        self.fc.g0_fps2 / self.fc.V_fps)
         self.trim_u = np.array(self.trim["u0_rad"])
         self.limits_rad = np.array([s.limit_rad for s in aircraft.surfaces])

@@ -17,7 +17,7 @@ import numpy as np
 
 from .aircraft import Aircraft
 from .errors import InputError
-from .params import Known
+from .params import Known, known
 from .passthrough import new_fdm, trim_level
 
 # MIL-F-8785C turbulence as JSBSim models it (atmosphere/turb-type 3, Dryden): wind at 20 ft
@@ -90,7 +90,7 @@ class JSBSimPlant:
         self.inertia = ((izz - iyy) / ixx, (izz - ixx) / iyy, (iyy - ixx) / izz)
         self.g0 = fdm["accelerations/gravity-ft_sec2"]
         self.autothrottle = Autothrottle(self.trim["V_fps"], self.trim["throttle"]) if self.use_autothrottle else None
-        self._known = Known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
+        self._known = known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
         self._phi = fdm["attitude/phi-rad"]
         # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
         node = fdm.get_property_manager().get_node

@@ -237,10 +237,11 @@ def _inv9(M):
 
 
 @njit(cache=True)
-def law_into(x, xi, zc, out_id, k, g, out, r):
+def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     """The law, compiled and allocation-free: writes row ``r`` of ``out`` (layout ``OUT_*``: u, e,
-    s, omega_d, omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``. It takes no
-    slice of an array (a view costs two atomic reference counts in numba).
+    s, omega_d, omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``; ``tr`` is
+    :func:`jsbadapt.model.trig_t` of ``x`` (the plant's derivative shares it). It takes no slice
+    of an array (a view costs two atomic reference counts in numba).
 
     ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio), 3 a non-finite
     state or estimate. Arguments as :func:`law`, with the output set's id and the gains packed
@@ -264,7 +265,6 @@ def law_into(x, xi, zc, out_id, k, g, out, r):
         total += v
     if not math.isfinite(total):
         return 3, math.nan
-    tr = model.trig_t(x, k)
     B = B_t(out_id, x, k, tr)
     ratio = _ratio9(B)
     if not ratio >= tol:
@@ -368,7 +368,7 @@ def law_into(x, xi, zc, out_id, k, g, out, r):
 def law_kernel(x, xi, zc, out_id, k, g):
     """:func:`law_into` returning arrays: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``."""
     out2 = np.zeros((1, OUT_XID + len(xi)))
-    status, ratio = law_into(x, xi, zc, out_id, k, g, out2, 0)
+    status, ratio = law_into(x, xi, zc, out_id, k, g, out2, 0, model.trig_t(x, k))
     out = out2[0]
     return (status, ratio, out[OUT_U:OUT_U + 3].copy(), out[OUT_XID:].copy(), out[OUT_E:OUT_E + 3].copy(),
             out[OUT_S:OUT_S + 3].copy(), out[OUT_OD:OUT_OD + 3].copy(), out[OUT_OT:OUT_OT + 3].copy(),

@@ -62,7 +62,7 @@ def trig_t(x, k):
     """The trigonometry every regressor needs, once: sin phi, cos phi, sin theta, cos theta,
     tan theta, sin alpha0, cos alpha0, cos theta0."""
     sp, cp, st, ct = math.sin(x[5]), math.cos(x[5]), math.sin(x[6]), math.cos(x[6])
-    return sp, cp, st, ct, st / ct, math.sin(k.alpha0), math.cos(k.alpha0), math.cos(k.theta0)
+    return sp, cp, st, ct, st / ct, k.sin_alpha0, k.cos_alpha0, k.cos_theta0
 
 
 @njit(cache=True)
@@ -186,11 +186,10 @@ def F1(x, k):
 
 
 @njit(cache=True)
-def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o):
+def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o, tr):
     """The Eq. 28 plant into ``out[r, o:o + 7]``, under ``u`` (3 values), for parameter vectors
     ``w1`` (2,), ``w2`` (14,), ``wu`` (7,) and the plant-only control forces (y_delta_a, y_delta_r,
-    z_delta_e) (3,)."""
-    tr = trig_t(x, k)
+    z_delta_e) (3,); ``tr`` is :func:`trig_t` of ``x``."""
     p0 = psi0_t(x, k)
     p1 = psi1_w_t(x, k, w2, tr)
     d = D_t(x, wu, k)
@@ -207,7 +206,7 @@ def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o):
 def xdot_w(x, u, w1, w2, wu, plant_only, k):
     """The Eq. 28 plant, ``dx/dt`` (7,) (see :func:`xdot_into`)."""
     out = np.empty((1, 7))
-    xdot_into(x, u, w1, w2, wu, plant_only, k, out, 0, 0)
+    xdot_into(x, u, w1, w2, wu, plant_only, k, out, 0, 0, trig_t(x, k))
     return out[0]
 
 

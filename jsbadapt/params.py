@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 import tomli_w
+from numba import njit
 
 from .errors import InputError, read_toml
 
@@ -34,7 +35,8 @@ _OPTIONAL = {"trim", "identification"}
 
 
 class Known(NamedTuple):
-    """What the law knows of the aircraft: inertia ratios, trim, and g0/V (1/s)."""
+    """What the law knows of the aircraft: inertia ratios, trim, g0/V (1/s), and the trim's
+    trigonometry (so the inner loops need not recompute it). Build it with :func:`known`."""
 
     i1: float
     i2: float
@@ -42,6 +44,15 @@ class Known(NamedTuple):
     alpha0: float
     theta0: float
     g0_V: float
+    sin_alpha0: float
+    cos_alpha0: float
+    cos_theta0: float
+
+
+@njit(cache=True)
+def known(i1, i2, i3, alpha0, theta0, g0_V):
+    """A :class:`Known` with its trigonometry filled in."""
+    return Known(i1, i2, i3, alpha0, theta0, g0_V, math.sin(alpha0), math.cos(alpha0), math.cos(theta0))
 
 
 @dataclass(frozen=True)
@@ -78,7 +89,7 @@ class ParameterSet:
     @property
     def known(self) -> Known:
         fc = self.fc
-        return Known(*map(float, self.inertia), math.radians(fc.alpha0_deg), math.radians(fc.theta0_deg),
+        return known(*map(float, self.inertia), math.radians(fc.alpha0_deg), math.radians(fc.theta0_deg),
                      fc.g0_fps2 / fc.V_fps)
 
     @property

@@ -31,7 +31,7 @@ from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, XI_SIZE, 
                   law_into, project_estimates)
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_t
-from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
+from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known, known
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
@@ -214,10 +214,11 @@ def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis
     singular, 3 non-finite) stops at that stage with the first stage's outputs kept."""
     n = len(xi)
     L = OUT_XID + n
-    status, ratio = law_into(x, xi, zc, out_id, k, g, O, 0)
+    tr = model.trig_t(x, k)
+    status, ratio = law_into(x, xi, zc, out_id, k, g, O, 0, tr)
     if status != 0:
         return status, ratio
-    model.xdot_into(x, (O[0, 0], O[0, 1], O[0, 2]), w1, w2, wu, po, k, O, 0, L)
+    model.xdot_into(x, (O[0, 0], O[0, 1], O[0, 2]), w1, w2, wu, po, k, O, 0, L, tr)
     _cmd_derivative_into(zc, ystar, a, O, 0, L + 7)
     ratio0 = ratio
     for st in range(1, 4):
@@ -229,10 +230,11 @@ def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis
         for i in range(3):
             for j in range(3):
                 zs[i, j] = zc[i, j] + c * O[st - 1, L + 7 + 3 * i + j]
-        status, ratio = law_into(xs, xis, zs, out_id, k, g, O, st)
+        tr = model.trig_t(xs, k)
+        status, ratio = law_into(xs, xis, zs, out_id, k, g, O, st, tr)
         if status != 0:
             return status, ratio
-        model.xdot_into(xs, (O[st, 0], O[st, 1], O[st, 2]), w1, w2, wu, po, k, O, st, L)
+        model.xdot_into(xs, (O[st, 0], O[st, 1], O[st, 2]), w1, w2, wu, po, k, O, st, L, tr)
         _cmd_derivative_into(zs, ystar, a, O, st, L + 7)
     return 0, ratio0
 
@@ -282,11 +284,11 @@ def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V
     ``zc`` exactly (``Ad``, ``Bd``). The law sees the measured state ``xm``; the record and the
     departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``; the law writes
     row 0 of ``O``. Returns ``(status, ratio)``; arrays are updated only when it is 0."""
-    k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V)
+    k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V, k0.sin_alpha0, k0.cos_alpha0, k0.cos_theta0)
     status = departure_code(x)          # a departed state is reported as such, whatever the law says
     if status != 0:
         return status, math.nan
-    status, ratio = law_into(xm, xi, zc, out_id, k, g, O, 0)
+    status, ratio = law_into(xm, xi, zc, out_id, k, g, O, 0, model.trig_t(xm, k))
     if status == 0:
         status = _u_code(O, 0)
     if status != 0:
@@ -309,7 +311,7 @@ def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V
 def warm_up() -> None:
     """Load the compiled loop kernels now (from numba's cache): a process pool forked after
     this call starts its workers with them loaded."""
-    k = Known(0.8, 0.9, 0.7, 0.0, 0.0, 0.03)
+    k = known(0.8, 0.9, 0.7, 0.0, 0.0, 0.03)
     g, x, xi, zc = LawConfig().packed, np.zeros(7), np.zeros(XI_SIZE), np.zeros((3, 3))
     xi[WUH] = 1.0
     R, w = np.zeros((1, REC_COLS)), np.zeros(23)
@@ -408,7 +410,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
                   e_max, u_max, p_max, e_final, status, t_fail, O, xs, xis, zs):
     for c in range(X0.shape[0]):
-        k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5])
+        k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5], K[c, 6], K[c, 7], K[c, 8])
         x, xi = X0[c].copy(), XI0[c].copy()
         w1, w2, wu, po = W1[c], W2[c], WU[c], PO[c]      # views taken once a case, not once a step
         ystar, seg = targets[c, 0], 0
