@@ -40,7 +40,9 @@ REF0 = 32 + 8 * MAX_CONSTRAINTS
 # actuator-model bandwidth (rad/s), |omega_c| limits (3, rad/s), u limits low (3) and high (3)
 # (rad, from trim), u rate limits (3, rad/s), |omega_c_dot| limits (3, rad/s^2)
 CF0 = REF0 + 23
-GAINS_SIZE = CF0 + 19
+# and the reciprocals of L1, L2, L3 (23) [INV0:INV0 + 23]: the inner loop multiplies
+INV0 = CF0 + 19
+GAINS_SIZE = INV0 + 23
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
 # chi1, chi2 (the compensating signals) and u_c (the deflections, within their limits)
 XI_CFB_SIZE = XI_SIZE + 15
@@ -134,7 +136,8 @@ class LawConfig:
         object.__setattr__(self, "packed", np.concatenate([
             [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
             [self.sigma, float(m)], rows.ravel(), ref,
-            [float(self.command_filter), self.filter_wn, self.filter_zeta, self.actuator_wn], *cf]))
+            [float(self.command_filter), self.filter_wn, self.filter_zeta, self.actuator_wn], *cf,
+            1.0 / np.concatenate([self.L1, self.L2, self.L3])]))
 
 
 
@@ -230,10 +233,23 @@ def _ratio9(M):
 
 @njit(cache=True)
 def _inv9(M):
-    d = _det9(M)
-    return ((M[4] * M[8] - M[5] * M[7]) / d, (M[2] * M[7] - M[1] * M[8]) / d, (M[1] * M[5] - M[2] * M[4]) / d,
-            (M[5] * M[6] - M[3] * M[8]) / d, (M[0] * M[8] - M[2] * M[6]) / d, (M[2] * M[3] - M[0] * M[5]) / d,
-            (M[3] * M[7] - M[4] * M[6]) / d, (M[1] * M[6] - M[0] * M[7]) / d, (M[0] * M[4] - M[1] * M[3]) / d)
+    d = 1.0 / _det9(M)
+    return ((M[4] * M[8] - M[5] * M[7]) * d, (M[2] * M[7] - M[1] * M[8]) * d, (M[1] * M[5] - M[2] * M[4]) * d,
+            (M[5] * M[6] - M[3] * M[8]) * d, (M[0] * M[8] - M[2] * M[6]) * d, (M[2] * M[3] - M[0] * M[5]) * d,
+            (M[3] * M[7] - M[4] * M[6]) * d, (M[1] * M[6] - M[0] * M[7]) * d, (M[0] * M[4] - M[1] * M[3]) * d)
+
+
+@njit(cache=True)
+def _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r):
+    """The command-filtered rest of the law (its own function: it allocates, the paper's law does not)."""
+    res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
+                            Phi_of(out_id, x, k), np.array(od), out_id, k, g)
+    for i in range(3):
+        out[r, OUT_U + i], out[r, OUT_S + i] = res[2][i], res[5][i]
+        out[r, OUT_OD + i], out[r, OUT_OT + i] = res[6][i], res[7][i]
+    for i in range(len(xi)):
+        out[r, OUT_XID + i] = res[3][i]
+    return res[0], res[1]
 
 
 @njit(cache=True)
@@ -250,8 +266,6 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     c11, c22 = g[0], g[1]
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     n = len(xi)
-    for i in range(OUT_XID + n):
-        out[r, i] = 0.0
     y = y_t(out_id, x)
     e = (y[0] - zc[0, 0], y[1] - zc[0, 1], y[2] - zc[0, 2])
     s = (e[0] + g[2] * xi[0], e[1] + g[3] * xi[1], e[2] + g[4] * xi[2])
@@ -278,13 +292,7 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
          -c11 * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g[CF0] != 0.0:
-        res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
-                                Phi_of(out_id, x, k), np.array(od), out_id, k, g)
-        for i in range(3):
-            out[r, OUT_U + i], out[r, OUT_S + i], out[r, OUT_OD + i], out[r, OUT_OT + i] = res[2][i], res[5][i], res[6][i], res[7][i]
-        for i in range(n):
-            out[r, OUT_XID + i] = res[3][i]
-        return res[0], res[1]
+        return _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r)
     for i in range(3):
         out[r, OUT_OD + i] = od[i]
 
@@ -307,8 +315,8 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     w1d0, w1d1 = 0.0, 0.0
     if adapt:
         PTs = PhiT_t(out_id, x, s, k)
-        w1d0 = (PTs[0] + psi1d[0] * ot[0] + psi1d[2] * ot[1] + psi1d[4] * ot[2]) / g[5]   # Eq. 21
-        w1d1 = (PTs[1] + psi1d[1] * ot[0] + psi1d[3] * ot[1] + psi1d[5] * ot[2]) / g[6]
+        w1d0 = (PTs[0] + psi1d[0] * ot[0] + psi1d[2] * ot[1] + psi1d[4] * ot[2]) * g[INV0]   # Eq. 21
+        w1d1 = (PTs[1] + psi1d[1] * ot[0] + psi1d[3] * ot[1] + psi1d[5] * ot[2]) * g[INV0 + 1]
         if sigma > 0.0:
             w1d0 -= sigma * (xi[3] - g[REF0])
             w1d1 -= sigma * (xi[4] - g[REF0 + 1])
@@ -344,19 +352,21 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     xd = OUT_XID
     for i in range(3):
         out[r, xd + i] = e[i]
-    if adapt:
+    if not adapt:
+        for i in range(3, n):
+            out[r, xd + i] = 0.0
+    else:
         out[r, xd + 3], out[r, xd + 4] = w1d0, w1d1
-                                                                                    # Eq. 25
-        for i in range(6):
-            out[r, xd + 5 + i] = pp[i] * ot[0] / g[7 + i]
+        for i in range(6):                                                          # Eq. 25
+            out[r, xd + 5 + i] = pp[i] * ot[0] * g[INV0 + 2 + i]
         for i in range(3):
-            out[r, xd + 11 + i] = pq[i] * ot[1] / g[13 + i]
+            out[r, xd + 11 + i] = pq[i] * ot[1] * g[INV0 + 8 + i]
         for i in range(5):
-            out[r, xd + 14 + i] = pr[i] * ot[2] / g[16 + i]
+            out[r, xd + 14 + i] = pr[i] * ot[2] * g[INV0 + 11 + i]
         pu = (u[0] * ot[0], u[0] * dal * ot[0], u[1] * ot[0], u[2] * ot[1],          # Eq. 25 (L3, as Eq. 38)
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
-            out[r, xd + 19 + i] = pu[i] / g[21 + i]
+            out[r, xd + 19 + i] = pu[i] * g[INV0 + 16 + i]
         if sigma > 0.0:
             for i in range(5, 26):
                 out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
