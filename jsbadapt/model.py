@@ -46,18 +46,6 @@ def _mtv(A, v):
 
 
 @njit(cache=True)
-def _mm(A, B):
-    out = np.zeros((A.shape[0], B.shape[1]))
-    for i in range(A.shape[0]):
-        for j in range(B.shape[1]):
-            acc = 0.0
-            for m in range(A.shape[1]):
-                acc += A[i, m] * B[m, j]
-            out[i, j] = acc
-    return out
-
-
-@njit(cache=True)
 def trig_t(x, k):
     """The trigonometry every regressor needs, once: sin phi, cos phi, sin theta, cos theta,
     tan theta, sin alpha0, cos alpha0, cos theta0."""
