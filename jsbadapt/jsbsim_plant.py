@@ -29,7 +29,12 @@ STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/
 
 
 class Autothrottle:
-    """PI speed hold on throttle, about the trim throttle: ``throttle = t0 + kp e + ki int(e)``, e in ft/s."""
+    """PI speed hold on throttle, about the trim throttle: ``throttle = t0 + kp e + ki int(e)``, e in ft/s.
+
+    The plant updates it at ``RATE_HZ`` (the engine spools in seconds; at the loop's 1 kHz it
+    would cost a tenth of a step for nothing)."""
+
+    RATE_HZ = 100.0
 
     def __init__(self, V_ref_fps: float, throttle0: float, kp: float = 0.02, ki: float = 0.005) -> None:
         self.V_ref, self.t0, self.kp, self.ki = V_ref_fps, throttle0, kp, ki
@@ -73,7 +78,8 @@ class JSBSimPlant:
 
     def reset(self) -> np.ndarray:
         """Load and trim a fresh FDM (so runs are reproducible); the trimmed state."""
-        self.fdm = fdm = new_fdm(self.aircraft, 1.0 / self.rate_hz)
+        self._dt = 1.0 / self.rate_hz
+        self.fdm = fdm = new_fdm(self.aircraft, self._dt)
         self.trim = trim_level(fdm, self.aircraft, self.fc)
         # disturbances start after the trim, from the trimmed state
         for prop, value in zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
@@ -86,10 +92,13 @@ class JSBSimPlant:
             fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = w20
             fdm["atmosphere/turbulence/milspec/severity"] = severity
         self.u0 = np.array(self.trim["u0_rad"])
+        self._u0 = tuple(float(v) for v in self.u0)
         ixx, iyy, izz = (fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
         self.inertia = ((izz - iyy) / ixx, (izz - ixx) / iyy, (iyy - ixx) / izz)
         self.g0 = fdm["accelerations/gravity-ft_sec2"]
         self.autothrottle = Autothrottle(self.trim["V_fps"], self.trim["throttle"]) if self.use_autothrottle else None
+        self._throttle_every = max(1, int(round(self.rate_hz / Autothrottle.RATE_HZ)))
+        self._throttle_in = 0
         self._known = known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
         self._phi = fdm["attitude/phi-rad"]
         # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
@@ -100,11 +109,15 @@ class JSBSimPlant:
         self._set_throttle = node("fcs/throttle-cmd-norm").set_double_value
         self._get_V = node("velocities/vt-fps").get_double_value
         self._get_agl = node("position/h-agl-ft").get_double_value
-        return self.state()
+        self._x, self._surfaces = np.empty(7), np.empty(3)
+        return self.state().copy()
 
     def state(self) -> np.ndarray:
-        """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole)."""
-        x = np.array([get() for get in self._getters])
+        """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it
+        whole). The array is the plant's own, refilled by the next call: copy it to keep it."""
+        x = self._x
+        for i, get in enumerate(self._getters):
+            x[i] = get()
         self._phi += math.remainder(x[5] - self._phi, 2.0 * math.pi)
         x[5] = self._phi
         return x
@@ -117,21 +130,27 @@ class JSBSimPlant:
         return self._known
 
     def apply(self, u: np.ndarray) -> None:
-        a, r, e = self.u0 + u
-        self._set_da(a)
-        self._set_dr(r)
-        self._set_de(e)
+        u0 = self._u0
+        self._set_da(u0[0] + u[0])
+        self._set_dr(u0[1] + u[1])
+        self._set_de(u0[2] + u[2])
 
     def advance(self, dt: float) -> None:
-        if abs(dt * self.rate_hz - 1.0) > 1e-9:
+        if dt != self._dt and abs(dt * self.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
         if self.autothrottle is not None:
-            self._set_throttle(self.autothrottle(self._get_V(), dt))
+            self._throttle_in -= 1
+            if self._throttle_in <= 0:
+                self._throttle_in = self._throttle_every
+                self._set_throttle(self.autothrottle(self._get_V(), dt * self._throttle_every))
         self.fdm.run()
 
     def surface_positions(self) -> np.ndarray:
-        """Deflections the aerodynamics reads (rad, absolute)."""
-        return np.array([get() for get in self._positions])
+        """Deflections the aerodynamics reads (rad, absolute); refilled by the next call."""
+        s = self._surfaces
+        for i, get in enumerate(self._positions):
+            s[i] = get()
+        return s
 
     def check(self) -> str | None:
         if self._get_agl() <= 0.0:

@@ -367,16 +367,18 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         u = np.zeros(3)
     loop0 = time.perf_counter()
 
+    ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
+    segment = segment.tolist()
     for n in range(n_steps + 1):
         t = n * dt
-        ystar = targets[segment[n]]
+        ystar = ystars[segment[n]]
         V = plant.V_fps()
         if continuous:
             status, ratio = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt, w_true, use_U2,
                                             *ws)
         else:
             if sensed:
-                past.append(x)
+                past.append(x.copy())
                 xm = past[0] + noise * rng.standard_normal(7)
             else:
                 xm = x
