@@ -21,7 +21,7 @@ from numba import njit
 
 from . import model
 from .errors import InputError
-from .model import _mtv, _mv
+from .model import FASTMATH, _mtv, _mv
 from .outputs import (PHI_ALPHA_BETA, B_t, OutputSet, Phi0_t, Phi_of, Phi_w_t, PhiT_t, jac_B_t, jac_Phi0_t,
                       jac_Phi_t, y_t)
 from .params import WU_NAMES, Known
@@ -168,14 +168,14 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     return xi
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _det3(M):
     return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
             - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
             + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def hadamard_ratio(M):
     """``|det M| / prod(row norms)`` of a 3 x 3 matrix: 0 singular, 1 orthogonal rows."""
     denom = 1.0
@@ -184,7 +184,7 @@ def hadamard_ratio(M):
     return abs(_det3(M)) / denom if denom > 0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _inv3(M):
     """Inverse of a 3 x 3 matrix by its cofactors (the caller has checked it is well conditioned)."""
     d = _det3(M)
@@ -205,33 +205,33 @@ def _inv3(M):
 OUT_U, OUT_E, OUT_S, OUT_OD, OUT_OT, OUT_P0D, OUT_P1D, OUT_XID = 0, 3, 6, 9, 12, 15, 18, 24
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _mv3(M, v):
     return (M[0] * v[0] + M[1] * v[1] + M[2] * v[2], M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
             M[6] * v[0] + M[7] * v[1] + M[8] * v[2])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _mtv3(M, v):
     return (M[0] * v[0] + M[3] * v[1] + M[6] * v[2], M[1] * v[0] + M[4] * v[1] + M[7] * v[2],
             M[2] * v[0] + M[5] * v[1] + M[8] * v[2])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _det9(M):
     return (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6])
             + M[2] * (M[3] * M[7] - M[4] * M[6]))
 
 
-@njit(cache=True)
-def _ratio9(M):
-    """Hadamard ratio of a row-major 3 x 3 tuple."""
-    denom = (math.sqrt(M[0] ** 2 + M[1] ** 2 + M[2] ** 2) * math.sqrt(M[3] ** 2 + M[4] ** 2 + M[5] ** 2)
-             * math.sqrt(M[6] ** 2 + M[7] ** 2 + M[8] ** 2))
-    return abs(_det9(M)) / denom if denom > 0 else 0.0
+@njit(cache=True, fastmath=FASTMATH)
+def _ratio2_9(M):
+    """The square of the Hadamard ratio of a row-major 3 x 3 tuple (no square roots in the loop)."""
+    denom = ((M[0] ** 2 + M[1] ** 2 + M[2] ** 2) * (M[3] ** 2 + M[4] ** 2 + M[5] ** 2)
+             * (M[6] ** 2 + M[7] ** 2 + M[8] ** 2))
+    return _det9(M) ** 2 / denom if denom > 0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _inv9(M):
     d = 1.0 / _det9(M)
     return ((M[4] * M[8] - M[5] * M[7]) * d, (M[2] * M[7] - M[1] * M[8]) * d, (M[1] * M[5] - M[2] * M[4]) * d,
@@ -239,7 +239,7 @@ def _inv9(M):
             (M[3] * M[7] - M[4] * M[6]) * d, (M[1] * M[6] - M[0] * M[7]) * d, (M[0] * M[4] - M[1] * M[3]) * d)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r):
     """The command-filtered rest of the law (its own function: it allocates, the paper's law does not)."""
     res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
@@ -252,15 +252,16 @@ def _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r):
     return res[0], res[1]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     """The law, compiled and allocation-free: writes row ``r`` of ``out`` (layout ``OUT_*``: u, e,
     s, omega_d, omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``; ``tr`` is
     :func:`jsbadapt.model.trig_t` of ``x`` (the plant's derivative shares it). It takes no slice
     of an array (a view costs two atomic reference counts in numba).
 
-    ``status`` 0 ok, 1 B singular, 2 Dh singular (``ratio`` its Hadamard ratio), 3 a non-finite
-    state or estimate. Arguments as :func:`law`, with the output set's id and the gains packed
+    ``status`` 0 ok (``ratio`` 1), 1 B singular, 2 Dh singular (``ratio`` is then its Hadamard
+    ratio). Compiled with fast-math flags, it does not test for non-finite values: its callers do
+    (:func:`law_kernel` and the loop kernels of :mod:`jsbadapt.runner`). Arguments as :func:`law`, with the output set's id and the gains packed
     (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
     c11, c22 = g[0], g[1]
@@ -272,17 +273,10 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     for i in range(3):
         out[r, OUT_E + i] = e[i]
         out[r, OUT_S + i] = s[i]
-    total = 0.0
-    for v in x:
-        total += v
-    for v in xi:
-        total += v
-    if not math.isfinite(total):
-        return 3, math.nan
     B = B_t(out_id, x, k, tr)
-    ratio = _ratio9(B)
-    if not ratio >= tol:
-        return 1, ratio
+    ratio2 = _ratio2_9(B)
+    if not ratio2 >= tol * tol:
+        return 1, math.sqrt(ratio2)
     Binv = _inv9(B)
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(out_id, x, w1h, k)
@@ -338,11 +332,11 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
          -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
          -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c22 * ot[2])
     Dh = model.D_t(x, (xi[19], xi[20], xi[21], xi[22], xi[23], xi[24], xi[25]), k)
-    ratio = _ratio9(Dh)
-    if not ratio >= tol:
+    ratio2 = _ratio2_9(Dh)
+    if not ratio2 >= tol * tol:
         for i in range(3):
             out[r, OUT_OT + i], out[r, OUT_P0D + i] = ot[i], psi0d[i]
-        return 2, ratio
+        return 2, math.sqrt(ratio2)
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
     for i in range(3):
         out[r, OUT_U + i], out[r, OUT_OT + i], out[r, OUT_P0D + i] = u[i], ot[i], psi0d[i]
@@ -371,21 +365,27 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
             for i in range(5, 26):
                 out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
         _project_rate(out, r, xd + 19, xi, g)
-    return 0, ratio
+    return 0, 1.0
 
 
 @njit(cache=True)
 def law_kernel(x, xi, zc, out_id, k, g):
-    """:func:`law_into` returning arrays: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``."""
+    """:func:`law_into` returning arrays: ``(status, ratio, u, xi_dot, e, s, omega_d, omega_t, psi0d, psi1d)``;
+    status 3: a non-finite state, estimate or control."""
     out2 = np.zeros((1, OUT_XID + len(xi)))
-    status, ratio = law_into(x, xi, zc, out_id, k, g, out2, 0, model.trig_t(x, k))
+    if not (math.isfinite(np.sum(x)) and math.isfinite(np.sum(xi))):
+        status, ratio = 3, math.nan
+    else:
+        status, ratio = law_into(x, xi, zc, out_id, k, g, out2, 0, model.trig_t(x, k))
+        if status == 0 and not math.isfinite(np.sum(out2[0, OUT_U:OUT_U + 3])):
+            status, ratio = 3, math.nan
     out = out2[0]
     return (status, ratio, out[OUT_U:OUT_U + 3].copy(), out[OUT_XID:].copy(), out[OUT_E:OUT_E + 3].copy(),
             out[OUT_S:OUT_S + 3].copy(), out[OUT_OD:OUT_OD + 3].copy(), out[OUT_OT:OUT_OT + 3].copy(),
             out[OUT_P0D:OUT_P0D + 3].copy(), out[OUT_P1D:OUT_P1D + 6].copy().reshape(3, 2))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     """The rest of the law, command filtered (Farrell et al. 2009), from the raw virtual control."""
     c11, c22, L1, L2, L3 = g[0], g[1], g[5:7], g[7:21], g[21:28]
@@ -429,7 +429,7 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     return 0, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _project_rate(d, r, o, xi, g):
     """Remark 1: on an active constraint ``a . wuh <= b``, remove the outward part of the update
     ``d[r, o:o + 7]`` (in place), in the metric of the adaptation gain, so U2 still cannot rise."""
@@ -445,7 +445,7 @@ def _project_rate(d, r, o, xi, g):
                 d[r, o + i] -= push * g[c + i] / g[21 + i] / norm
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def project_estimates(xi, g):
     """Bring ``wuh`` back onto the constraints an integration step overshot (in place)."""
     for j in range(int(g[31])):

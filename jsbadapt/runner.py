@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from . import command, maneuvers, metrics, model, params as params_mod
+from .model import FASTMATH
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
 from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state,
@@ -198,7 +199,7 @@ def workspace(n_xi: int) -> tuple:
     return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
 def _cmd_derivative_into(z, ystar, a, out, r, o):
     for j in range(3):
         out[r, o + j] = z[1, j]
@@ -206,7 +207,7 @@ def _cmd_derivative_into(z, ystar, a, out, r, o):
         out[r, o + 6 + j] = -a[2] * z[2, j] - a[1] * z[1, j] - a[0] * (z[0, j] - ystar[j])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
 def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis, zs):
     """The four RK4 stages of plant (Eq. 28), law and command generator, into ``O`` (one row a
     stage: the law's outputs, then dx/dt (7) and the generator's dz/dt (9)); ``xs``, ``xis``,
@@ -239,7 +240,7 @@ def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis
     return 0, ratio0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
 def _rk4_apply(x, xi, zc, h, O):
     """x, xi, zc (in place) advanced by the stages in ``O``."""
     n = len(xi)
