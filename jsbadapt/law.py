@@ -21,7 +21,7 @@ from numba import njit
 
 from . import model
 from .errors import InputError
-from .model import FASTMATH, _mtv, _mv
+from .model import _mtv, _mv
 from .outputs import (PHI_ALPHA_BETA, B_t, OutputSet, Phi0_t, Phi_of, Phi_w_t, PhiT_t, jac_B_t, jac_Phi0_t,
                       jac_Phi_t, y_t)
 from .params import WU_NAMES, Known
@@ -168,14 +168,14 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     return xi
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _det3(M):
     return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
             - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
             + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def hadamard_ratio(M):
     """``|det M| / prod(row norms)`` of a 3 x 3 matrix: 0 singular, 1 orthogonal rows."""
     denom = 1.0
@@ -184,7 +184,7 @@ def hadamard_ratio(M):
     return abs(_det3(M)) / denom if denom > 0 else 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _inv3(M):
     """Inverse of a 3 x 3 matrix by its cofactors (the caller has checked it is well conditioned)."""
     d = _det3(M)
@@ -205,25 +205,25 @@ def _inv3(M):
 OUT_U, OUT_E, OUT_S, OUT_OD, OUT_OT, OUT_P0D, OUT_P1D, OUT_XID = 0, 3, 6, 9, 12, 15, 18, 24
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _mv3(M, v):
     return (M[0] * v[0] + M[1] * v[1] + M[2] * v[2], M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
             M[6] * v[0] + M[7] * v[1] + M[8] * v[2])
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _mtv3(M, v):
     return (M[0] * v[0] + M[3] * v[1] + M[6] * v[2], M[1] * v[0] + M[4] * v[1] + M[7] * v[2],
             M[2] * v[0] + M[5] * v[1] + M[8] * v[2])
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _det9(M):
     return (M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6])
             + M[2] * (M[3] * M[7] - M[4] * M[6]))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _ratio2_9(M):
     """The square of the Hadamard ratio of a row-major 3 x 3 tuple (no square roots in the loop)."""
     denom = ((M[0] ** 2 + M[1] ** 2 + M[2] ** 2) * (M[3] ** 2 + M[4] ** 2 + M[5] ** 2)
@@ -231,7 +231,7 @@ def _ratio2_9(M):
     return _det9(M) ** 2 / denom if denom > 0 else 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _inv9(M):
     d = 1.0 / _det9(M)
     return ((M[4] * M[8] - M[5] * M[7]) * d, (M[2] * M[7] - M[1] * M[8]) * d, (M[1] * M[5] - M[2] * M[4]) * d,
@@ -239,7 +239,7 @@ def _inv9(M):
             (M[3] * M[7] - M[4] * M[6]) * d, (M[1] * M[6] - M[0] * M[7]) * d, (M[0] * M[4] - M[1] * M[3]) * d)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r):
     """The command-filtered rest of the law (its own function: it allocates, the paper's law does not)."""
     res = _command_filtered(x, xi, np.array(e), np.array(s), np.array(B).reshape(3, 3),
@@ -252,7 +252,7 @@ def _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r):
     return res[0], res[1]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     """The law, compiled and allocation-free: writes row ``r`` of ``out`` (layout ``OUT_*``: u, e,
     s, omega_d, omega_t, psi0d, psi1d, then xi_dot) and returns ``(status, ratio)``; ``tr`` is
@@ -385,7 +385,7 @@ def law_kernel(x, xi, zc, out_id, k, g):
             out[OUT_P0D:OUT_P0D + 3].copy(), out[OUT_P1D:OUT_P1D + 6].copy().reshape(3, 2))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     """The rest of the law, command filtered (Farrell et al. 2009), from the raw virtual control."""
     c11, c22, L1, L2, L3 = g[0], g[1], g[5:7], g[7:21], g[21:28]
@@ -429,7 +429,7 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     return 0, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _project_rate(d, r, o, xi, g):
     """Remark 1: on an active constraint ``a . wuh <= b``, remove the outward part of the update
     ``d[r, o:o + 7]`` (in place), in the metric of the adaptation gain, so U2 still cannot rise."""
@@ -445,7 +445,7 @@ def _project_rate(d, r, o, xi, g):
                 d[r, o + i] -= push * g[c + i] / g[21 + i] / norm
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def project_estimates(xi, g):
     """Bring ``wuh`` back onto the constraints an integration step overshot (in place)."""
     for j in range(int(g[31])):

@@ -18,15 +18,15 @@ import math
 import numpy as np
 from numba import njit
 
-# The arithmetic kernels (model, output sets, law) may reassociate and contract (FMA). A
-# finiteness test compiled under these flags misses a NaN, so the guards live in the loop
-# kernels of jsbadapt.runner, compiled without them.
-FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+# The kernels use numpy's error model: a division by zero gives inf or nan (which the guards
+# catch) instead of a test and a Python exception on every division. No fast-math flags: they
+# make results depend on how a function was inlined, and a resumed campaign must reproduce a
+# fresh one to the last bit.
 
 from .params import Known, ParameterSet
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _mv(A, v):
     """A v for small dense arrays, without a BLAS call."""
     out = np.zeros(A.shape[0])
@@ -38,7 +38,7 @@ def _mv(A, v):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def _mtv(A, v):
     """A^T v."""
     out = np.zeros(A.shape[1])
@@ -50,7 +50,7 @@ def _mtv(A, v):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def trig_t(x, k):
     """The trigonometry every regressor needs, once: sin phi, cos phi, sin theta, cos theta,
     tan theta, sin alpha0, cos alpha0, cos theta0."""
@@ -58,13 +58,13 @@ def trig_t(x, k):
     return sp, cp, st, ct, st / ct, k.sin_alpha0, k.cos_alpha0, k.cos_theta0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def gravity_terms_t(k, tr):
     """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
     return k.g0_V * (tr[3] * tr[1] - tr[7]), k.g0_V * tr[3] * tr[0]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def gravity_terms(x, k):
     """``(g0/V)(cos theta cos phi - cos theta0)`` and ``(g0/V) cos theta sin phi`` (1/s)."""
     return gravity_terms_t(k, trig_t(x, k))
@@ -73,13 +73,13 @@ def gravity_terms(x, k):
 # Each regressor comes as tuples (``*_t``: register values, no allocation, for the inner loops)
 # and as the arrays of the docstring built from them (for Python callers and tests).
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def psi0_t(x, k):
     p, q, r = x[0], x[1], x[2]
     return -k.i1 * q * r, k.i2 * p * r, -k.i3 * p * q
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def psi_rows_t(x, k, tr):
     """The blocks of psi1: psi_p (6), psi_q (3), psi_r (5)."""
     p, q, r, beta = x[0], x[1], x[2], x[4]
@@ -88,13 +88,13 @@ def psi_rows_t(x, k, tr):
     return (beta, p, q, r, beta * da, r * da), (da, q, gz - p * beta), (beta, r, p, p * da, q)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def psi1_w_t(x, k, w2, tr):
     """psi1(x) w2 (3)."""
     return rows_w_t(psi_rows_t(x, k, tr), w2, 0)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def rows_w_t(rows, w2, o):
     """psi1 w2 (3) from psi1's blocks, ``w2`` read from ``o`` on."""
     pp, pq, pr = rows
@@ -108,14 +108,14 @@ def rows_w_t(rows, w2, o):
     return a, b, c
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def D_t(x, wu, k):
     """D (3 x 3, row-major), columns (da, dr, de)."""
     da = x[3] - k.alpha0
     return wu[0] + wu[1] * da, wu[2], 0.0, 0.0, 0.0, wu[3], wu[4] + wu[5] * da, wu[6], 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def F0_t(x, k, tr):
     p, q, r, alpha, beta = x[0], x[1], x[2], x[3], x[4]
     gz, gy = gravity_terms_t(k, tr)
@@ -126,13 +126,13 @@ def F0_t(x, k, tr):
             q * cp - r * sp)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def psi0(x, k):
     """Inertial coupling, known: ``(-i1 q r, i2 p r, -i3 p q)`` (rad/s^2), shape (3,)."""
     return np.array(psi0_t(x, k))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def psi1(x, k):
     """Regressor of ``w2 = (wp, wq, wr)``, shape (3, 14): blockdiag(psi_p, psi_q, psi_r)."""
     pp, pq, pr = psi_rows_t(x, k, trig_t(x, k))
@@ -146,13 +146,13 @@ def psi1(x, k):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def D(x, wu, k):
     """Control effectiveness, shape (3, 3), columns (da, dr, de), from ``wu`` (7,)."""
     return np.array(D_t(x, wu, k)).reshape(3, 3)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def Psi_u(x, u, k):
     """Regressor of ``wu`` such that ``D(x, wu) u = Psi_u(x, u) wu``, shape (3, 7)."""
     dal = x[3] - k.alpha0
@@ -163,13 +163,13 @@ def Psi_u(x, u, k):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def F0(x, k):
     """Known part of ``x1dot = (alphadot, betadot, phidot, thetadot)`` (rad/s), shape (4,)."""
     return np.array(F0_t(x, k, trig_t(x, k)))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def F1(x, k):
     """Regressor of ``w1 = (z_alpha, y_beta)`` in ``x1dot``, shape (4, 2)."""
     out = np.zeros((4, 2))
@@ -178,7 +178,7 @@ def F1(x, k):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o, tr):
     """The Eq. 28 plant into ``out[r, o:o + 7]``, under ``u`` (3 values), for parameter vectors
     ``w1`` (2,), ``w2`` (14,), ``wu`` (7,) and the plant-only control forces (y_delta_a, y_delta_r,
@@ -195,7 +195,7 @@ def xdot_into(x, u, w1, w2, wu, plant_only, k, out, r, o, tr):
     out[r, o + 6] = f0[3]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def xdot_w(x, u, w1, w2, wu, plant_only, k):
     """The Eq. 28 plant, ``dx/dt`` (7,) (see :func:`xdot_into`)."""
     out = np.empty((1, 7))

@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from .errors import InputError
-from .model import FASTMATH, gravity_terms_t, trig_t
+from .model import gravity_terms_t, trig_t
 from .params import Known
 
 PHI_ALPHA_BETA = 0
@@ -24,13 +24,13 @@ PHI_THETA_BETA = 1
 # law's inner loop) and as arrays built from those tuples (``*_of``: for Python callers and tests).
 # Matrices as tuples are row-major: B (3 x 3) has 9 entries, a Jacobian (3 x 4) 12.
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def y_t(out_id, x):
     """Outputs (rad): (phi, alpha | theta, beta)."""
     return x[5], (x[3] if out_id == PHI_ALPHA_BETA else x[6]), x[4]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def B_t(out_id, x, k, tr):
     """``tr``: :func:`jsbadapt.model.trig_t` of the state."""
     sp, cp, tt = tr[0], tr[1], tr[4]
@@ -40,25 +40,25 @@ def B_t(out_id, x, k, tr):
     return 1.0, tt * sp, tt * cp, 0.0, cp, -sp, r2, 0.0, -tr[6]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def Phi_w_t(out_id, x, w1, k):
     """Phi(x1) w1 (3)."""
     return 0.0, ((x[3] - k.alpha0) * w1[0] if out_id == PHI_ALPHA_BETA else 0.0), x[4] * w1[1]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def PhiT_t(out_id, x, v, k):
     """Phi(x1)^T v (2)."""
     return ((x[3] - k.alpha0) * v[1] if out_id == PHI_ALPHA_BETA else 0.0), x[4] * v[2]
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def Phi0_t(out_id, x, k, tr):
     gz, gy = gravity_terms_t(k, tr)
     return 0.0, (gz if out_id == PHI_ALPHA_BETA else 0.0), gy
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_B_t(out_id, x, od, k, tr):
     """d(B(x1) od)/dx1 (3 x 4)."""
     sp, cp, tt = tr[0], tr[1], tr[4]
@@ -69,14 +69,14 @@ def jac_B_t(out_id, x, od, k, tr):
     return 0.0, 0.0, j02, j03, 0.0, 0.0, -sp * od[1] - cp * od[2], 0.0, od[0], 0.0, 0.0, 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_Phi_t(out_id, x, w1h, k):
     """d(Phi(x1) w1h)/dx1 (3 x 4)."""
     j10 = w1h[0] if out_id == PHI_ALPHA_BETA else 0.0
     return 0.0, 0.0, 0.0, 0.0, j10, 0.0, 0.0, 0.0, 0.0, w1h[1], 0.0, 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_Phi0_t(out_id, x, k, tr):
     """dPhi0(x1)/dx1 (3 x 4)."""
     sp, cp, st, ct = tr[0], tr[1], tr[2], tr[3]
@@ -84,18 +84,18 @@ def jac_Phi0_t(out_id, x, k, tr):
     return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, j12, j13, 0.0, 0.0, k.g0_V * ct * cp, -k.g0_V * st * sp
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def y_of(out_id, x):
     """Outputs (rad), shape (3,)."""
     return np.array(y_t(out_id, x))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def B_of(out_id, x, k):
     return np.array(B_t(out_id, x, k, trig_t(x, k))).reshape(3, 3)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def Phi_of(out_id, x, k):
     out = np.zeros((3, 2))
     if out_id == PHI_ALPHA_BETA:
@@ -104,22 +104,22 @@ def Phi_of(out_id, x, k):
     return out
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def Phi0_of(out_id, x, k):
     return np.array(Phi0_t(out_id, x, k, trig_t(x, k)))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_B_of(out_id, x, od, k):
     return np.array(jac_B_t(out_id, x, od, k, trig_t(x, k))).reshape(3, 4)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_Phi_of(out_id, x, w1h, k):
     return np.array(jac_Phi_t(out_id, x, w1h, k)).reshape(3, 4)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, error_model="numpy")
 def jac_Phi0_of(out_id, x, k):
     return np.array(jac_Phi0_t(out_id, x, k, trig_t(x, k))).reshape(3, 4)
 

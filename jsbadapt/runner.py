@@ -25,7 +25,6 @@ import numpy as np
 from numba import njit
 
 from . import command, maneuvers, metrics, model, params as params_mod
-from .model import FASTMATH
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
 from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state,
@@ -130,7 +129,7 @@ def _result_arrays(R: np.ndarray, n: int, with_U2: bool) -> dict:
     return arrays
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _record(R, n, t, x, zc, O, r, xi, g, w_true, use_U2):
     """Row ``n`` of the record from the state and the law's outputs in row ``r`` of ``O``."""
     R[n, 0] = t
@@ -161,7 +160,7 @@ _ALPHA_LIM = math.radians(ALPHA_DEPARTURE_DEG)
 _BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def departure_code(x):
     """0, or why this state ends a run: 3 non-finite, 4 alpha beyond 45 deg, 5 beta beyond 30 deg."""
     total = 0.0
@@ -176,7 +175,7 @@ def departure_code(x):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _u_code(O, r):
     """3 if the law's u in row ``r`` is not finite."""
     return 0 if math.isfinite(O[r, OUT_U] + O[r, OUT_U + 1] + O[r, OUT_U + 2]) else 3
@@ -199,7 +198,7 @@ def workspace(n_xi: int) -> tuple:
     return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
 
 
-@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
+@njit(cache=True, error_model="numpy")
 def _cmd_derivative_into(z, ystar, a, out, r, o):
     for j in range(3):
         out[r, o + j] = z[1, j]
@@ -207,7 +206,7 @@ def _cmd_derivative_into(z, ystar, a, out, r, o):
         out[r, o + 6 + j] = -a[2] * z[2, j] - a[1] * z[1, j] - a[0] * (z[0, j] - ystar[j])
 
 
-@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
+@njit(cache=True, error_model="numpy")
 def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis, zs):
     """The four RK4 stages of plant (Eq. 28), law and command generator, into ``O`` (one row a
     stage: the law's outputs, then dx/dt (7) and the generator's dz/dt (9)); ``xs``, ``xis``,
@@ -240,7 +239,7 @@ def _rk4_stages(x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, O, xs, xis
     return 0, ratio0
 
 
-@njit(cache=True, fastmath=FASTMATH)   # no finiteness tests here: the callers make them
+@njit(cache=True, error_model="numpy")
 def _rk4_apply(x, xi, zc, h, O):
     """x, xi, zc (in place) advanced by the stages in ``O``."""
     n = len(xi)
@@ -257,7 +256,7 @@ def _rk4_apply(x, xi, zc, h, O):
             zc[i, m] += w * (O[0, j] + 2.0 * O[1, j] + 2.0 * O[2, j] + O[3, j])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, h, w_true, use_U2,
                     O, xs, xis, zs):
     """Record step ``n`` and integrate plant, law and command generator over it by RK4, in place.
@@ -278,14 +277,18 @@ def continuous_step(R, n, t, x, xi, zc, ystar, a, out_id, k, g, w1, w2, wu, po, 
     return 0, ratio
 
 
-@njit(cache=True)
-def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V, g, w_true, use_U2, O):
-    """The law as a sampled controller: record step ``n`` and, in place, set ``u`` to hold over
-    the next step, advance the law's state ``xi`` by forward Euler and the command generator
-    ``zc`` exactly (``Ad``, ``Bd``). The law sees the measured state ``xm``; the record and the
-    departure checks use the true ``x``. ``g0/V`` uses the measured speed ``V``; the law writes
-    row 0 of ``O``. Returns ``(status, ratio)``; arrays are updated only when it is 0."""
-    k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0 / V, k0.sin_alpha0, k0.cos_alpha0, k0.cos_theta0)
+@njit(cache=True, error_model="numpy")
+def sampled_step(R, n, dt, x, xm, xi, zc, u, ystar, AB, out_id, k0, g0_V, g, w_true, O):
+    """The law as a sampled controller: record step ``n`` (at ``n dt``) and, in place, set ``u``
+    to hold over the next step, advance the law's state ``xi`` by forward Euler and the command
+    generator ``zc`` exactly (``AB`` = [Ad | Bd], 3 x 4). The law sees the measured state ``xm``;
+    the record and the departure checks use the true ``x``. ``g0_V`` is g0 over the measured
+    speed; ``w_true`` (23,) or empty; the law writes row 0 of ``O``. Returns ``(status, ratio)``;
+    arrays are updated only when it is 0. (Few arguments: each costs its unboxing, a thousand
+    times a simulated second.)"""
+    t = n * dt
+    use_U2 = len(w_true) == 23
+    k = Known(k0.i1, k0.i2, k0.i3, k0.alpha0, k0.theta0, g0_V, k0.sin_alpha0, k0.cos_alpha0, k0.cos_theta0)
     status = departure_code(x)          # a departed state is reported as such, whatever the law says
     if status != 0:
         return status, math.nan
@@ -302,7 +305,7 @@ def sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out_id, k0, g0, V
     for j in range(3):
         z0, z1, z2 = zc[0, j], zc[1, j], zc[2, j]
         for i in range(3):
-            zc[i, j] = Ad[i, 0] * z0 + Ad[i, 1] * z1 + Ad[i, 2] * z2 + Bd[i] * ystar[j]
+            zc[i, j] = AB[i, 0] * z0 + AB[i, 1] * z1 + AB[i, 2] * z2 + AB[i, 3] * ystar[j]
     for i in range(len(xi)):
         xi[i] += dt * O[0, OUT_XID + i]
     project_estimates(xi, g)
@@ -319,8 +322,8 @@ def warm_up() -> None:
     ws = workspace(XI_SIZE)
     continuous_step(R, 0, 0.0, x.copy(), xi.copy(), zc.copy(), np.zeros(3), np.ones(3), 0, k, g, np.zeros(2),
                     np.zeros(14), np.ones(7), np.zeros(3), 1e-3, w, False, *ws)
-    sampled_step(R, 0, 0.0, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3, 0,
-                 k, 32.0, 900.0, g, w, False, ws[0])
+    sampled_step(R, 0, 1e-3, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.zeros((3, 4)), 0, k, 0.03,
+                 g, np.zeros(0), ws[0])
 
 
 def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
@@ -363,8 +366,9 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
         pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
         u = O[0, OUT_U:OUT_U + 3]
     else:
-        Ad, Bd = command.discretised(a, dt)
+        AB = np.column_stack(command.discretised(a, dt))
         g0 = k.g0_V * plant.V_fps()
+        w_sampled = w_true if use_U2 else np.zeros(0)
         u = np.zeros(3)
     loop0 = time.perf_counter()
 
@@ -383,8 +387,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
                 xm = past[0] + noise * rng.standard_normal(7)
             else:
                 xm = x
-            status, ratio = sampled_step(R, n, t, x, xm, xi, zc, u, ystar, Ad, Bd, dt, out.id, k, g0, V, g,
-                                         w_true, use_U2, O)
+            status, ratio = sampled_step(R, n, dt, x, xm, xi, zc, u, ystar, AB, out.id, k, g0 / V, g, w_sampled, O)
         if status:
             reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
             break
@@ -409,7 +412,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
 # --- many surrogate cases in one compiled program --------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
                   e_max, u_max, p_max, e_final, status, t_fail, O, xs, xis, zs):
     for c in range(X0.shape[0]):
