@@ -374,34 +374,42 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
     ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
     segment = segment.tolist()
-    for n in range(n_steps + 1):
-        t = n * dt
-        ystar = ystars[segment[n]]
-        V = plant.V_fps()
-        if continuous:
-            status, ratio = continuous_step(R, n, t, x, xi, zc, ystar, a, out.id, k, g, *pw, dt, w_true, use_U2,
-                                            *ws)
-        else:
+    # the loop runs a thousand times a simulated second: methods looked up once
+    apply, surfaces, V_fps, out_id = plant.apply, plant.surface_positions, plant.V_fps, out.id
+    if continuous:
+        for n in range(n_steps + 1):
+            status, ratio = continuous_step(R, n, n * dt, x, xi, zc, ystars[segment[n]], a, out_id, k, g, *pw, dt,
+                                            w_true, use_U2, *ws)
+            if status:
+                reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), n * dt, n
+                break
+            apply(u)
+            R[n, C_SURF] = surfaces()
+            R[n, C_V] = V_fps()
+    else:
+        advance, state, check = plant.advance, plant.state, plant.check
+        for n in range(n_steps + 1):
+            V = V_fps()
             if sensed:
                 past.append(x.copy())
                 xm = past[0] + noise * rng.standard_normal(7)
             else:
                 xm = x
-            status, ratio = sampled_step(R, n, dt, x, xm, xi, zc, u, ystar, AB, out.id, k, g0 / V, g, w_sampled, O)
-        if status:
-            reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), t, n
-            break
-        plant.apply(u)
-        R[n, C_SURF] = plant.surface_positions()
-        R[n, C_V] = V
-        if n == n_steps:
-            break
-        if not continuous:
-            plant.advance(dt)
-            x = plant.state()
-            why = plant.check()
+            status, ratio = sampled_step(R, n, dt, x, xm, xi, zc, u, ystars[segment[n]], AB, out_id, k, g0 / V, g,
+                                         w_sampled, O)
+            if status:
+                reason, t_fail, n_rec = departure_reason(status, x, ratio, cfg.singular_tol), n * dt, n
+                break
+            apply(u)
+            R[n, C_SURF] = surfaces()
+            R[n, C_V] = V
+            if n == n_steps:
+                break
+            advance(dt)
+            x = state()
+            why = check()
             if why:
-                reason, t_fail, n_rec = why, t + dt, n + 1
+                reason, t_fail, n_rec = why, (n + 1) * dt, n + 1
                 break
 
     return RunResult(plant=plant.name, maneuver=maneuver, outputs=out, **_result_arrays(R, n_rec, use_U2),
