@@ -224,23 +224,12 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> dict:
-    """Fly one case and write its summary (atomically, last); a case that raises is recorded as failed."""
-    from .runner import fly
+def _finish_case(spec: CaseSpec, out_dir: str, summary: dict, wall_s: float) -> dict:
+    """Judge a case's summary and write it (atomically: a summary on disk is a case done)."""
     case_dir = Path(out_dir) / "cases" / spec.id
     case_dir.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    try:
-        case = make_case(spec.settings)
-        result, summary = fly(case)
-        if timeseries:
-            tmp = case_dir / ".timeseries.csv.tmp"
-            result.write_timeseries(tmp, every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))
-            os.replace(tmp, case_dir / "timeseries.csv")
-        summary.pop("wall_time_s", None)
-        summary.pop("loop_wall_s", None)
-    except Exception as exc:    # recorded, and the campaign goes on
-        summary = {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=5)}
+    summary.pop("wall_time_s", None)
+    summary.pop("loop_wall_s", None)
     summary["case_id"] = spec.id
     summary["settings"] = spec.settings
     summary["bounds"] = spec.bounds
@@ -249,8 +238,38 @@ def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: 
     summary["broken"] = broken
     _atomic_write(case_dir / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
     # timing is kept beside the summary, out of the results, which must not depend on the machine
-    _atomic_write(case_dir / "timing.json", json.dumps({"wall_time_s": time.perf_counter() - t0}) + "\n")
+    _atomic_write(case_dir / "timing.json", json.dumps({"wall_time_s": wall_s}) + "\n")
     return summary
+
+
+def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> dict:
+    """Fly one case and write its summary; a case that raises is recorded as failed."""
+    from .runner import fly
+    t0 = time.perf_counter()
+    try:
+        result, summary = fly(make_case(spec.settings))
+        if timeseries:
+            case_dir = Path(out_dir) / "cases" / spec.id
+            case_dir.mkdir(parents=True, exist_ok=True)
+            tmp = case_dir / ".timeseries.csv.tmp"
+            result.write_timeseries(tmp, every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))
+            os.replace(tmp, case_dir / "timeseries.csv")
+    except Exception as exc:    # recorded, and the campaign goes on
+        summary = {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=5)}
+    return _finish_case(spec, out_dir, summary, time.perf_counter() - t0)
+
+
+def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> list:
+    """Surrogate cases flown together in one compiled program (the same summaries as one by one);
+    if any of them cannot be prepared, each is flown alone so that only it fails."""
+    from .runner import fly_surrogate_batch
+    t0 = time.perf_counter()
+    try:
+        summaries = fly_surrogate_batch([make_case(s.settings) for s in specs])
+    except Exception:
+        return [run_case(s, out_dir, timeseries, record_hz) for s in specs]
+    wall = (time.perf_counter() - t0) / len(specs)
+    return [_finish_case(s, out_dir, summary, wall) for s, summary in zip(specs, summaries)]
 
 
 def done_ids(out_dir: Path) -> set[str]:
@@ -286,28 +305,61 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
             bar.update(1)
 
     args = (str(out), meta["timeseries"], meta["record_hz"])
+    tasks = _tasks(todo, meta["timeseries"])
     if scheduler:
-        _run_dask(todo, args, scheduler, finished)
+        _run_dask(tasks, args, scheduler, finished)
     elif todo:
         workers = workers or os.cpu_count() or 1
         if workers == 1:
-            for spec in todo:
-                finished(run_case(spec, *args))
+            for fn, payload in tasks:
+                for summary in _as_list(fn(payload, *args)):
+                    finished(summary)
         else:
             from .runner import warm_up
             warm_up()   # forked workers inherit the loaded kernels
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                pending = {pool.submit(run_case, spec, *args) for spec in todo}
+                pending = {pool.submit(fn, payload, *args) for fn, payload in tasks}
                 while pending:
                     ready, pending = wait(pending, return_when=FIRST_COMPLETED)
                     for fut in ready:
-                        finished(fut.result())
+                        for summary in _as_list(fut.result()):
+                            finished(summary)
     if bar is not None:
         bar.close()
     return summarise(out, cases, meta)
 
 
-def _run_dask(todo, args, address: str, finished) -> None:
+# surrogate cases go in chunks to the vectorised surrogate: big enough to pay, small enough that a
+# killed campaign loses little
+SURROGATE_CHUNK = 32
+
+
+def _tasks(todo: list, timeseries: bool) -> list:
+    """(function, payload) pairs: chunks of batchable surrogate cases, and single cases."""
+    from .runner import batchable
+    chunk, tasks = [], []
+    for spec in todo:
+        try:
+            vectorised = not timeseries and batchable(make_case(spec.settings))
+        except Exception:         # the case's own run reports what is wrong with it
+            vectorised = False
+        if vectorised:
+            chunk.append(spec)
+            if len(chunk) == SURROGATE_CHUNK:
+                tasks.append((run_surrogate_chunk, chunk))
+                chunk = []
+        else:
+            tasks.append((run_case, spec))
+    if chunk:
+        tasks.append((run_surrogate_chunk, chunk))
+    return tasks
+
+
+def _as_list(result) -> list:
+    return result if isinstance(result, list) else [result]
+
+
+def _run_dask(tasks, args, address: str, finished) -> None:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -317,9 +369,10 @@ def _run_dask(todo, args, address: str, finished) -> None:
     except (OSError, TimeoutError) as exc:
         raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     with client:
-        futures = [client.submit(run_case, spec, *args, key=f"jsbadapt-{spec.id}", pure=False) for spec in todo]
+        futures = [client.submit(fn, payload, *args, pure=False) for fn, payload in tasks]
         for fut in as_completed(futures):
-            finished(fut.result())
+            for summary in _as_list(fut.result()):
+                finished(summary)
 
 
 def _flat(summary: dict) -> dict:

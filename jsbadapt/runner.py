@@ -422,7 +422,7 @@ def simulate(plant, maneuver: Maneuver, options: RunOptions) -> RunResult:
 
 @njit(cache=True, error_model="numpy")
 def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h, n_steps,
-                  e_max, u_max, p_max, e_final, status, t_fail, O, xs, xis, zs):
+                  e_max, u_max, p_max, e_final, status, t_fail, fail_x, fail_ratio, samples, O, xs, xis, zs):
     for c in range(X0.shape[0]):
         k = Known(K[c, 0], K[c, 1], K[c, 2], K[c, 3], K[c, 4], K[c, 5], K[c, 6], K[c, 7], K[c, 8])
         x, xi = X0[c].copy(), XI0[c].copy()
@@ -442,15 +442,17 @@ def _batch_kernel(X0, XI0, K, W1, W2, WU, PO, segment, targets, a, out_id, g, h,
             if st == 0:
                 st = _u_code(O, 0)
             if st != 0:
-                status[c], t_fail[c] = st, n * h
+                status[c], t_fail[c], fail_ratio[c] = st, n * h, ratio if st < 3 else math.nan
+                for j in range(7):
+                    fail_x[c, j] = x[j]
                 break
+            samples[c] = n + 1
             for j in range(3):
                 e_max[c, j] = max(e_max[c, j], abs(O[0, OUT_E + j]))
                 u_max[c, j] = max(u_max[c, j], abs(O[0, OUT_U + j]))
+                e_final[c, j] = abs(O[0, OUT_E + j])       # the last sample's, as a single run's summary
             p_max[c] = max(p_max[c], abs(x[0]))
             if n == n_steps:
-                for j in range(3):
-                    e_final[c, j] = abs(O[0, OUT_E + j])
                 break
             _rk4_apply(x, xi, zc, h, O)
             project_estimates(xi, g)
@@ -463,7 +465,7 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 
     ``truths``: N parameter sets; ``xi0`` (N, 26) the law's initial states. Returns arrays with a
     leading case axis: ``e_max_deg``, ``u_max_deg``, ``final_error_deg`` (N, 3), ``p_max_deg_s``,
-    ``diverged``, ``diverged_at_s`` (N,) and ``reason`` (N strings).
+    ``diverged``, ``diverged_at_s``, ``samples``, ``sim_time_s`` (N,) and ``reason`` (N strings).
     """
     N = len(truths)
     out = output_set(maneuver.outputs)
@@ -475,14 +477,18 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
     targets = np.array([maneuver.schedule(out.trim_y(k))[1] for k in ks])
     e_max, u_max, e_final = np.zeros((N, 3)), np.zeros((N, 3)), np.full((N, 3), np.nan)
     p_max, status, t_fail = np.zeros(N), np.zeros(N, dtype=np.int64), np.full(N, np.nan)
+    fail_x, fail_ratio, samples = np.zeros((N, 7)), np.full(N, np.nan), np.zeros(N, dtype=np.int64)
     _batch_kernel(X0, np.ascontiguousarray(xi0, float), np.array(ks, float), np.array([p.w1 for p in truths]),
                   np.array([p.w2 for p in truths]), np.array([p.wu for p in truths]),
                   np.array([p.plant_only for p in truths]), _step_targets(starts, n_steps, dt), targets,
                   maneuver.command_coefficients, out.id, cfg.packed, dt, n_steps,
-                  e_max, u_max, p_max, e_final, status, t_fail, *workspace(xi0.shape[1]))
+                  e_max, u_max, p_max, e_final, status, t_fail, fail_x, fail_ratio, samples,
+                  *workspace(xi0.shape[1]))
     return {"e_max_deg": np.degrees(e_max), "u_max_deg": np.degrees(u_max), "p_max_deg_s": np.degrees(p_max),
             "final_error_deg": np.degrees(e_final), "diverged": status != 0,
-            "diverged_at_s": t_fail, "reason": [DEPARTURE_REASONS.get(int(c), "") for c in status]}
+            "diverged_at_s": t_fail, "samples": samples, "sim_time_s": np.maximum(samples - 1, 0) * dt,
+            "reason": [departure_reason(int(c), fail_x[i], fail_ratio[i], cfg.singular_tol) if c else ""
+                       for i, c in enumerate(status)]}
 
 
 # --- a configured case: what `jsbadapt fly` (and a batch) flies ---------------------------------
@@ -621,8 +627,22 @@ def make_plant(case: Case, ac, fc: str, truth):
     raise InputError(f"unknown plant {case.plant!r} (known: jsbsim, surrogate)")
 
 
-def fly(case: Case) -> tuple[RunResult, dict]:
-    """Fly a case: its recorded result and its ``summary.json``."""
+@dataclass
+class Prepared:
+    """A case made ready to fly: its maneuver, aircraft, truth, initial state and law."""
+
+    case: Case
+    maneuver: Maneuver
+    aircraft: object
+    fc: str
+    truth: params_mod.ParameterSet | None
+    xi0: np.ndarray
+    law: LawConfig
+    extra: dict          # the summary's fields beyond the figures
+
+
+def prepare(case: Case) -> Prepared:
+    """Everything about a case but the flying (every problem an :class:`InputError`)."""
     maneuver = maneuvers.load(case.maneuver)
     if case.duration_s is not None:
         maneuver = maneuver.with_duration(case.duration_s)
@@ -659,10 +679,6 @@ def fly(case: Case) -> tuple[RunResult, dict]:
                       u_rate=np.array([sf.rate_limit_rad_s for sf in ac.surfaces]))
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
-    plant = make_plant(case, ac, fc, truth)
-    result = simulate(plant, maneuver, RunOptions(xi0=xi0, law=cfg, rate_hz=case.rate_hz,
-                                                  w_true=None if truth is None else truth.w,
-                                                  sampled=case.sampled, **_sensor(case)))
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
              "initial_wu_fraction": fraction,
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
@@ -672,6 +688,17 @@ def fly(case: Case) -> tuple[RunResult, dict]:
              "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(
                  np.asarray(case.sensor_noise_deg, float), (7,))),
              "sensor_delay_s": case.sensor_delay_s}
+    return Prepared(case, maneuver, ac, fc, truth, xi0, cfg, extra)
+
+
+def fly(case: Case) -> tuple[RunResult, dict]:
+    """Fly a case: its recorded result and its ``summary.json``."""
+    p = prepare(case)
+    plant = make_plant(case, p.aircraft, p.fc, p.truth)
+    result = simulate(plant, p.maneuver, RunOptions(xi0=p.xi0, law=p.law, rate_hz=case.rate_hz,
+                                                    w_true=None if p.truth is None else p.truth.w,
+                                                    sampled=case.sampled, **_sensor(case)))
+    extra = dict(p.extra)
     if case.plant == "jsbsim":
         extra["autothrottle"] = case.autothrottle
         extra["turbulence"] = case.turbulence
@@ -680,6 +707,47 @@ def fly(case: Case) -> tuple[RunResult, dict]:
         extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
                                                  plant.rate_limits_rad_s)
     return result, metrics.summary(result, **extra)
+
+
+def batchable(case: Case) -> bool:
+    """Whether :func:`fly_surrogate_batch` flies this case as :func:`fly` would (the continuous
+    surrogate, no sensor)."""
+    return (case.plant == "surrogate" and not case.sampled and case.sensor_noise_deg is None
+            and not case.sensor_delay_s)
+
+
+def fly_surrogate_batch(cases: list[Case]) -> list[dict]:
+    """The summaries :func:`fly` would write for these surrogate cases (:func:`batchable`), the
+    cases that share a maneuver, a rate and a law flown together in one compiled program."""
+    preps = [prepare(c) for c in cases]
+    groups: dict = {}
+    for i, p in enumerate(preps):
+        m = p.maneuver
+        key = (m.name, m.outputs, m.duration_s, m.segments, m.command_poles, p.case.rate_hz, p.law.packed.tobytes(),
+               len(p.xi0))
+        groups.setdefault(key, []).append(i)
+    summaries: list = [None] * len(cases)
+    for key, idx in groups.items():
+        ps = [preps[i] for i in idx]
+        maneuver, rate_hz = ps[0].maneuver, key[5]
+        b = simulate_surrogate_batch([p.truth for p in ps], maneuver, np.array([p.xi0 for p in ps]), ps[0].law,
+                                     rate_hz)
+        labels = list(output_set(maneuver.outputs).labels)
+        for j, (i, p) in enumerate(zip(idx, ps)):
+            flown = b["samples"][j] > 0
+            nan3 = [math.nan] * 3
+            summaries[i] = {
+                "plant": "surrogate", "maneuver": maneuver.name, "outputs": labels,
+                "e_max_deg": b["e_max_deg"][j].tolist() if flown else nan3,
+                "u_max_deg": b["u_max_deg"][j].tolist() if flown else nan3,
+                "p_max_deg_s": float(b["p_max_deg_s"][j]) if flown else math.nan,
+                "final_error_deg": b["final_error_deg"][j].tolist() if flown else nan3,
+                "diverged": bool(b["diverged"][j]),
+                "diverged_at_s": float(b["diverged_at_s"][j]) if b["diverged"][j] else None,
+                "reason": b["reason"][j], "sim_time_s": float(b["sim_time_s"][j]),
+                "wall_time_s": 0.0, "loop_wall_s": 0.0, "rate_hz": 1.0 / (1.0 / rate_hz),   # as a single run reports it, through its step
+                **p.extra}
+    return summaries
 
 
 def write_run(out: Path, result: RunResult, summary: dict, record_hz: float = 100.0) -> None:

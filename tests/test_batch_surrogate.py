@@ -28,3 +28,20 @@ def test_batch_equals_single_runs(f16_sets, rng):
         np.testing.assert_allclose(batch["p_max_deg_s"][i], s["p_max_deg_s"], rtol=1e-12)
         if not s["diverged"]:
             np.testing.assert_allclose(batch["final_error_deg"][i], s["final_error_deg"], rtol=1e-12)
+
+
+def test_vectorised_summaries_are_the_single_runs(rng):
+    """What the batch runner writes for surrogate cases flown together is what fly() writes."""
+    from jsbadapt.runner import Case, fly, fly_surrogate_batch
+    cases = [Case(plant="surrogate", maneuver="paper-fig3", duration_s=2.0, fc=fc, initial_wu_fraction=f,
+                  params_scale=tuple(rng.uniform(0.6, 1.4, 23)))
+             for fc in ("FC1", "FC2") for f in (0.1, 0.4)]
+    cases.append(Case(plant="surrogate", maneuver="paper-fig1", duration_s=1.0, initial_wu_fraction=0.02,
+                      projection=False))      # diverges (Dh): its reason must match too
+    batch = fly_surrogate_batch(cases)
+    for case, got in zip(cases, batch):
+        _, want = fly(case)
+        for s in (got, want):
+            s.pop("wall_time_s"), s.pop("loop_wall_s")
+        assert got == want
+    assert batch[-1]["diverged"] and batch[-1]["reason"]
