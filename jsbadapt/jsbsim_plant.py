@@ -116,8 +116,8 @@ class JSBSimPlant:
         """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it
         whole). The array is the plant's own, refilled by the next call: copy it to keep it."""
         x = self._x
-        for i, get in enumerate(self._getters):
-            x[i] = get()
+        g = self._getters
+        x[0], x[1], x[2], x[3], x[4], x[5], x[6] = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6]()
         self._phi += math.remainder(x[5] - self._phi, 2.0 * math.pi)
         x[5] = self._phi
         return x
@@ -147,9 +147,8 @@ class JSBSimPlant:
 
     def surface_positions(self) -> np.ndarray:
         """Deflections the aerodynamics reads (rad, absolute); refilled by the next call."""
-        s = self._surfaces
-        for i, get in enumerate(self._positions):
-            s[i] = get()
+        s, g = self._surfaces, self._positions
+        s[0], s[1], s[2] = g[0](), g[1](), g[2]()
         return s
 
     def check(self) -> str | None:
