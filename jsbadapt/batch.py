@@ -317,7 +317,7 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
         else:
             from .runner import warm_up
             warm_up()   # forked workers inherit the loaded kernels
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            with ProcessPoolExecutor(max_workers=workers, **_pinning(workers)) as pool:
                 pending = {pool.submit(fn, payload, *args) for fn, payload in tasks}
                 while pending:
                     ready, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -353,6 +353,25 @@ def _tasks(todo: list, timeseries: bool) -> list:
     if chunk:
         tasks.append((run_surrogate_chunk, chunk))
     return tasks
+
+
+def _pin_worker(counter, cores) -> None:
+    with counter.get_lock():
+        i = counter.value
+        counter.value += 1
+    os.sched_setaffinity(0, {cores[i % len(cores)]})
+
+
+def _pinning(workers: int) -> dict:
+    """Pool options that pin each worker to its own core, when there are cores enough: here two
+    unpinned JSBSim processes ran 24 % slower side by side than alone, pinned 2 %."""
+    import multiprocessing
+    if not hasattr(os, "sched_getaffinity"):
+        return {}
+    cores = sorted(os.sched_getaffinity(0))
+    if workers > len(cores):
+        return {}
+    return {"initializer": _pin_worker, "initargs": (multiprocessing.Value("i", 0), cores)}
 
 
 def _as_list(result) -> list:
