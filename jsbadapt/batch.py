@@ -48,6 +48,7 @@ import hashlib
 import itertools
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
@@ -315,9 +316,8 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
                 for summary in _as_list(fn(payload, *args)):
                     finished(summary)
         else:
-            from .runner import warm_up
-            warm_up()   # forked workers inherit the loaded kernels
-            with ProcessPoolExecutor(max_workers=workers, **_pinning(workers)) as pool:
+            ctx = multiprocessing.get_context(START_METHOD)
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, **_pinning(workers, ctx)) as pool:
                 pending = {pool.submit(fn, payload, *args) for fn, payload in tasks}
                 while pending:
                     ready, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -328,6 +328,10 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
         bar.close()
     return summarise(out, cases, meta)
 
+
+# fresh worker processes: forked ones share the parent's pages copy-on-write, and ran each case 26 %
+# slower side by side (each loads the compiled kernels from numba's cache, 0.3 s, in parallel)
+START_METHOD = "forkserver"
 
 # surrogate cases go in chunks to the vectorised surrogate: big enough to pay, small enough that a
 # killed campaign loses little
@@ -362,16 +366,15 @@ def _pin_worker(counter, cores) -> None:
     os.sched_setaffinity(0, {cores[i % len(cores)]})
 
 
-def _pinning(workers: int) -> dict:
+def _pinning(workers: int, ctx) -> dict:
     """Pool options that pin each worker to its own core, when there are cores enough: here two
     unpinned JSBSim processes ran 24 % slower side by side than alone, pinned 2 %."""
-    import multiprocessing
     if not hasattr(os, "sched_getaffinity"):
         return {}
     cores = sorted(os.sched_getaffinity(0))
     if workers > len(cores):
         return {}
-    return {"initializer": _pin_worker, "initargs": (multiprocessing.Value("i", 0), cores)}
+    return {"initializer": _pin_worker, "initargs": (ctx.Value("i", 0), cores)}
 
 
 def _as_list(result) -> list:

@@ -27,11 +27,11 @@ from numba import njit
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
-from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, XI_SIZE, LawConfig, initial_state,
+from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, LawConfig, initial_state,
                   law_into, project_estimates)
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_t
-from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known, known
+from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
@@ -310,20 +310,6 @@ def sampled_step(R, n, dt, x, xm, xi, zc, u, ystar, AB, out_id, k0, g0_V, g, w_t
         xi[i] += dt * O[0, OUT_XID + i]
     project_estimates(xi, g)
     return 0, ratio
-
-
-def warm_up() -> None:
-    """Load the compiled loop kernels now (from numba's cache): a process pool forked after
-    this call starts its workers with them loaded."""
-    k = known(0.8, 0.9, 0.7, 0.0, 0.0, 0.03)
-    g, x, xi, zc = LawConfig().packed, np.zeros(7), np.zeros(XI_SIZE), np.zeros((3, 3))
-    xi[WUH] = 1.0
-    R, w = np.zeros((1, REC_COLS)), np.zeros(23)
-    ws = workspace(XI_SIZE)
-    continuous_step(R, 0, 0.0, x.copy(), xi.copy(), zc.copy(), np.zeros(3), np.ones(3), 0, k, g, np.zeros(2),
-                    np.zeros(14), np.ones(7), np.zeros(3), 1e-3, w, False, *ws)
-    sampled_step(R, 0, 1e-3, x, x, xi.copy(), zc.copy(), np.zeros(3), np.zeros(3), np.zeros((3, 4)), 0, k, 0.03,
-                 g, np.zeros(0), ws[0])
 
 
 def _step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
