@@ -168,39 +168,6 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     return xi
 
 
-@njit(cache=True, error_model="numpy")
-def _det3(M):
-    return (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
-            - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
-            + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]))
-
-
-@njit(cache=True, error_model="numpy")
-def hadamard_ratio(M):
-    """``|det M| / prod(row norms)`` of a 3 x 3 matrix: 0 singular, 1 orthogonal rows."""
-    denom = 1.0
-    for i in range(3):
-        denom *= math.sqrt(M[i, 0] ** 2 + M[i, 1] ** 2 + M[i, 2] ** 2)
-    return abs(_det3(M)) / denom if denom > 0 else 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _inv3(M):
-    """Inverse of a 3 x 3 matrix by its cofactors (the caller has checked it is well conditioned)."""
-    d = _det3(M)
-    out = np.empty((3, 3))
-    out[0, 0] = (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]) / d
-    out[0, 1] = (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) / d
-    out[0, 2] = (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) / d
-    out[1, 0] = (M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]) / d
-    out[1, 1] = (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) / d
-    out[1, 2] = (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) / d
-    out[2, 0] = (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]) / d
-    out[2, 1] = (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) / d
-    out[2, 2] = (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) / d
-    return out
-
-
 # law_into's output layout: u, e, s, omega_d, omega_t, psi0d (3 each), psi1d (3 x 2), then xi_dot
 OUT_U, OUT_E, OUT_S, OUT_OD, OUT_OT, OUT_P0D, OUT_P1D, OUT_XID = 0, 3, 6, 9, 12, 15, 18, 24
 
@@ -237,6 +204,24 @@ def _inv9(M):
     return ((M[4] * M[8] - M[5] * M[7]) * d, (M[2] * M[7] - M[1] * M[8]) * d, (M[1] * M[5] - M[2] * M[4]) * d,
             (M[5] * M[6] - M[3] * M[8]) * d, (M[0] * M[8] - M[2] * M[6]) * d, (M[2] * M[3] - M[0] * M[5]) * d,
             (M[3] * M[7] - M[4] * M[6]) * d, (M[1] * M[6] - M[0] * M[7]) * d, (M[0] * M[4] - M[1] * M[3]) * d)
+
+
+@njit(cache=True, error_model="numpy")
+def _t9(M):
+    """A 3 x 3 array as the row-major tuple the tuple helpers take."""
+    return M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2], M[2, 0], M[2, 1], M[2, 2]
+
+
+@njit(cache=True, error_model="numpy")
+def hadamard_ratio(M):
+    """``|det M| / prod(row norms)`` of a 3 x 3 array: 0 singular, 1 orthogonal rows."""
+    return math.sqrt(_ratio2_9(_t9(M)))
+
+
+@njit(cache=True, error_model="numpy")
+def _inv3(M):
+    """Inverse of a 3 x 3 array by its cofactors (the caller has checked it is well conditioned)."""
+    return np.array(_inv9(_t9(M))).reshape(3, 3)
 
 
 @njit(cache=True, error_model="numpy")
