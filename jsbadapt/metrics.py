@@ -36,22 +36,35 @@ def summary(result: "RunResult", **extra) -> dict:
     """The ``summary.json`` of a run (the contract's keys, then ``extra``)."""
     r = result
     have = len(r.t) > 0
-    deg = lambda a: [float(v) for v in np.degrees(a)]
+    return figures(r.plant, r.maneuver.name, r.outputs.labels,
+                   np.degrees(np.max(np.abs(r.e), axis=0)) if have else None,
+                   np.degrees(np.max(np.abs(r.u), axis=0)) if have else None,
+                   np.degrees(np.max(np.abs(r.x[:, 0]))) if have else None,
+                   np.degrees(np.abs(r.e[-1])) if have else None,
+                   r.diverged, r.diverged_at_s, r.reason, float(r.t[-1]) if have else 0.0, r.dt_s,
+                   r.wall_time_s, r.loop_wall_s, **extra)
+
+
+def figures(plant: str, maneuver: str, outputs, e_max_deg, u_max_deg, p_max_deg_s, final_error_deg,
+            diverged: bool, diverged_at_s, reason: str, sim_time_s: float, dt_s: float,
+            wall_time_s: float = 0.0, loop_wall_s: float = 0.0, **extra) -> dict:
+    """A summary from a run's figures (None for those of a run with no sample), then ``extra``."""
+    vec = lambda a: [math.nan] * 3 if a is None else [float(v) for v in a]   # noqa: E731
     s = {
-        "plant": r.plant,
-        "maneuver": r.maneuver.name,
-        "outputs": list(r.outputs.labels),
-        "e_max_deg": deg(np.max(np.abs(r.e), axis=0)) if have else [math.nan] * 3,
-        "u_max_deg": deg(np.max(np.abs(r.u), axis=0)) if have else [math.nan] * 3,
-        "p_max_deg_s": float(np.degrees(np.max(np.abs(r.x[:, 0])))) if have else math.nan,
-        "final_error_deg": deg(np.abs(r.e[-1])) if have else [math.nan] * 3,
-        "diverged": r.diverged,
-        "diverged_at_s": r.diverged_at_s,
-        "reason": r.reason,
-        "sim_time_s": float(r.t[-1]) if have else 0.0,
-        "wall_time_s": r.wall_time_s,
-        "loop_wall_s": r.loop_wall_s,
-        "rate_hz": 1.0 / r.dt_s,
+        "plant": plant,
+        "maneuver": maneuver,
+        "outputs": list(outputs),
+        "e_max_deg": vec(e_max_deg),
+        "u_max_deg": vec(u_max_deg),
+        "p_max_deg_s": math.nan if p_max_deg_s is None else float(p_max_deg_s),
+        "final_error_deg": vec(final_error_deg),
+        "diverged": bool(diverged),
+        "diverged_at_s": diverged_at_s,
+        "reason": reason,
+        "sim_time_s": sim_time_s,
+        "wall_time_s": wall_time_s,
+        "loop_wall_s": loop_wall_s,
+        "rate_hz": 1.0 / dt_s,
     }
     s.update(extra)
     return s

@@ -718,21 +718,15 @@ def fly_surrogate_batch(cases: list[Case]) -> list[dict]:
         maneuver, rate_hz = ps[0].maneuver, key[5]
         b = simulate_surrogate_batch([p.truth for p in ps], maneuver, np.array([p.xi0 for p in ps]), ps[0].law,
                                      rate_hz)
-        labels = list(output_set(maneuver.outputs).labels)
+        labels = output_set(maneuver.outputs).labels
         for j, (i, p) in enumerate(zip(idx, ps)):
             flown = b["samples"][j] > 0
-            nan3 = [math.nan] * 3
-            summaries[i] = {
-                "plant": "surrogate", "maneuver": maneuver.name, "outputs": labels,
-                "e_max_deg": b["e_max_deg"][j].tolist() if flown else nan3,
-                "u_max_deg": b["u_max_deg"][j].tolist() if flown else nan3,
-                "p_max_deg_s": float(b["p_max_deg_s"][j]) if flown else math.nan,
-                "final_error_deg": b["final_error_deg"][j].tolist() if flown else nan3,
-                "diverged": bool(b["diverged"][j]),
-                "diverged_at_s": float(b["diverged_at_s"][j]) if b["diverged"][j] else None,
-                "reason": b["reason"][j], "sim_time_s": float(b["sim_time_s"][j]),
-                "wall_time_s": 0.0, "loop_wall_s": 0.0, "rate_hz": 1.0 / (1.0 / rate_hz),   # as a single run reports it, through its step
-                **p.extra}
+            summaries[i] = metrics.figures(
+                "surrogate", maneuver.name, labels,
+                b["e_max_deg"][j] if flown else None, b["u_max_deg"][j] if flown else None,
+                b["p_max_deg_s"][j] if flown else None, b["final_error_deg"][j] if flown else None,
+                b["diverged"][j], float(b["diverged_at_s"][j]) if b["diverged"][j] else None, b["reason"][j],
+                float(b["sim_time_s"][j]), 1.0 / rate_hz, **p.extra)
     return summaries
 
 
