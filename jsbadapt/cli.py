@@ -70,6 +70,13 @@ def _disturbance_options(p) -> None:
     p.add_argument("--sensor-seed", type=int, default=0)
 
 
+def _disturbances(args) -> dict:
+    """The Case fields of the options :func:`_disturbance_options` adds."""
+    return {"turbulence": args.turbulence, "turbulence_seed": args.turbulence_seed, "wind_ned_fps": tuple(args.wind),
+            "sensor_noise_deg": None if args.sensor_noise is None else tuple(args.sensor_noise),
+            "sensor_delay_s": args.sensor_delay, "sensor_seed": args.sensor_seed}
+
+
 def case_from_args(args):
     """The :class:`jsbadapt.runner.Case` that ``fly``'s options describe (options over the --law file)."""
     from .runner import Case, law_config, load_law_file
@@ -84,9 +91,7 @@ def case_from_args(args):
                 law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
                 command_filter=args.command_filter,
-                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind),
-                sensor_noise_deg=None if args.sensor_noise is None else tuple(args.sensor_noise),
-                sensor_delay_s=args.sensor_delay, sensor_seed=args.sensor_seed)
+                **_disturbances(args))
 
 
 def cmd_fly(args) -> int:
@@ -180,9 +185,7 @@ def cmd_compare(args) -> int:
     from .runner import Case
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
                 initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
-                turbulence=args.turbulence, turbulence_seed=args.turbulence_seed, wind_ned_fps=tuple(args.wind),
-                sensor_noise_deg=None if args.sensor_noise is None else tuple(args.sensor_noise),
-                sensor_delay_s=args.sensor_delay, sensor_seed=args.sensor_seed)
+                **_disturbances(args))
     out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
     report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))
