@@ -16,6 +16,10 @@ Modules, one responsibility each:
 - ``runner``      closed-loop simulation of a plant under the law
 - ``metrics``     e_max, u_max, p_max, saturation and the paper's figures
 - ``cli``         the ``jsbadapt`` command
+- ``kernel_cache`` keeps numba's cache of the compiled kernels consistent with their sources
 """
 
+from . import kernel_cache
+
 __version__ = "0.1.0"
+kernel_cache.ensure_consistent()
