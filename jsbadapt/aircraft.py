@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import InputError, read_toml
@@ -59,6 +59,7 @@ class Aircraft:
     initial_properties: dict
     flight_conditions: dict
     control_signs: dict | None = None   # Remark 1: signs, alpha_envelope_deg, margin
+    command_filtered_law: dict = field(default_factory=dict)   # the constraint-aware law's gains here
 
     def control_constraints(self, wu_reference):
         """The projection constraints of the aircraft's known control signs, or None."""
@@ -147,6 +148,7 @@ def load_aircraft(name: str) -> Aircraft:
             initial_properties=dict(data.get("initial_properties", {})),
             flight_conditions=fcs,
             control_signs=dict(data["control_signs"]) if "control_signs" in data else None,
+            command_filtered_law=dict(data.get("command_filtered_law", {})),
         )
     except KeyError as exc:
         raise InputError(f"{path}: missing {exc.args[0]!r}") from None

@@ -24,6 +24,7 @@ A campaign file (TOML)::
     turbulence = ["light", "moderate"]   # JSBSim cases: MIL-F-8785C turbulence
     turbulence_seed = [1, 2, 3]
     projection = [true]                  # Remark 1 (false: the paper's plain law)
+    command_filter = [false, true]       # the constraint-aware law (its gains: the aircraft's file)
     [grid.bounds]                        # bounds of this grid's cases, over the campaign's
     e_max_paper_factor = 1.0
     [monte_carlo]                        # optional: draws of every grid case
@@ -34,7 +35,8 @@ A campaign file (TOML)::
     fc_rel = 0.02                        # flight condition: Mach (JSBSim) or V (surrogate) x U(1 - r, 1 + r)
 
 ``[run]`` also takes ``wind_ned_fps``, ``sensor_noise_deg`` (1 or 7), ``sensor_delay_s``,
-``sensor_seed`` and ``projection``.
+``sensor_seed``, ``projection``, ``command_filter`` and ``surface_limits`` (the surrogate's
+actuators: the aircraft's position and rate limits, the law sampled).
 
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
@@ -62,9 +64,9 @@ import numpy as np
 from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
-             "turbulence_seed", "projection")
+             "turbulence_seed", "projection", "command_filter")
 RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection",
-            "sensor_noise_deg", "sensor_delay_s", "sensor_seed"}
+            "command_filter", "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed"}
 BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
@@ -142,6 +144,8 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                                                                    ("initial_wu_fraction", "wu{:g}")) if a in base]
                 if base.get("projection") is False:
                     tags.append("plain")
+                if settings.get("command_filter"):
+                    tags.append("cf")
                 cid = "-".join(tags) + (f"-d{d:03d}" if mc else "") + "-" + hashlib.sha256(key.encode()).hexdigest()[:8]
                 cid = cid.replace("/", "_").replace(".toml", "")
                 if cid in seen:
@@ -173,10 +177,11 @@ def _draw(settings: dict) -> dict:
 
 
 def make_case(settings: dict):
-    from .runner import Case, law_config
-    law = law_config(settings.get("law", {}))
+    from .runner import Case, law_for
+    law = law_for(settings.get("aircraft", "f16"), bool(settings.get("command_filter")), settings.get("law", {}))
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
-                                   "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection")
+                                   "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",
+                                   "command_filter", "surface_limits")
           if settings.get(k) is not None}
     for key in ("wind_ned_fps", "sensor_noise_deg"):
         if settings.get(key) is not None:
@@ -414,6 +419,8 @@ def _flat(summary: dict) -> dict:
             row[key] = v
     sat = summary.get("saturation")
     row["saturation_max"] = max(max(sat["position"]), max(sat["rate"])) if sat else ""
+    row["saturation_position_max"] = max(sat["position"]) if sat else ""
+    row["saturation_rate_max"] = max(sat["rate"]) if sat else ""
     row["diverged"] = summary.get("diverged", "")
     row["diverged_at_s"] = summary.get("diverged_at_s") if summary.get("diverged") else ""
     row["reason"] = summary.get("reason", "") or summary.get("error", "")
@@ -462,6 +469,9 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
         return max(e / p for e, p in zip(s["e_max_deg"], paper)) if paper else max(s["e_max_deg"])
 
     worst = sorted(summaries, key=lambda s: (not s["passed"], badness(s)), reverse=True)[:5]
+    groups: dict = {}
+    for s in summaries:
+        groups.setdefault(_group_key(s["settings"]), []).append(s)
     result = {
         "campaign": meta["name"], "cases": len(cases), "done": len(summaries), "passed": len(passed),
         "failed": len(summaries) - len(passed), "errors": len(errors),
@@ -469,9 +479,31 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
         "pass_rate": len(passed) / len(summaries) if summaries else 0.0,
         "percentiles": pct,
         "worst": [{"case_id": s["case_id"], "broken": s["broken"], "e_max_deg": s.get("e_max_deg")} for s in worst],
+        "groups": [_group(key, members) for key, members in sorted(groups.items())],
     }
     _atomic_write(out / "summary.json", json.dumps(result, indent=1) + "\n")
     return result
+
+
+# settings that only draw another sample of the same case: a group pools them
+_SAMPLE_KEYS = ("turbulence_seed", "draw", "seed", "sensor_seed")
+
+
+def _group_key(settings: dict) -> str:
+    return " ".join(f"{k}={settings[k]}" for k in sorted(settings)
+                    if k not in _SAMPLE_KEYS and not isinstance(settings[k], (dict, list)))
+
+
+def _group(key: str, members: list) -> dict:
+    """Counts and e_max percentiles (per output, deg) of the cases that differ only in their draws."""
+    flown = [s for s in members if not s.get("error") and not s["diverged"]]
+    e = np.array([s["e_max_deg"] for s in flown], float)
+    return {"group": key, "outputs": members[0].get("outputs"), "cases": len(members),
+            "passed": sum(1 for s in members if s["passed"]),
+            "diverged": sum(1 for s in members if not s.get("error") and s["diverged"]),
+            "errors": sum(1 for s in members if s.get("error")),
+            "e_max_deg": {name: np.percentile(e, q, axis=0).tolist() for name, q in (("p50", 50), ("p95", 95))}
+            | {"max": e.max(axis=0).tolist()} if len(e) else None}
 
 
 def report(summary: dict) -> str:
@@ -481,6 +513,14 @@ def report(summary: dict) -> str:
     for key, p in summary["percentiles"].items():
         fmt = (lambda v: " ".join(f"{x:8.4g}" for x in v)) if isinstance(p["p50"], list) else (lambda v: f"{v:8.4g}")
         lines.append(f"  {key:<16} p50 {fmt(p['p50'])}   p95 {fmt(p['p95'])}   max {fmt(p['max'])}")
+    if len(summary.get("groups", [])) > 1:
+        lines.append("  by group (cases that differ only in their draws): passed/cases, diverged, e_max p50 | p95 deg")
+        for g in summary["groups"]:
+            e = g["e_max_deg"]
+            figs = "" if e is None else (" ".join(f"{x:.3g}" for x in e["p50"]) + " | "
+                                         + " ".join(f"{x:.3g}" for x in e["p95"])
+                                         + (f" ({', '.join(g['outputs'])})" if g["outputs"] else ""))
+            lines.append(f"    {g['passed']}/{g['cases']}, {g['diverged']} diverged  {figs}  ({g['group']})")
     for w in summary["worst"]:
         if w["broken"]:
             lines.append(f"  FAILED {w['case_id']}: {'; '.join(w['broken'])}")

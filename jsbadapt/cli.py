@@ -79,7 +79,7 @@ def _disturbances(args) -> dict:
 
 def case_from_args(args):
     """The :class:`jsbadapt.runner.Case` that ``fly``'s options describe (options over the --law file)."""
-    from .runner import Case, law_config, load_law_file
+    from .runner import Case, law_for, load_law_file
     law_data = load_law_file(args.law) if args.law else {}
     gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
     gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol")
@@ -88,9 +88,10 @@ def case_from_args(args):
     return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                 rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
-                law=law_config(gains, adapt=not args.no_adapt), autothrottle=not args.no_autothrottle,
+                law=law_for(args.aircraft, args.command_filter, gains, adapt=not args.no_adapt),
+                autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
-                command_filter=args.command_filter,
+                command_filter=args.command_filter, surface_limits=args.surface_limits,
                 **_disturbances(args))
 
 
@@ -111,7 +112,8 @@ def cmd_fly(args) -> int:
     start = "the true parameters (--oracle)" if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
-          f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off"))
+          f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
+          + (", command filtered" if case.command_filter else ""))
     print(metrics.table(summary, summary["reference"]))
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else ""))
     if result.diverged:
@@ -185,7 +187,7 @@ def cmd_compare(args) -> int:
     from .runner import Case
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
                 initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
-                **_disturbances(args))
+                command_filter=args.command_filter, surface_limits=args.surface_limits, **_disturbances(args))
     out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
     report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))
@@ -242,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--sampled", action="store_true",
                      help="surrogate: run the law as a sampled controller at --rate (u held over each "
                           "step, the plant integrated by RK4 at 1 ms), as on JSBSim")
+    fly.add_argument("--surface-limits", action="store_true",
+                     help="surrogate: the aircraft's surface position and rate limits, as JSBSim's actuators "
+                          "(the law sampled); compare gives them to its surrogate")
     fly.add_argument("--no-autothrottle", action="store_true", help="jsbsim: fly without the speed hold")
     _disturbance_options(fly)
     fly.add_argument("--record-hz", type=_positive, default=100.0, help="timeseries.csv sample rate (default 100)")
@@ -280,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--rate", type=_positive, default=1000.0)
     cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5)")
     cmp_.add_argument("--no-autothrottle", action="store_true")
+    cmp_.add_argument("--command-filter", action="store_true", help="both plants under the constraint-aware law")
+    cmp_.add_argument("--surface-limits", action="store_true",
+                      help="the surrogate with JSBSim's surface position and rate limits")
     _disturbance_options(cmp_)
     cmp_.add_argument("--open-loop", action="store_true",
                       help="replay JSBSim's recorded deflections through the surrogate instead")

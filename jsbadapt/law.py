@@ -36,12 +36,13 @@ XI_SIZE = 26
 # of wu, then the bound) [32:REF0], sigma's reference estimates (23) [REF0:REF0 + 23]
 MAX_CONSTRAINTS = 24
 REF0 = 32 + 8 * MAX_CONSTRAINTS
-# then the command-filtered law [CF0:CF0 + 19]: on, filter natural frequency (rad/s) and damping,
+# then the command-filtered law [CF0:CF0 + 22]: on, filter natural frequency (rad/s) and damping,
 # actuator-model bandwidth (rad/s), |omega_c| limits (3, rad/s), u limits low (3) and high (3)
-# (rad, from trim), u rate limits (3, rad/s), |omega_c_dot| limits (3, rad/s^2)
+# (rad, from trim), u rate limits (3, rad/s), |omega_c_dot| limits (3, rad/s^2), the allocation's
+# weights of the roll, pitch and yaw channels (3)
 CF0 = REF0 + 23
 # and the reciprocals of L1, L2, L3 (23) [INV0:INV0 + 23]: the inner loop multiplies
-INV0 = CF0 + 19
+INV0 = CF0 + 22
 GAINS_SIZE = INV0 + 23
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
 # chi1, chi2 (the compensating signals) and u_c (the deflections, within their limits)
@@ -79,8 +80,12 @@ class LawConfig:
     Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
     (``filter_wn``, ``filter_zeta``, magnitudes ``omega_max`` rad/s, rates ``omegadot_max`` rad/s^2)
     whose output rate replaces its
-    analytic derivative; the deflections pass a model of the actuators (bandwidth ``actuator_wn``,
-    limits ``u_lower``/``u_upper`` rad from trim and ``u_rate`` rad/s); the estimates learn from the
+    analytic derivative; the deflections are allocated within what the actuators can reach
+    (:func:`allocate`: where the demand cannot be met, the yaw channel first, then pitch, then roll,
+    by ``allocation_weights``: a saturated aileron is not answered with rudder) and pass a model of
+    the actuators (bandwidth ``actuator_wn``: the loop rate where the runner sets it, else 1 kHz;
+    limits ``u_lower``/``u_upper`` rad from trim, ``u_rate`` rad/s; at the loop rate it is exactly
+    the rate limiter JSBSim applies each step); the estimates learn from the
     tracking errors less what the filters and limits did (the compensated errors), so saturation
     is not learnt as a parameter error. Its Lyapunov function (z1, z2 and the parameter errors)
     never rises on the design model, limits or not.
@@ -100,9 +105,10 @@ class LawConfig:
     command_filter: bool = False
     filter_wn: float = 300.0
     filter_zeta: float = 0.9
-    actuator_wn: float = 1000.0
+    actuator_wn: float | None = None
     omega_max: np.ndarray = field(default=5.0)
     omegadot_max: np.ndarray = field(default=50.0)
+    allocation_weights: np.ndarray = field(default=(1.0, 1e3, 1e6))
     u_lower: np.ndarray = field(default=-np.inf)
     u_upper: np.ndarray = field(default=np.inf)
     u_rate: np.ndarray = field(default=np.inf)
@@ -128,15 +134,18 @@ class LawConfig:
             rows[:m] = c
         ref = np.zeros(23) if self.sigma_reference is None else np.asarray(self.sigma_reference, float)
         cf = [np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy()
-              for n in ("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max")]
-        if np.any(cf[0] <= 0) or np.any(cf[1] >= 0) or np.any(cf[2] <= 0) or np.any(cf[3] <= 0) or np.any(cf[4] <= 0):
-            raise InputError("command filter: omega_max, omegadot_max and u_rate positive, u_lower < 0 < u_upper")
-        if not (self.filter_wn > 0 and 0 < self.filter_zeta and self.actuator_wn > 0):
+              for n in ("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights")]
+        if np.any(cf[0] <= 0) or np.any(cf[1] >= 0) or np.any(cf[2] <= 0) or np.any(cf[3] <= 0) or np.any(cf[4] <= 0) \
+                or not np.all(np.isfinite(cf[5]) & (cf[5] > 0)):
+            raise InputError("command filter: omega_max, omegadot_max, u_rate and allocation_weights positive, "
+                             "u_lower < 0 < u_upper")
+        wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
+        if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         object.__setattr__(self, "packed", np.concatenate([
             [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
             [self.sigma, float(m)], rows.ravel(), ref,
-            [float(self.command_filter), self.filter_wn, self.filter_zeta, self.actuator_wn], *cf,
+            [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
             1.0 / np.concatenate([self.L1, self.L2, self.L3])]))
 
 
@@ -371,13 +380,76 @@ def law_kernel(x, xi, zc, out_id, k, g):
 
 
 @njit(cache=True, error_model="numpy")
+def allocate(D, v, lo, hi, w):
+    """Deflections ``u`` (3,) within ``lo <= u <= hi`` that minimise ``sum(w (D u - v)^2)``.
+
+    ``D`` (3, 3) maps deflections to the roll, pitch and yaw accelerations, ``v`` (3,) is the
+    demand, ``w`` (3,) the channels' weights. Where ``D^-1 v`` is within the box it is the answer;
+    otherwise every active set (each deflection free or at one of its bounds: 27) is solved and
+    the feasible one of least cost kept, so a demand beyond the aileron's reach is met in yaw and
+    pitch and falls short in roll (with the default weights), instead of being shared out by the
+    inverse into a rudder deflection that only cancels a yaw the clipped aileron no longer makes.
+    """
+    u = np.zeros(3)
+    best = np.inf
+    for code in range(27):
+        c = code
+        free = np.zeros(3, dtype=np.bool_)
+        cand = np.zeros(3)
+        for i in range(3):
+            m = c % 3
+            c //= 3
+            free[i] = m == 0
+            cand[i] = lo[i] if m == 1 else hi[i]
+        # the free deflections solve the weighted normal equations for what the fixed leave
+        rem = v - _mv(D, cand * ~free)
+        idx = np.nonzero(free)[0]
+        nf = len(idx)
+        if nf > 0:
+            A = np.zeros((nf, nf))
+            b = np.zeros(nf)
+            for a_ in range(nf):
+                for k_ in range(3):
+                    b[a_] += D[k_, idx[a_]] * w[k_] * rem[k_]
+                    for c_ in range(nf):
+                        A[a_, c_] += D[k_, idx[a_]] * w[k_] * D[k_, idx[c_]]
+            if nf == 1:
+                if not abs(A[0, 0]) > 0.0:
+                    continue
+                sol = b / A[0, 0]
+            elif nf == 2:
+                det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+                if not abs(det) > 1e-12 * (abs(A[0, 0] * A[1, 1]) + 1e-300):
+                    continue
+                sol = np.array([A[1, 1] * b[0] - A[0, 1] * b[1], A[0, 0] * b[1] - A[1, 0] * b[0]]) / det
+            else:
+                sol = _mv(_inv3(D), v)
+            ok = True
+            for a_ in range(nf):
+                i = idx[a_]
+                if sol[a_] < lo[i] - 1e-12 or sol[a_] > hi[i] + 1e-12:
+                    ok = False
+                cand[i] = sol[a_]
+            if not ok:
+                continue
+            if nf == 3:
+                return cand
+        r = _mv(D, cand) - v
+        cost = w[0] * r[0] ** 2 + w[1] * r[1] ** 2 + w[2] * r[2] ** 2
+        if cost < best:
+            best = cost
+            u = cand.copy()
+    return u
+
+
+@njit(cache=True, error_model="numpy")
 def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     """The rest of the law, command filtered (Farrell et al. 2009), from the raw virtual control."""
     c11, c22, L1, L2, L3 = g[0], g[1], g[5:7], g[7:21], g[21:28]
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     wn, zeta, wa = g[CF0 + 1], g[CF0 + 2], g[CF0 + 3]
     omax, ulo, uhi, urate = g[CF0 + 4:CF0 + 7], g[CF0 + 7:CF0 + 10], g[CF0 + 10:CF0 + 13], g[CF0 + 13:CF0 + 16]
-    odmax = g[CF0 + 16:CF0 + 19]
+    odmax, weights = g[CF0 + 16:CF0 + 19], g[CF0 + 19:CF0 + 22]
     w2h, wuh = xi[5:19], xi[19:26]
     wc, wcd, chi1, chi2, uc = xi[26:29], xi[29:32], xi[32:35], xi[35:38], xi[38:41]
     xi_dot = np.zeros(len(xi))
@@ -391,27 +463,33 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     ratio = hadamard_ratio(Dh)
     if not ratio >= tol:
         return 2, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
-    u0 = _mv(_inv3(Dh), -_mtv(B, z1) - model.psi0(x, k) - _mv(psi1, w2h) + wcd - c22 * omega_t)
+    v = -_mtv(B, z1) - model.psi0(x, k) - _mv(psi1, w2h) + wcd - c22 * omega_t
+    u0 = _mv(_inv3(Dh), v)
     for i in range(3):
         target = min(max(omega_d0[i], -omax[i]), omax[i])
         xi_dot[26 + i] = wcd[i]                                              # omega_c
         # Farrell et al.'s filter: magnitude limited, then rate limited, second order
         rate = min(max(wn / (2.0 * zeta) * (target - wc[i]), -odmax[i]), odmax[i])
         xi_dot[29 + i] = 2.0 * zeta * wn * (rate - wcd[i])
-        ulim = min(max(u0[i], ulo[i]), uhi[i])
-        xi_dot[38 + i] = min(max(wa * (ulim - uc[i]), -urate[i]), urate[i])  # u_c: the actuators' model
+    # what the actuators reach within their time constant 1/wa (at wa = the loop rate: this step)
+    reach_lo = np.maximum(ulo, uc - urate / wa)
+    reach_hi = np.minimum(uhi, uc + urate / wa)
+    ua = allocate(Dh, v, reach_lo, reach_hi, weights)
+    # u_c: the actuators' model, whose state is the deflection reached; ua is applied now (so at
+    # wa = the loop rate the command is the rate limiter's output this step, not the next's)
+    xi_dot[38:41] = wa * (ua - uc)
     xi_dot[32:35] = -c11 * chi1 + _mv(B, wc - omega_d0) + _mv(B, chi2)         # chi1
-    xi_dot[35:38] = -c22 * chi2 + _mv(Dh, uc - u0)                           # chi2
+    xi_dot[35:38] = -c22 * chi2 + _mv(Dh, ua - u0)                           # chi2
     xi_dot[0:3] = e
     if adapt:
         xi_dot[3:5] = _mtv(Phi, z1) / L1
         xi_dot[5:19] = _mtv(psi1, z2) / L2
-        xi_dot[19:26] = _mtv(model.Psi_u(x, uc, k), z2) / L3
+        xi_dot[19:26] = _mtv(model.Psi_u(x, ua, k), z2) / L3
         if sigma > 0.0:
             xi_dot[3:26] -= sigma * (xi[3:26] - g[REF0:REF0 + 23])
         _project_rate(xi_dot.reshape((1, len(xi))), 0, 19, xi, g)
     # the Lyapunov function's errors take the places of s and omega_t
-    return 0, ratio, uc.copy(), xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
+    return 0, ratio, ua, xi_dot, e, z1, omega_d0, z2, psi0d, psi1d
 
 
 @njit(cache=True, error_model="numpy")

@@ -482,7 +482,8 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
-            "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max"}
+            "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
+            "allocation_weights"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -507,7 +508,7 @@ class Case:
     duration_s: float | None = None
     initial_wu_fraction: float | None = None
     initial_estimates: dict = field(default_factory=dict)
-    law: LawConfig = field(default_factory=LawConfig)
+    law: LawConfig | None = None           # None: :func:`law_for` the aircraft and the law
     autothrottle: bool = True
     oracle: bool = False
     sampled: bool = False
@@ -522,6 +523,7 @@ class Case:
     sensor_noise_deg: tuple | None = None  # (7,) std of the measured p, q, r (deg/s), alpha, beta, phi, theta (deg)
     sensor_delay_s: float = 0.0
     sensor_seed: int = 0
+    surface_limits: bool = False           # surrogate: the aircraft's surface position and rate limits (sampled)
 
 
 def load_law_file(path: str | Path) -> dict:
@@ -531,6 +533,17 @@ def load_law_file(path: str | Path) -> dict:
     if unknown:
         raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(sorted(LAW_KEYS))})")
     return data
+
+
+def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True) -> LawConfig:
+    """The gains a case flies by default, under ``values`` by name: the paper's for its law; for
+    the constraint-aware law the aircraft's ``[command_filtered_law]`` (gains that tolerate the
+    paper's 10 % estimates on this airframe's actuators), the paper's where it names none."""
+    defaults = load_aircraft(aircraft).command_filtered_law if command_filter else {}
+    unknown = [k for k in defaults if k not in LAW_KEYS]
+    if unknown:
+        raise InputError(f"aircraft {aircraft!r} [command_filtered_law]: unknown key {unknown[0]!r}")
+    return law_config({**defaults, **(values or {})}, adapt)
 
 
 def law_config(values: dict, adapt: bool = True) -> LawConfig:
@@ -604,6 +617,9 @@ def make_plant(case: Case, ac, fc: str, truth):
         from .surrogate import SurrogatePlant
         if case.turbulence or any(case.wind_ned_fps):
             raise InputError("turbulence and wind are JSBSim's: fly them on --plant jsbsim")
+        if case.surface_limits:
+            return SurrogatePlant(truth, limits_rad=[sf.limit_rad for sf in ac.surfaces],
+                                  rate_limits_rad_s=[sf.rate_limit_rad_s for sf in ac.surfaces])
         return SurrogatePlant(truth)
     if case.plant == "jsbsim":
         from .jsbsim_plant import JSBSimPlant
@@ -648,8 +664,8 @@ def prepare(case: Case) -> Prepared:
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     xi0, fraction = _initial_xi(case, reference, truth)
-    cfg = case.law
-    if case.projection and case.law.adapt:
+    cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter)
+    if case.projection and cfg.adapt:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:
             cfg = replace(cfg, constraints=constraints)
@@ -662,15 +678,17 @@ def prepare(case: Case) -> Prepared:
                             else reference.trim_u_deg)
         limits = np.array([sf.limit_rad for sf in ac.surfaces])
         cfg = replace(cfg, command_filter=True, u_lower=-limits - trim_u, u_upper=limits - trim_u,
-                      u_rate=np.array([sf.rate_limit_rad_s for sf in ac.surfaces]))
+                      u_rate=np.array([sf.rate_limit_rad_s for sf in ac.surfaces]),
+                      actuator_wn=cfg.actuator_wn or float(case.rate_hz))
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
              "initial_wu_fraction": fraction,
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
-             "oracle": case.oracle, "adapt": case.law.adapt, "reference": maneuver.reference,
+             "oracle": case.oracle, "adapt": cfg.adapt, "reference": maneuver.reference,
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
-             "loop": "sampled" if case.sampled or case.plant == "jsbsim" else "continuous",
+             "loop": "sampled" if case.sampled or case.surface_limits or case.plant == "jsbsim" else "continuous",
+             "surface_limits": case.plant == "jsbsim" or case.surface_limits,
              "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(
                  np.asarray(case.sensor_noise_deg, float), (7,))),
              "sensor_delay_s": case.sensor_delay_s}
@@ -690,6 +708,7 @@ def fly(case: Case) -> tuple[RunResult, dict]:
         extra["turbulence"] = case.turbulence
         extra["turbulence_seed"] = case.turbulence_seed if case.turbulence else None
         extra["wind_ned_fps"] = list(case.wind_ned_fps)
+    if getattr(plant, "limits_rad", None) is not None:
         extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
                                                  plant.rate_limits_rad_s)
     return result, metrics.summary(result, **extra)
@@ -698,8 +717,8 @@ def fly(case: Case) -> tuple[RunResult, dict]:
 def batchable(case: Case) -> bool:
     """Whether :func:`fly_surrogate_batch` flies this case as :func:`fly` would (the continuous
     surrogate, no sensor)."""
-    return (case.plant == "surrogate" and not case.sampled and case.sensor_noise_deg is None
-            and not case.sensor_delay_s)
+    return (case.plant == "surrogate" and not case.sampled and not case.surface_limits
+            and case.sensor_noise_deg is None and not case.sensor_delay_s)
 
 
 def fly_surrogate_batch(cases: list[Case]) -> list[dict]:

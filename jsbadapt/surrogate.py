@@ -16,23 +16,32 @@ from .params import Known, ParameterSet
 
 
 class SurrogatePlant:
-    """Eq. 28 with the plant-only control forces (``design=True`` drops them)."""
+    """Eq. 28 with the plant-only control forces (``design=True`` drops them).
+
+    ``limits_rad`` and ``rate_limits_rad_s`` (3,) give it actuators as JSBSim's: each step the
+    surfaces (absolute, trim included) move towards the command by at most the rate limit times
+    the step and stay within the position limits. With them it is a sampled plant only.
+    """
 
     name = "surrogate"
-    continuous = True
     max_step_s = 1e-3   # integration step when stepped with u held (a sampled controller)
 
-    def __init__(self, params: ParameterSet, design: bool = False) -> None:
+    def __init__(self, params: ParameterSet, design: bool = False, limits_rad=None, rate_limits_rad_s=None) -> None:
         self.params = params.design_model() if design else params
         self.k = self.params.known
         self.trim_u = np.radians(self.params.trim_u_deg)
         self.x = model.trim_state(self.params)
         self.u = np.zeros(3)
+        self.limits_rad = None if limits_rad is None else np.asarray(limits_rad, float)
+        self.rate_limits_rad_s = None if rate_limits_rad_s is None else np.asarray(rate_limits_rad_s, float)
+        self.continuous = self.limits_rad is None and self.rate_limits_rad_s is None
+        self.command = np.zeros(3)
 
     # the plant protocol
     def reset(self) -> np.ndarray:
         self.x = model.trim_state(self.params)
         self.u = np.zeros(3)
+        self.command = np.zeros(3)
         return self.x.copy()
 
     def state(self) -> np.ndarray:
@@ -46,10 +55,25 @@ class SurrogatePlant:
         return self.params.fc.V_fps
 
     def apply(self, u: np.ndarray) -> None:
-        self.u = np.asarray(u, float).copy()
+        self.command = np.asarray(u, float).copy()
+        if self.continuous:
+            self.u = self.command
+
+    def _actuate(self, dt: float) -> None:
+        """The surfaces' move this step (JSBSim's actuator: rate limit, then position limit)."""
+        pos, cmd = self.trim_u + self.u, self.trim_u + self.command
+        if self.rate_limits_rad_s is not None:
+            step = self.rate_limits_rad_s * dt
+            cmd = pos + np.clip(cmd - pos, -step, step)
+        if self.limits_rad is not None:
+            cmd = np.clip(cmd, -self.limits_rad, self.limits_rad)
+        self.u = cmd - self.trim_u
 
     def advance(self, dt: float) -> None:
-        """``dt`` s with ``u`` held: RK4 in substeps of at most ``max_step_s``."""
+        """``dt`` s with the surfaces held (where it has actuators, moved first): RK4 in substeps
+        of at most ``max_step_s``."""
+        if not self.continuous:
+            self._actuate(dt)
         n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
         h = dt / n
         x, u = self.x, self.u
