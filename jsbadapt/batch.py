@@ -435,7 +435,12 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
     for spec in sorted(cases, key=lambda c: c.id):
         path = out / "cases" / spec.id / "summary.json"
         if path.is_file():
-            summaries.append(json.loads(path.read_text()))
+            # judged again against the campaign's bounds now: a resumed campaign may have changed them
+            s = json.loads(path.read_text())
+            s["bounds"] = spec.bounds
+            s["broken"] = judge(s, spec.bounds)
+            s["passed"] = not s["broken"]
+            summaries.append(s)
     rows = [_flat(s) for s in summaries]
     columns = []
     for r in rows:

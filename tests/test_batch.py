@@ -95,3 +95,20 @@ def test_exit_codes_and_a_case_that_raises(tmp_path):
     bad.write_text(CAMPAIGN.format(draws=1, duration=1.0).replace("[bounds]", "[bounds]\ne_max_pct = 3"))
     res = batch(bad, "--out", tmp_path / "bad")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "unknown key 'e_max_pct'" in res.stderr
+
+
+def test_resumed_campaign_is_judged_by_its_bounds_now(tmp_path):
+    path = write_campaign(tmp_path, 2, 2.0)
+    out = tmp_path / "out"
+    first = batch(path, "--out", out, "--workers", 1)
+    assert first.returncode == 0, first.stderr
+    flown = {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*/summary.json")}
+    path.write_text(path.read_text().replace("e_max_paper_factor = 2.0", "e_max_paper_factor = 0.001"))
+    again = batch(path, "--out", out, "--workers", 1)
+    assert again.returncode == 1
+    assert {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*/summary.json")} == flown   # nothing flown again
+    s = json.loads((out / "summary.json").read_text())
+    assert s["passed"] == 0 and s["failed"] == 4
+    assert "x paper" in s["worst"][0]["broken"][0]
+    groups = {g["group"]: g for g in s["groups"]}
+    assert len(groups) == 2 and all(g["cases"] == 2 and g["passed"] == 0 for g in groups.values())
