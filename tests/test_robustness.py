@@ -1,5 +1,6 @@
 """Remark 1 (projection keeps Dh invertible) and the guards that stop a run with a clear reason."""
 
+import csv
 import json
 import math
 import shutil
@@ -149,3 +150,32 @@ def test_sensor_noise_and_delay_reach_the_law_not_the_record(cli, tmp_path):
     assert last["e_phi_deg"] == pytest.approx(last["phi_deg"] - last["phi_c_deg"], abs=1e-6)
     rc, _, err = cli("fly", "--plant", "surrogate", "--sensor-noise", "0.01", "--no-plots", "--out", tmp_path / "c")
     assert rc == 2 and "need the law sampled" in err
+
+
+def _Dh_ratios(run_dir, k):
+    """The Hadamard ratio of Dh along a recorded run (its states and wu estimates)."""
+    from jsbadapt.params import WU_NAMES
+    rows = list(csv.DictReader(open(run_dir / "timeseries.csv")))
+    ratios = []
+    for r in rows:
+        x = np.radians([float(r[c]) for c in ("p_deg_s", "q_deg_s", "r_deg_s", "alpha_deg", "beta_deg",
+                                              "phi_deg", "theta_deg")])
+        wu = np.array([float(r[f"{n}_hat"]) for n in WU_NAMES])
+        ratios.append(hadamard_ratio(model.D(x, wu, k)))
+    return np.array(ratios)
+
+
+def test_without_projection_fast_adaptation_drives_Dh_singular_and_with_it_stays_bounded(cli, tmp_path, f16_sets):
+    """paper-fig3 on JSBSim with a fast control-effectiveness adaptation (L3 = 0.001): the plain
+    law's estimates walk Dh to singular; projected, the same case flies and Dh stays well clear."""
+    base = ["fly", "--maneuver", "paper-fig3", "--L3", "0.001", "--no-plots", "--record-hz", "200"]
+    rc, _, err = cli(*base, "--no-projection", "--out", tmp_path / "plain")
+    assert rc == 1 and "Dh is singular (Hadamard ratio" in err
+    rc, _, err = cli(*base, "--out", tmp_path / "projected")
+    assert rc == 0, err
+    s = json.loads((tmp_path / "projected" / "summary.json").read_text())
+    assert s["projection"] and max(s["e_max_deg"]) < 0.05 and max(s["u_max_deg"]) < 6.0
+    k = f16_sets["FC2"].known
+    plain, projected = _Dh_ratios(tmp_path / "plain", k), _Dh_ratios(tmp_path / "projected", k)
+    assert plain[-1] < 0.15 < plain[0]              # falling to the guard's 0.1 (its last record before)
+    assert projected.min() > 0.5
