@@ -12,7 +12,7 @@ from jsbadapt import maneuvers, model
 from jsbadapt.errors import InputError
 from jsbadapt.law import LawConfig, control_constraints, hadamard_ratio, initial_state, law, project_estimates
 from jsbadapt.outputs import output_set
-from jsbadapt.runner import RunOptions, simulate
+from jsbadapt.runner import RunOptions, departure_code, departure_reason, simulate
 from jsbadapt.surrogate import SurrogatePlant
 
 SIGNS = {"l_delta_a": 1, "l_delta_r": 1, "m_delta_e": -1, "n_delta_a": 1, "n_delta_r": -1}
@@ -179,3 +179,18 @@ def test_without_projection_fast_adaptation_drives_Dh_singular_and_with_it_stays
     plain, projected = _Dh_ratios(tmp_path / "plain", k), _Dh_ratios(tmp_path / "projected", k)
     assert plain[-1] < 0.15 < plain[0]              # falling to the guard's 0.1 (its last record before)
     assert projected.min() > 0.5
+
+
+def test_guard_departure(cli, tmp_path):
+    m = tmp_path / "slip.toml"
+    m.write_text('name = "too-far"\noutputs = "phi-alpha-beta"\nduration_s = 6.0\n'
+                 '[[segment]]\nstart_s = 0.0\ntarget_deg = [0.0, 5.0, 35.0]\n')
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", m, "--no-plots", "--out", tmp_path)
+    assert rc == 1 and "departure: |beta| = 30.0 deg > 30 deg" in err, err
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["diverged"] and 0 < s["diverged_at_s"] < 6
+    # alpha's limit, on a state (a pull to 45 deg of alpha nears theta = 90 deg, where B is singular first)
+    x = np.radians([0.0, 0.0, 0.0, 45.5, 0.0, 0.0, 10.0])
+    code = departure_code(x)
+    assert departure_reason(code, x) == "departure: |alpha| = 45.5 deg > 45 deg"
+    assert departure_code(np.radians([0.0, 0.0, 0.0, 44.0, 29.0, 0.0, 10.0])) == 0
