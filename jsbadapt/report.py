@@ -23,13 +23,16 @@ def _num(v, prec=3) -> str:
 def table_rows(runs: list[plots.Run]) -> tuple[list[str], list[list[str]]]:
     """Header and rows: one a run, then the paper's figures of each maneuver shown."""
     names = runs[0].outputs
-    header = (["run", "plant", "fc", "estimates", "Hz"] + [f"e_max {n} (deg)" for n in names]
+    header = (["run", "plant", "fc", "estimates, law", "Hz"] + [f"e_max {n} (deg)" for n in names]
               + [f"u_max {s} (deg)" for s in ("da", "dr", "de")] + ["p_max (deg/s)", "saturated (max)", "status"])
     rows, refs = [], {}
     for run in runs:
         s = run.summary
         est = "truth (oracle)" if s.get("oracle") else (f"{s.get('initial_wu_fraction', '?'):g} wu, "
                                                        + ("adaptive" if s.get("adapt", True) else "frozen"))
+        if s.get("command_filter"):
+            est += ", command filtered"
+
         sat = s.get("saturation")
         sat_txt = f"{max(sat['position']):.1%} pos / {max(sat['rate']):.1%} rate" if sat else "-"
         status = f"diverged at {s['diverged_at_s']:.2f} s: {s['reason']}" if s["diverged"] else "ok"

@@ -89,3 +89,8 @@ def test_constraint_aware_law_flies_the_papers_scenario_where_the_plain_law_dive
         assert max(s["saturation"]["position"]) > 0.2
         assert e[1] < 6.0 and e[2] < 6.0
     assert max(s["final_error_deg"]) < 0.5
+    rc, out, err = cli("report", tmp_path / "plain", tmp_path / "cf", "--out", tmp_path / "report")
+    assert rc == 0, err
+    rows = {line.split()[0]: line for line in out.splitlines() if line.startswith(("plain", "cf"))}
+    assert "command filtered" in rows["cf"] and "command filtered" not in rows["plain"]
+    assert "diverged at" in rows["plain"] and rows["cf"].rstrip().endswith("ok")
