@@ -20,7 +20,8 @@ class SurrogatePlant:
 
     ``limits_rad`` and ``rate_limits_rad_s`` (3,) give it actuators as JSBSim's: each step the
     surfaces (absolute, trim included) move towards the command by at most the rate limit times
-    the step and stay within the position limits. With them it is a sampled plant only.
+    the step and stay within the position limits, and act from the next step, as in a JSBSim
+    frame. With them it is a sampled plant only.
     """
 
     name = "surrogate"
@@ -70,10 +71,15 @@ class SurrogatePlant:
         self.u = cmd - self.trim_u
 
     def advance(self, dt: float) -> None:
-        """``dt`` s with the surfaces held (where it has actuators, moved first): RK4 in substeps
-        of at most ``max_step_s``."""
+        """``dt`` s with the surfaces held: RK4 in substeps of at most ``max_step_s``. With
+        actuators, in JSBSim's frame order (its Propagate runs first): the state moves under the
+        surfaces of the last step, then the surfaces move towards the command, whose force acts
+        from the next step."""
+        self._integrate(dt)
         if not self.continuous:
             self._actuate(dt)
+
+    def _integrate(self, dt: float) -> None:
         n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
         h = dt / n
         x, u = self.x, self.u

@@ -94,3 +94,27 @@ def test_constraint_aware_law_flies_the_papers_scenario_where_the_plain_law_dive
     rows = {line.split()[0]: line for line in out.splitlines() if line.startswith(("plain", "cf"))}
     assert "command filtered" in rows["cf"] and "command filtered" not in rows["plain"]
     assert "diverged at" in rows["plain"] and rows["cf"].rstrip().endswith("ok")
+
+
+def test_a_command_acts_from_the_next_step_on_jsbsim_and_on_the_limited_surrogate(f16, f16_sets):
+    """JSBSim integrates first in a frame: a deflection commanded now moves the state one step
+    later. The surrogate with JSBSim's actuators keeps that order; without them it acts at once."""
+    from jsbadapt.jsbsim_plant import JSBSimPlant
+    from jsbadapt.surrogate import SurrogatePlant
+
+    limits = dict(limits_rad=[s.limit_rad for s in f16.surfaces],
+                  rate_limits_rad_s=[s.rate_limit_rad_s for s in f16.surfaces])
+    plants = {"jsbsim": JSBSimPlant(f16, "FC1", 1000.0), "limited": SurrogatePlant(f16_sets["FC1"], **limits),
+              "ideal": SurrogatePlant(f16_sets["FC1"])}
+    q = {}
+    for name, plant in plants.items():
+        x0 = plant.reset().copy()
+        plant.apply(np.array([0.0, 0.0, -0.01]))
+        qs = []
+        for _ in range(2):
+            plant.advance(1e-3)
+            qs.append(plant.state()[1] - x0[1])
+        q[name] = qs
+    assert abs(q["jsbsim"][0]) < 1e-9 < abs(q["jsbsim"][1])
+    assert abs(q["limited"][0]) < 1e-12 < abs(q["limited"][1])
+    assert abs(q["ideal"][0]) > 1e-7
