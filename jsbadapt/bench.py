@@ -42,12 +42,13 @@ def law_cost(repeats: int = 20000) -> dict:
 
 
 def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
-    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held) and under the law (f16-fig1)."""
+    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held), under the law and
+    under the constraint-aware law (f16-fig1; the latter from the paper's 10 %, which it flies)."""
     from .aircraft import load_aircraft
     from .jsbsim_plant import JSBSimPlant
     from .runner import Case, fly
     n = int(sim_s * 1000)
-    open_rates, closed_rates = [], []
+    open_rates, closed_rates, cf_rates = [], [], []
     for _ in range(repeats):
         plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
         plant.reset()
@@ -58,8 +59,10 @@ def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
         open_rates.append(n / (time.perf_counter() - t0))
         result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s))
         closed_rates.append(len(result.t) / result.loop_wall_s)
-    o, c = statistics.median(open_rates), statistics.median(closed_rates)
-    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c}
+        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, command_filter=True, initial_wu_fraction=0.1))
+        cf_rates.append(len(result.t) / result.loop_wall_s)
+    o, c, f = statistics.median(open_rates), statistics.median(closed_rates), statistics.median(cf_rates)
+    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cf_steps_s": f}
 
 
 def surrogate_rtf(repeats: int = 3) -> float:
@@ -104,6 +107,8 @@ def main() -> int:
     print(f"  JSBSim F-16 at 1 kHz, 16 s: open loop {j['open_steps_s']:9.0f} steps/s "
           f"({1e6 / j['open_steps_s']:.1f} us/step), under the law {j['closed_steps_s']:9.0f} steps/s "
           f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f}")
+    print(f"  ... under the constraint-aware law {j['cf_steps_s']:9.0f} steps/s ({1e6 / j['cf_steps_s']:.1f} us/step), "
+          f"{j['closed_steps_s'] / j['cf_steps_s']:.2f} x the paper's law's step")
     print(f"  surrogate paper-fig1 (RK4 at 1 ms): real-time factor {surrogate_rtf():.1f}")
     for N, (rate, duration) in batch_rates().items():
         print(f"  batch surrogate N = {N:5d} ({duration:g} s each): {rate:10.3g} aircraft-steps/s")
