@@ -107,7 +107,7 @@ def cmd_fly(args) -> int:
     if not args.no_plots:
         from .plots import figure_set
         figures = figure_set(out)
-    default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and \
+    default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and not case.command_filter and \
         case.initial_wu_fraction is None else ""
     start = "the true parameters (--oracle)" if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
@@ -221,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--rate", type=_positive, default=1000.0, help="loop rate, Hz (default 1000)")
     fly.add_argument("--initial-wu-fraction", type=_positive,
                      help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
-                          f"{PAPER_WU_FRACTION} (the paper's) on surrogate)")
+                          f"{PAPER_WU_FRACTION} (the paper's) on surrogate and with --command-filter)")
     fly.add_argument("--duration", type=_positive, help="override the maneuver's duration, s")
     fly.add_argument("--out", help="output directory (default runs/<maneuver>-<plant>-<fc>)")
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
@@ -283,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--maneuver", default="f16-fig1")
     cmp_.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
     cmp_.add_argument("--rate", type=_positive, default=1000.0)
-    cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5)")
+    cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5; 0.1 with --command-filter)")
     cmp_.add_argument("--no-autothrottle", action="store_true")
     cmp_.add_argument("--command-filter", action="store_true", help="both plants under the constraint-aware law")
     cmp_.add_argument("--surface-limits", action="store_true",

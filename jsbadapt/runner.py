@@ -495,7 +495,8 @@ class Case:
 
     ``fc`` defaults to the maneuver's; ``params`` to the aircraft's set at ``fc`` (the surrogate's
     truth) and, for the initial estimates, its FC1 set (the paper's choice). ``initial_wu_fraction``
-    defaults to 0.1 (the paper's) on the surrogate and 0.5 on JSBSim. ``initial_estimates`` sets
+    defaults to 0.1 (the paper's) on the surrogate and for the constraint-aware law, 0.5 for the
+    paper's law on JSBSim. ``initial_estimates`` sets
     single estimates by parameter name; ``oracle`` starts every estimate at the truth (surrogate).
     """
 
@@ -560,7 +561,9 @@ def law_config(values: dict, adapt: bool = True) -> LawConfig:
 def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mod.ParameterSet | None):
     fraction = case.initial_wu_fraction
     if fraction is None:
-        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" else PAPER_WU_FRACTION
+        # the plain law on JSBSim needs a better start than the paper's; the constraint-aware law's
+        # gains were tuned from the paper's
+        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" and not case.command_filter else PAPER_WU_FRACTION
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) \
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")

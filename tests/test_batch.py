@@ -38,7 +38,8 @@ def batch(*argv, **kw):
 
 
 def test_killed_campaign_resumes_and_loses_nothing(tmp_path):
-    campaign = write_campaign(tmp_path, draws=25, duration=10.0)
+    # 120 cases: four chunks of the vectorised surrogate, so that the kill finds some still to fly
+    campaign = write_campaign(tmp_path, draws=60, duration=10.0)
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "jsbadapt", "batch", str(campaign), "--out", str(killed),
                              "--workers", "2", "--no-progress"], start_new_session=True,
@@ -49,21 +50,21 @@ def test_killed_campaign_resumes_and_loses_nothing(tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     before = len(list(killed.glob("cases/*/summary.json")))
-    assert 6 <= before < 50, before
+    assert 6 <= before < 120, before
     res = batch(campaign, "--out", killed, "--workers", "2")
     assert res.returncode in (0, 1), res.stderr
     summaries = list(killed.glob("cases/*/summary.json"))
-    assert len(summaries) == 50
+    assert len(summaries) == 120
     rows = (killed / "results.csv").read_text().splitlines()
     ids = [r.split(",")[0] for r in rows[1:]]
-    assert len(ids) == 50 and len(set(ids)) == 50
+    assert len(ids) == 120 and len(set(ids)) == 120
     # an uninterrupted run, on one worker: the same results
     fresh = tmp_path / "fresh"
     res2 = batch(campaign, "--out", fresh, "--workers", "1")
     assert res2.returncode == res.returncode, res2.stderr
     assert (fresh / "results.csv").read_text() == (killed / "results.csv").read_text()
     s = json.loads((fresh / "summary.json").read_text())
-    assert s["cases"] == s["done"] == 50 and s["passed"] + s["failed"] == 50
+    assert s["cases"] == s["done"] == 120 and s["passed"] + s["failed"] == 120
 
 
 def test_dask_local_cluster_gives_the_process_pool_results(tmp_path):
