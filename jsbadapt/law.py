@@ -45,8 +45,9 @@ CF0 = REF0 + 23
 INV0 = CF0 + 22
 GAINS_SIZE = INV0 + 23
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
-# chi1, chi2 (the compensating signals) and u_c (the deflections, within their limits)
-XI_CFB_SIZE = XI_SIZE + 15
+# chi1, chi2 (the compensating signals), u_c (the deflections, within their limits) and chi1's
+# part that the deflections' limits made (the integrator's anti-windup)
+XI_CFB_SIZE = XI_SIZE + 18
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -87,7 +88,8 @@ class LawConfig:
     limits ``u_lower``/``u_upper`` rad from trim, ``u_rate`` rad/s; at the loop rate it is exactly
     the rate limiter JSBSim applies each step); the estimates learn from the
     tracking errors less what the filters and limits did (the compensated errors), so saturation
-    is not learnt as a parameter error. Its Lyapunov function (z1, z2 and the parameter errors)
+    is not learnt as a parameter error, and the integral of the error leaves out what the
+    deflections' limits made (no wind-up). Its Lyapunov function (z1, z2 and the parameter errors)
     never rises on the design model, limits or not.
     """
 
@@ -478,9 +480,13 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     # u_c: the actuators' model, whose state is the deflection reached; ua is applied now (so at
     # wa = the loop rate the command is the rate limiter's output this step, not the next's)
     xi_dot[38:41] = wa * (ua - uc)
-    xi_dot[32:35] = -c11 * chi1 + _mv(B, wc - omega_d0) + _mv(B, chi2)         # chi1
+    # anti-windup: the integral of e less chi1u, the part of chi1 the deflections' limits made, and
+    # chi1 less K0 chi1u: s and chi1 change alike, z1 (so the Lyapunov function) not at all
+    K0, chi1u = g[2:5], xi[41:44]
+    xi_dot[41:44] = -(c11 + K0) * chi1u + _mv(B, chi2)
+    xi_dot[32:35] = -c11 * chi1 + _mv(B, wc - omega_d0) + _mv(B, chi2) - K0 * chi1u   # chi1
     xi_dot[35:38] = -c22 * chi2 + _mv(Dh, ua - u0)                           # chi2
-    xi_dot[0:3] = e
+    xi_dot[0:3] = e - chi1u
     if adapt:
         xi_dot[3:5] = _mtv(Phi, z1) / L1
         xi_dot[5:19] = _mtv(psi1, z2) / L2

@@ -118,3 +118,14 @@ def test_a_command_acts_from_the_next_step_on_jsbsim_and_on_the_limited_surrogat
     assert abs(q["jsbsim"][0]) < 1e-9 < abs(q["jsbsim"][1])
     assert abs(q["limited"][0]) < 1e-12 < abs(q["limited"][1])
     assert abs(q["ideal"][0]) > 1e-7
+
+
+def test_the_integrator_does_not_wind_up_while_the_aileron_saturates(cli, tmp_path):
+    """paper-fig1's roll holds the aileron at its limit for seconds; the integral of the error
+    less the part the limits made brings the roll back by the end of the 10 s (37 deg off at
+    10 s when the integral took the whole error)."""
+    rc, _, err = cli("fly", "--maneuver", "paper-fig1", "--command-filter", "--no-plots", "--out", tmp_path)
+    assert rc == 0, err
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert max(s["saturation"]["position"]) > 0.3
+    assert s["final_error_deg"][0] < 15.0 and max(s["final_error_deg"][1:]) < 2.0
