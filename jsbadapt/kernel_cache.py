@@ -3,8 +3,9 @@
 numba keys each cached function by its own file's timestamp, not by its callees': a kernel of
 :mod:`jsbadapt.runner` that compiled :mod:`jsbadapt.law`'s functions into itself would load the
 old machine code after only ``law.py`` changed. At import the package hashes the sources of all
-its kernels; where the digest differs from the one recorded beside the cache, it deletes the
-package's cache files first, so that every kernel compiles afresh.
+its modules (any may hold or call a kernel); where the digest differs from the one recorded
+beside the cache, it deletes the package's cache files first, so that every kernel compiles
+afresh (about ten seconds, once after each change).
 """
 
 from __future__ import annotations
