@@ -11,8 +11,9 @@ a TOML table.
 
     python scripts/tune_command_filter.py --configs 200 --refine 150 --seed 1
 
-(about 10 minutes on 2 cores). The committed gains came from runs of this search with other seeds
-and sizes; another seed finds others of about the same score.
+(5 minutes on 2 cores here). The committed gains came from staged runs of this search before the
+anti-windup went into the law (score 4.29 deg with it); this command, after, found a score of
+4.09 deg with other gains (paper-fig1's roll better, paper-fig3's pitch at FC1 worse).
 """
 
 from __future__ import annotations
