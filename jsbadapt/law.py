@@ -407,7 +407,9 @@ def allocate(D, v, lo, hi, w):
         rem = v - _mv(D, cand * ~free)
         idx = np.nonzero(free)[0]
         nf = len(idx)
-        if nf > 0:
+        if nf == 3:                   # all free: the weights do not matter, D u = v
+            sol = _mv(_inv3(D), v)
+        elif nf > 0:
             A = np.zeros((nf, nf))
             b = np.zeros(nf)
             for a_ in range(nf):
@@ -419,13 +421,12 @@ def allocate(D, v, lo, hi, w):
                 if not abs(A[0, 0]) > 0.0:
                     continue
                 sol = b / A[0, 0]
-            elif nf == 2:
+            else:
                 det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
                 if not abs(det) > 1e-12 * (abs(A[0, 0] * A[1, 1]) + 1e-300):
                     continue
                 sol = np.array([A[1, 1] * b[0] - A[0, 1] * b[1], A[0, 0] * b[1] - A[1, 0] * b[0]]) / det
-            else:
-                sol = _mv(_inv3(D), v)
+        if nf > 0:
             ok = True
             for a_ in range(nf):
                 i = idx[a_]
