@@ -382,19 +382,26 @@ def law_kernel(x, xi, zc, out_id, k, g):
 
 
 @njit(cache=True, error_model="numpy")
-def allocate(D, v, lo, hi, w):
+def allocate(D, v, lo, hi, w, exact):
     """Deflections ``u`` (3,) within ``lo <= u <= hi`` that minimise ``sum(w (D u - v)^2)``.
 
     ``D`` (3, 3) maps deflections to the roll, pitch and yaw accelerations, ``v`` (3,) is the
-    demand, ``w`` (3,) the channels' weights. Where ``D^-1 v`` is within the box it is the answer;
-    otherwise every active set (each deflection free or at one of its bounds: 27) is solved and
-    the feasible one of least cost kept, so a demand beyond the aileron's reach is met in yaw and
-    pitch and falls short in roll (with the default weights), instead of being shared out by the
-    inverse into a rudder deflection that only cancels a yaw the clipped aileron no longer makes.
+    demand, ``w`` (3,) the channels' weights, ``exact`` (3,) is ``D^-1 v`` (the caller has it).
+    Where ``exact`` is within the box it is the answer; otherwise every active set with a bound
+    (each deflection free or at one of its bounds: 26) is solved and the feasible one of least cost
+    kept, so a demand beyond the aileron's reach is met in yaw and pitch and falls short in roll
+    (with the default weights), instead of being shared out by the inverse into a rudder
+    deflection that only cancels a yaw the clipped aileron no longer makes.
     """
+    inside = True
+    for i in range(3):
+        if exact[i] < lo[i] - 1e-12 or exact[i] > hi[i] + 1e-12:
+            inside = False
+    if inside:
+        return exact.copy()
     u = np.zeros(3)
     best = np.inf
-    for code in range(27):
+    for code in range(1, 27):
         c = code
         free = np.zeros(3, dtype=np.bool_)
         cand = np.zeros(3)
@@ -403,13 +410,11 @@ def allocate(D, v, lo, hi, w):
             c //= 3
             free[i] = m == 0
             cand[i] = lo[i] if m == 1 else hi[i]
-        # the free deflections solve the weighted normal equations for what the fixed leave
-        rem = v - _mv(D, cand * ~free)
         idx = np.nonzero(free)[0]
         nf = len(idx)
-        if nf == 3:                   # all free: the weights do not matter, D u = v
-            sol = _mv(_inv3(D), v)
-        elif nf > 0:
+        if nf > 0:
+            # the free deflections solve the weighted normal equations for what the fixed leave
+            rem = v - _mv(D, cand * ~free)
             A = np.zeros((nf, nf))
             b = np.zeros(nf)
             for a_ in range(nf):
@@ -426,7 +431,6 @@ def allocate(D, v, lo, hi, w):
                 if not abs(det) > 1e-12 * (abs(A[0, 0] * A[1, 1]) + 1e-300):
                     continue
                 sol = np.array([A[1, 1] * b[0] - A[0, 1] * b[1], A[0, 0] * b[1] - A[1, 0] * b[0]]) / det
-        if nf > 0:
             ok = True
             for a_ in range(nf):
                 i = idx[a_]
@@ -435,8 +439,6 @@ def allocate(D, v, lo, hi, w):
                 cand[i] = sol[a_]
             if not ok:
                 continue
-            if nf == 3:
-                return cand
         r = _mv(D, cand) - v
         cost = w[0] * r[0] ** 2 + w[1] * r[1] ** 2 + w[2] * r[2] ** 2
         if cost < best:
@@ -477,7 +479,7 @@ def _command_filtered(x, xi, e, s, B, Phi, omega_d0, out_id, k, g):
     # what the actuators reach within their time constant 1/wa (at wa = the loop rate: this step)
     reach_lo = np.maximum(ulo, uc - urate / wa)
     reach_hi = np.minimum(uhi, uc + urate / wa)
-    ua = allocate(Dh, v, reach_lo, reach_hi, weights)
+    ua = allocate(Dh, v, reach_lo, reach_hi, weights, u0)
     # u_c: the actuators' model, whose state is the deflection reached; ua is applied now (so at
     # wa = the loop rate the command is the rate limiter's output this step, not the next's)
     xi_dot[38:41] = wa * (ua - uc)

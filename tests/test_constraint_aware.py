@@ -22,7 +22,7 @@ def test_allocation_is_the_bounded_weighted_least_squares(f16_sets, rng):
         D = D0 * rng.uniform(0.3, 2.0, (3, 3))
         v = rng.normal(0.0, 3.0, 3)
         lo, hi = -rng.uniform(0.02, 0.5, 3), rng.uniform(0.02, 0.5, 3)
-        u = allocate(D, v, lo, hi, WEIGHTS)
+        u = allocate(D, v, lo, hi, WEIGHTS, np.linalg.solve(D, v))
         assert np.all(u >= lo - 1e-12) and np.all(u <= hi + 1e-12)
         ref = lsq_linear(np.sqrt(WEIGHTS)[:, None] * D, np.sqrt(WEIGHTS) * v, bounds=(lo, hi), tol=1e-13).x
         cost = lambda w: float(np.sum(WEIGHTS * (D @ w - v) ** 2))
@@ -42,7 +42,7 @@ def test_a_saturated_aileron_is_not_answered_with_rudder(f16_sets):
     lo, hi = np.radians([-21.5, -30.0, -25.0]), np.radians([21.5, 30.0, 25.0])
     v = np.array([20.0, 0.0, 0.0])                 # rad/s^2 of roll: 2.7 x what the aileron gives
     clipped = np.clip(np.linalg.solve(D, v), lo, hi)
-    u = allocate(D, v, lo, hi, WEIGHTS)
+    u = allocate(D, v, lo, hi, WEIGHTS, np.linalg.solve(D, v))
     assert abs((D @ clipped)[2]) > 0.5              # the clipped inverse yaws the aircraft
     assert u[0] == pytest.approx(hi[0])
     assert abs((D @ u)[2]) < 1e-3 and abs((D @ u)[1]) < 1e-12
