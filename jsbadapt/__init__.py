@@ -8,7 +8,8 @@ Modules, one responsibility each:
 - ``law``         the adaptive law (Eq. 13-25) as a pure function
 - ``command``     the command generator of Eq. 5
 - ``maneuvers``   maneuver files and the built-in maneuvers
-- ``aircraft``    per-aircraft data under ``aircraft/``
+- ``aircraft``    aircraft files (the F-16's in ``data/aircraft/``)
+- ``data_path``   where aircraft and maneuvers are found: the search path
 - ``passthrough`` the JSBSim aircraft with its fly-by-wire replaced by direct surface actuators
 - ``surrogate``   the Eq. 28 model as a plant
 - ``jsbsim_plant`` the JSBSim aircraft as a plant

@@ -1,20 +1,18 @@
-"""Per-aircraft data: ``aircraft/<name>/aircraft.toml`` and its identified parameter sets.
+"""Per-aircraft data: ``<name>/aircraft.toml`` and its identified parameter sets.
 
-The data directory is found, in order, from ``$JSBADAPT_AIRCRAFT_PATH``, ``./aircraft`` and the
-``aircraft/`` folder of the source tree this package was installed from. ``--aircraft`` may also
-be a path to an aircraft directory.
+An aircraft is found by name on the search path of :mod:`jsbadapt.data_path` (``$JSBADAPT_AIRCRAFT_PATH``,
+``./aircraft``, the user data directory, the package's own ``data/aircraft``); ``--aircraft`` may also be a
+path to an aircraft directory.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import data_path
 from .errors import InputError, read_toml
-
-SOURCE_AIRCRAFT_DIR = Path(__file__).resolve().parent.parent / "aircraft"
 
 
 @dataclass(frozen=True)
@@ -83,19 +81,15 @@ class Aircraft:
         return self.directory / f"{fc}.toml"
 
 
-def search_path() -> list[Path]:
-    paths = [Path(p) for p in os.environ.get("JSBADAPT_AIRCRAFT_PATH", "").split(os.pathsep) if p]
-    return paths + [Path.cwd() / "aircraft", SOURCE_AIRCRAFT_DIR]
-
-
 def find_aircraft_dir(name: str) -> Path:
     candidate = Path(name)
     if (candidate / "aircraft.toml").is_file():
         return candidate.resolve()
-    for root in search_path():
-        if (root / name / "aircraft.toml").is_file():
-            return (root / name).resolve()
-    raise InputError(f"unknown aircraft {name!r}: no {name}/aircraft.toml in " + ", ".join(str(p) for p in search_path()))
+    found = data_path.find("aircraft", name)
+    if found is None:
+        raise InputError(f"unknown aircraft {name!r}: no {name}/aircraft.toml in "
+                         + ", ".join(str(r.path) for r in data_path.search_path("aircraft")) + " (jsbadapt list)")
+    return found
 
 
 def _number(table: dict, key: str, where: str) -> float:
@@ -108,7 +102,7 @@ def _number(table: dict, key: str, where: str) -> float:
 
 
 def load_aircraft(name: str) -> Aircraft:
-    """Read ``aircraft/<name>/aircraft.toml`` (or a directory path)."""
+    """Read ``<name>/aircraft.toml`` found on the search path (or an aircraft directory's path)."""
     directory = find_aircraft_dir(name)
     path = directory / "aircraft.toml"
     data = read_toml(path, "aircraft file")

@@ -202,6 +202,41 @@ def cmd_make_aircraft(args) -> int:
     return 0
 
 
+def cmd_list(args) -> int:
+    from . import data_path
+    from .aircraft import load_aircraft
+    from .maneuvers import load
+
+    home = str(Path.home())
+
+    def where(path: Path) -> str:
+        text = str(path)
+        return "~" + text[len(home):] if text.startswith(home + os.sep) else text
+
+    def describe(kind: str, entry) -> str:
+        try:
+            if kind == "aircraft":
+                return "flight conditions " + ", ".join(load_aircraft(str(entry.path)).flight_conditions)
+            m = load(str(entry.path))
+            return f"{m.outputs}, {m.duration_s:g} s" + (f", {m.fc}" if m.fc else "")
+        except InputError as exc:
+            return f"unreadable: {exc}"
+
+    for kind in data_path.KINDS:
+        print(f"{kind} search path (first match wins):")
+        if not os.environ.get(data_path.KINDS[kind]):
+            print(f"  env      ${data_path.KINDS[kind]}  (unset)")
+        for root in data_path.search_path(kind):
+            state = "" if root.path.is_dir() else "  (absent)"
+            print(f"  {root.origin:8s} {where(root.path)}{state}")
+        found = data_path.entries(kind)
+        print(f"{kind} found:" if found else f"{kind} found: none")
+        for e in found:
+            note = "shadowed by the one above" if e.shadowed else describe(kind, e)
+            print(f"  {e.name:16s} {e.root.origin:8s} {note}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import main as bench_main
     return bench_main()
@@ -212,11 +247,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"jsbadapt {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
-    fly = sub.add_parser("fly", help="fly a maneuver under the adaptive law")
+    fly = sub.add_parser("fly", help="fly a maneuver under the adaptive law",
+                         epilog="Aircraft and maneuvers are found by name on a search path: "
+                                "`jsbadapt list` shows it and what it finds.")
     fly.add_argument("--plant", choices=("jsbsim", "surrogate"), default="jsbsim")
     fly.add_argument("--aircraft", default="f16")
     fly.add_argument("--fc", help="flight condition (default: the maneuver's, else FC1)")
-    fly.add_argument("--maneuver", default="f16-fig1", help="a built-in name or a maneuver .toml file")
+    fly.add_argument("--maneuver", default="f16-fig1", help="a maneuver's name (jsbadapt list) or a .toml file")
     fly.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
     fly.add_argument("--rate", type=_positive, default=1000.0, help="loop rate, Hz (default 1000)")
     fly.add_argument("--initial-wu-fraction", type=_positive,
@@ -302,6 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     mk.add_argument("--weight-lbs", type=_positive, default=21000.0)
     mk.add_argument("--ixx", type=_positive, default=12289.0, help="roll inertia, slug ft^2 (the others follow i1-i3)")
     mk.set_defaults(func=cmd_make_aircraft)
+
+    lst = sub.add_parser("list", help="the aircraft and maneuvers found, and the folders searched for them")
+    lst.set_defaults(func=cmd_list)
 
     bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
     bench.set_defaults(func=cmd_bench)

@@ -1,6 +1,6 @@
 """The JSBSim aircraft as a plant: the law as an external controller stepping the FDM.
 
-The aircraft is the pass-through derived from ``aircraft/<name>/`` (:mod:`jsbadapt.passthrough`):
+The aircraft is the pass-through derived from the aircraft's folder (:mod:`jsbadapt.passthrough`):
 every fly-by-wire path removed, the law's deflections reaching the aerodynamics through
 actuators with the aircraft's position and rate limits. The plant trims in level flight at the
 flight condition, then each step reads ``x = (p, q, r, alpha, beta, phi, theta)``, takes

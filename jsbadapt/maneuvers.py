@@ -16,7 +16,8 @@ A maneuver file (the contract of ``architecture.md``)::
     [reference]                       # optional: published figures shown beside a run's
     e_max_deg = [0.26, 0.11, 0.013]
 
-The built-in maneuvers are the files in the ``maneuvers/`` folder of the source tree.
+A maneuver is named by a file's path or by its name on the search path of :mod:`jsbadapt.data_path`
+(``./maneuvers``, the user data directory, the package's own ``data/maneuvers``: the built-in ones).
 """
 
 from __future__ import annotations
@@ -27,11 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import data_path
 from .command import PAPER_POLES, coefficients
 from .errors import InputError, read_toml
 from .outputs import OUTPUT_SETS
 
-BUILTIN_DIR = Path(__file__).resolve().parent.parent / "maneuvers"
 _KEYS = {"name", "description", "outputs", "duration_s", "fc", "command_poles", "segment", "reference"}
 
 
@@ -118,19 +119,15 @@ def from_dict(data: dict, where: str) -> Maneuver:
                     str(data.get("description", "")), reference)
 
 
-def builtin_names() -> list[str]:
-    return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
-
-
 def load(name_or_path: str) -> Maneuver:
-    """A built-in maneuver by name, or a maneuver file by path."""
+    """A maneuver file by path, or a maneuver by name on the search path."""
     path = Path(name_or_path)
     if not path.suffix == ".toml" or not path.exists():
-        builtin = BUILTIN_DIR / f"{name_or_path}.toml"
-        if builtin.is_file():
-            path = builtin
+        found = data_path.find("maneuvers", name_or_path)
+        if found is not None:
+            path = found
         elif path.suffix != ".toml":
-            raise InputError(f"unknown maneuver {name_or_path!r} (built-in: {', '.join(builtin_names())}; "
-                             "or give a .toml file)")
+            raise InputError(f"unknown maneuver {name_or_path!r} (found: {', '.join(data_path.names('maneuvers'))}; "
+                             "jsbadapt list shows where; or give a .toml file)")
     data = read_toml(path, "maneuver file")
     return from_dict(data, str(path))

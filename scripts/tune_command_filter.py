@@ -1,6 +1,6 @@
 """Search gains for the constraint-aware law on an aircraft, from the paper's 10 % estimates.
 
-How the F-16's [command_filtered_law] in aircraft/f16/aircraft.toml was found: random gains
+How the F-16's [command_filtered_law] in jsbadapt/data/aircraft/f16/aircraft.toml was found: random gains
 (log-uniform over the ranges below) are flown on JSBSim through the paper's eight scenario cases
 (paper-fig1 and paper-fig3 x FC1, FC2 x 1 kHz, 120 Hz, wuh(0) = 10 %); the configurations that fly
 them all are then perturbed (x exp(N(0, 0.25)) per gain) and judged on those eight and on

@@ -16,7 +16,7 @@ def test_surrogate_round_trip_recovers_every_parameter(f16_sets):
 
 
 def test_jsbsim_identification_reproduces_the_shipped_set_and_fits_well(f16, f16_sets, tmp_path):
-    """A fresh identification at FC1 gives the shipped aircraft/f16/FC1.toml, and the fit is good."""
+    """A fresh identification at FC1 gives the shipped jsbadapt/data/aircraft/f16/FC1.toml, and the fit is good."""
     shipped = f16_sets["FC1"]
     n = shipped.identification["n_samples"]
     got = identify(JSBSimEvaluator(f16, "FC1"), n_samples=n, seed=shipped.identification["seed"])

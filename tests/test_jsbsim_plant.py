@@ -22,7 +22,7 @@ def test_no_fly_by_wire_path_is_left(f16):
         assert outputs.count(s.output) == 1, f"{s.output} written by more than the actuator"
 
 
-# sign of the aerodynamic moment a positive deflection makes (aircraft/f16/aircraft.toml)
+# sign of the aerodynamic moment a positive deflection makes (jsbadapt/data/aircraft/f16/aircraft.toml)
 MOMENT = {"aileron": ("moments/l-aero-lbsft", +1), "rudder": ("moments/n-aero-lbsft", -1),
           "elevator": ("moments/m-aero-lbsft", -1)}
 
