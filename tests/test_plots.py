@@ -40,6 +40,46 @@ def test_fly_draws_the_papers_figure_set(runs, which):
         check_image(runs[which] / name, shape)
 
 
+def test_figures_plot_the_runs_data(runs, monkeypatch, tmp_path):
+    """Each curve is the run's own column (pixels alone pass a figure of empty labelled axes)."""
+    import numpy as np
+
+    from jsbadapt import plots
+
+    drawn = {}
+    finish = plots._finish
+
+    def capture(fig, path, title):
+        drawn[path.name] = [[(line.get_label(), np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
+                             for line in ax.get_lines()] for ax in fig.axes]
+        return finish(fig, path, title)
+
+    monkeypatch.setattr(plots, "_finish", capture)
+    plots.figure_set(runs["jsbsim"], tmp_path)
+    run = plots.Run(runs["jsbsim"])
+    expected = {"roll_rate.png": [["p_deg_s"]],
+                "outputs.png": [[f"{n}_deg", f"{n}_c_deg"] for n in run.outputs],
+                "errors.png": [[f"e_{n}_deg"] for n in run.outputs],
+                "controls.png": [["da_deg"], ["dr_deg"], ["de_deg"]]}
+    for name, panels in expected.items():
+        assert len(drawn[name]) == len(panels), name
+        for lines, columns in zip(drawn[name], panels):
+            curves = [(x, y) for label, x, y in lines if len(x) == len(run.t)]
+            assert len(curves) == len(columns), (name, columns)
+            for (x, y), column in zip(curves, columns):
+                np.testing.assert_array_equal(x, run.t)
+                np.testing.assert_array_equal(y, run[column])
+                assert np.ptp(y) > 0, (name, column)       # a flight that moves: a flat line would be a bug here
+    truth = run.truth()
+    for lines in drawn["estimates.png"]:
+        estimates = [(label, y) for label, x, y in lines if len(x) == len(run.t)]
+        levels = [y for label, x, y in lines if len(x) == 2]           # axhline: the identified values
+        assert estimates and len(levels) == len(estimates)
+        for (label, y), level in zip(estimates, levels):
+            np.testing.assert_array_equal(y, run[f"{label}_hat"])
+            assert level[0] == level[1] == truth.value(label)
+
+
 def test_no_plots_draws_nothing(cli, tmp_path):
     rc, _, err = cli("fly", "--plant", "surrogate", "--maneuver", "paper-fig3", "--duration", "0.5", "--no-plots",
                      "--out", tmp_path)
