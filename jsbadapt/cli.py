@@ -183,7 +183,7 @@ def cmd_batch(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare, headline
+    from .compare import compare, divergences, headline
     from .runner import Case
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
                 initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
@@ -192,6 +192,10 @@ def cmd_compare(args) -> int:
     report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))
     print(f"wrote {out}/compare.json")
+    diverged = divergences(report)
+    if diverged:
+        print("jsbadapt: " + "; ".join(diverged), file=sys.stderr)
+        return 1
     return 0
 
 

@@ -63,6 +63,15 @@ def replay(result: RunResult, truth: params_mod.ParameterSet) -> np.ndarray:
     return np.array(x)
 
 
+PLANT_FIGURES = ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "diverged_at_s", "reason")
+
+
+def divergences(report: dict) -> list[str]:
+    """One phrase for each plant that diverged, in the order flown."""
+    return [f"{plant} diverged at t = {report[plant]['diverged_at_s']:.3f} s: {report[plant]['reason']}"
+            for plant in ("jsbsim", "surrogate") if report.get(plant, {}).get("diverged")]
+
+
 def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: bool = True) -> dict:
     """Fly ``case`` on both plants (or replay it), write both runs and ``compare.json``; return it."""
     out = Path(out_dir)
@@ -71,7 +80,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
     report = {"aircraft": js_summary["aircraft"], "fc": js_summary["fc"], "maneuver": js_summary["maneuver"],
               "rate_hz": case.rate_hz, "initial_wu_fraction": js_summary["initial_wu_fraction"],
               "mode": "open-loop" if open_loop else "closed-loop",
-              "jsbsim": {k: js_summary[k] for k in ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "reason")}}
+              "jsbsim": {k: js_summary.get(k) for k in PLANT_FIGURES}}
     if open_loop:
         ac = load_aircraft(case.aircraft)
         truth = params_mod.load(case.params or ac.params_path(js_summary["fc"]))
@@ -91,7 +100,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
                                             wind_ned_fps=(0.0, 0.0, 0.0),
                                             initial_wu_fraction=js_summary["initial_wu_fraction"]))
         write_run(out / "surrogate", sg_result, sg_summary)
-        report["surrogate"] = {k: sg_summary[k] for k in ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "reason")}
+        report["surrogate"] = {k: sg_summary.get(k) for k in PLANT_FIGURES}
         report.update(differences(js_result, sg_result))
         if plots:
             from .plots import difference, overlay_set
@@ -114,7 +123,4 @@ def headline(report: dict) -> str:
         p = report["p_max_deg_s"]
         lines.append(f"p_max: JSBSim {p['jsbsim']:.1f} deg/s, surrogate {p['surrogate']:.1f} deg/s "
                      f"({p['rel_diff']:.2%} apart)")
-    for plant in ("jsbsim", "surrogate"):
-        if report.get(plant, {}).get("diverged"):
-            lines.append(f"{plant} diverged: {report[plant]['reason']}")
-    return "\n".join(lines)
+    return "\n".join(lines + divergences(report))

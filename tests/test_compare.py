@@ -88,3 +88,18 @@ def test_compare_on_the_f16(cli, tmp_path, maneuver, fc):
     o = json.loads((tmp_path / "open" / "compare.json").read_text())
     assert o["mode"] == "open-loop" and o["states"]["phi_deg"]["max"] > c["states"]["phi_deg"]["max"]
     assert (tmp_path / "open" / "open_loop.csv").read_text().count("\n") == 1 + 1601
+
+
+def test_compare_exits_1_naming_the_plants_that_diverged(cli, tmp_path):
+    # a 35 deg sideslip command: past the 30 deg departure guard on any plant that tracks it
+    m = tmp_path / "slip.toml"
+    m.write_text('name = "too-far"\noutputs = "phi-alpha-beta"\nduration_s = 6.0\n'
+                 '[[segment]]\nstart_s = 0.0\ntarget_deg = [0.0, 5.0, 35.0]\n')
+    rc, out, err = cli("compare", "--fc", "FC1", "--maneuver", m, "--out", tmp_path / "c", "--no-plots")
+    c = json.loads((tmp_path / "c" / "compare.json").read_text())
+    assert rc == 1 and err.count("\n") == 1 and err.startswith("jsbadapt: ")
+    assert c["surrogate"]["diverged"] and "surrogate diverged at t = " in err and "departure: |beta|" in err
+    for plant in ("jsbsim", "surrogate"):
+        named = f"{plant} diverged at t = {c[plant]['diverged_at_s']:.3f} s" in err if c[plant]["diverged"] \
+            else f"{plant} diverged" not in err
+        assert named, (plant, err)
