@@ -131,8 +131,12 @@ def cmd_identify(args) -> int:
     if args.samples < 100:
         raise InputError(f"--samples must be at least 100, got {args.samples}")
     ac = load_aircraft(args.aircraft)
+    out = Path(args.out or Path("runs") / f"{ac.name}-{args.fc}.toml")
+    try:    # before the identification, not after it
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot write {out}: {exc.strerror}") from None
     ps = identify(JSBSimEvaluator(ac, args.fc), args.samples, args.seed)
-    out = Path(args.out or f"{ac.name}-{args.fc}.toml")
     header = (f"Eq. 28 parameters of {ac.name} at {args.fc}, identified from JSBSim by\n"
               f"  jsbadapt identify --aircraft {args.aircraft} --fc {args.fc} --samples {args.samples} "
               f"--seed {args.seed} --out {out}\n"
@@ -298,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--fc", default="FC1")
     ident.add_argument("--samples", type=int, default=3000)
     ident.add_argument("--seed", type=int, default=0)
-    ident.add_argument("--out", help="parameter file to write (default <aircraft>-<fc>.toml)")
+    ident.add_argument("--out", help="parameter file to write (default runs/<aircraft>-<fc>.toml)")
     ident.set_defaults(func=cmd_identify)
     plot = sub.add_parser("plot", help="(re)draw the figure set of run directories")
     plot.add_argument("runs", nargs="+", help="run directories (summary.json, timeseries.csv)")
@@ -307,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     report = sub.add_parser("report", help="several runs in one table, overlay figures and an HTML page")
     report.add_argument("runs", nargs="+", help="run directories of one output set")
-    report.add_argument("--out", default="report", help="output directory (default ./report)")
+    report.add_argument("--out", default="runs/report", help="output directory (default runs/report)")
     report.set_defaults(func=cmd_report)
 
     batch = sub.add_parser("batch", help="fly a campaign of cases in parallel, resumable; exit 1 if any fails")

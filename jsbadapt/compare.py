@@ -94,6 +94,10 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
             w.writerow(["t"] + [f"jsbsim_{n}" for n in STATE_NAMES] + [f"surrogate_{n}" for n in STATE_NAMES])
             for row in np.column_stack([t, np.degrees(js_result.x), np.degrees(xs)])[::10]:
                 w.writerow([f"{v:.8g}" for v in row])
+        if plots:
+            from .plots import open_loop as open_loop_figure
+            open_loop_figure(out / "open_loop.csv", out / "open_loop.png",
+                             f"Open loop: JSBSim's deflections through the surrogate, {report['maneuver']} at {report['fc']}")
     else:
         # the surrogate flies undisturbed: what turbulence does is part of the difference
         sg_result, sg_summary = fly(replace(case, plant="surrogate", sampled=True, turbulence=None,

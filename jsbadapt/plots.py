@@ -189,3 +189,22 @@ def difference(run_a: str | Path, run_b: str | Path, path: Path) -> Path:
     axes[-1].set_xlabel("t (s)")
     return _finish(fig, path, f"{a.summary['plant']} minus {b.summary['plant']}: {a.summary['aircraft']} at "
                               f"{a.summary['fc']}, {a.summary['maneuver']}")
+
+
+def open_loop(csv_path: str | Path, path: Path, title: str) -> Path:
+    """JSBSim's states against the surrogate's replay of JSBSim's deflections (``compare --open-loop``)."""
+    with open(csv_path, newline="") as f:
+        rows = list(csv.reader(f))
+    data = np.array(rows[1:], dtype=float)
+    columns = {name: data[:, i] for i, name in enumerate(rows[0])}
+    names = [c[len("jsbsim_"):] for c in rows[0] if c.startswith("jsbsim_")]
+    fig, axes = plt.subplots(len(names), 1, figsize=(FIGSIZE[0], 11.0), sharex=True)
+    for ax, name in zip(axes, names):
+        ax.plot(columns["t"], columns[f"jsbsim_{name}"], label="JSBSim")
+        ax.plot(columns["t"], columns[f"surrogate_{name}"], "--", label="surrogate, JSBSim's deflections")
+        ax.set_ylabel(f"{name} ({'deg/s' if name in 'pqr' else 'deg'})")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=7)
+    axes[-1].set_xlabel("t (s)")
+    return _finish(fig, path, title)
+

@@ -88,6 +88,7 @@ def test_compare_on_the_f16(cli, tmp_path, maneuver, fc):
     o = json.loads((tmp_path / "open" / "compare.json").read_text())
     assert o["mode"] == "open-loop" and o["states"]["phi_deg"]["max"] > c["states"]["phi_deg"]["max"]
     assert (tmp_path / "open" / "open_loop.csv").read_text().count("\n") == 1 + 1601
+    assert (tmp_path / "open" / "open_loop.png").is_file()
 
 
 def test_compare_exits_1_naming_the_plants_that_diverged(cli, tmp_path):
