@@ -61,6 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import results_table
 from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
@@ -70,7 +71,6 @@ RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sam
 BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
-FIGURES = ("e_max_deg", "u_max_deg", "final_error_deg", "p_max_deg_s")
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,9 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
     where = str(path)
     _check_table(data, TOP_KEYS, where)
     run = _check_table(data.get("run", {}), RUN_KEYS, f"{where} [run]")
+    for key, value in run.items():
+        if key != "timeseries":
+            results_table.check_setting(key, value, f"{where} [run]")
     bounds = _check_table(data.get("bounds", {}), BOUND_KEYS, f"{where} [bounds]")
     mc = _check_table(data.get("monte_carlo", {}), MC_KEYS, f"{where} [monte_carlo]")
     grids = data.get("grid")
@@ -129,6 +132,8 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
             values = grid.get(axis, [None])
             if not isinstance(values, list) or not values:
                 raise InputError(f"{gw}: {axis} must be a non-empty list")
+            for v in values if axis in grid else ():     # the [None] of an axis not given is no value
+                results_table.check_setting(axis, v, gw)
             axes.append([(axis, v) for v in values])
         for combo in itertools.product(*axes):
             base = {k: v for k, v in combo if v is not None}
@@ -402,35 +407,7 @@ def _run_dask(tasks, args, address: str, finished) -> None:
                 finished(summary)
 
 
-def _flat(summary: dict) -> dict:
-    """One row of results.csv: the case's settings, figures and verdict."""
-    row = {"case_id": summary["case_id"]}
-    for k, v in sorted(summary["settings"].items()):
-        if not isinstance(v, (dict, list)):
-            row[k] = v
-    outputs = summary.get("outputs") or ("y1", "y2", "y3")
-    names = {"e_max_deg": outputs, "final_error_deg": outputs, "u_max_deg": ("da", "dr", "de")}
-    for key in FIGURES:
-        v = summary.get(key)
-        if isinstance(v, list):
-            for name, x in zip(names[key], v):
-                row[f"{key[:-4]}_{name}_deg"] = x
-        elif v is not None:
-            row[key] = v
-    sat = summary.get("saturation")
-    row["saturation_max"] = max(max(sat["position"]), max(sat["rate"])) if sat else ""
-    row["saturation_position_max"] = max(sat["position"]) if sat else ""
-    row["saturation_rate_max"] = max(sat["rate"]) if sat else ""
-    row["diverged"] = summary.get("diverged", "")
-    row["diverged_at_s"] = summary.get("diverged_at_s") if summary.get("diverged") else ""
-    row["reason"] = summary.get("reason", "") or summary.get("error", "")
-    row["passed"] = summary["passed"]
-    row["broken"] = "; ".join(summary["broken"])
-    return row
-
-
 def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
-    import csv
     summaries = []
     for spec in sorted(cases, key=lambda c: c.id):
         path = out / "cases" / spec.id / "summary.json"
@@ -441,31 +418,14 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
             s["broken"] = judge(s, spec.bounds)
             s["passed"] = not s["broken"]
             summaries.append(s)
-    rows = [_flat(s) for s in summaries]
-    columns = []
-    for r in rows:
-        columns += [c for c in r if c not in columns]
-    with open(out / ".results.csv.tmp", "w", newline="") as f:
-        w = csv.DictWriter(f, columns, restval="")
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(out / ".results.csv.tmp", out / "results.csv")
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-        pq.write_table(pa.Table.from_pylist(rows), out / "results.parquet")
-    except ImportError:
-        pass
+    rows = [results_table.row(s) for s in summaries]
+    results_table.write_csv(rows, out / "results.csv")
+    files = ["results.csv"]
+    if results_table.write_parquet(rows, out / "results.parquet"):
+        files.append("results.parquet")
     passed = [s for s in summaries if s["passed"]]
     errors = [s for s in summaries if s.get("error")]
     flown = [s for s in summaries if not s.get("error")]
-    pct = {}
-    for key in FIGURES:
-        vals = np.array([s[key] for s in flown if not s["diverged"]], float)
-        if vals.size:
-            qs = np.percentile(vals, [50, 90, 95, 99, 100], axis=0)
-            pct[key] = {name: (q.tolist() if np.ndim(q) else float(q))
-                        for name, q in zip(("p50", "p90", "p95", "p99", "max"), qs)}
 
     def badness(s):
         if s.get("error") or s["diverged"]:
@@ -482,8 +442,11 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
         "failed": len(summaries) - len(passed), "errors": len(errors),
         "diverged": sum(1 for s in flown if s["diverged"]),
         "pass_rate": len(passed) / len(summaries) if summaries else 0.0,
-        "percentiles": pct,
-        "worst": [{"case_id": s["case_id"], "broken": s["broken"], "e_max_deg": s.get("e_max_deg")} for s in worst],
+        "files": files,
+        "percentiles": results_table.percentiles(rows),
+        "worst": [{"case_id": s["case_id"], "broken": s["broken"],
+                   "e_max_deg": dict(zip(s["outputs"], s["e_max_deg"])) if s.get("outputs") else None}
+                  for s in worst],
         "groups": [_group(key, members) for key, members in sorted(groups.items())],
     }
     _atomic_write(out / "summary.json", json.dumps(result, indent=1) + "\n")
@@ -516,8 +479,8 @@ def report(summary: dict) -> str:
              f"{summary['passed']} passed, {summary['failed']} failed ({summary['diverged']} diverged, "
              f"{summary['errors']} errors), pass rate {summary['pass_rate']:.1%}"]
     for key, p in summary["percentiles"].items():
-        fmt = (lambda v: " ".join(f"{x:8.4g}" for x in v)) if isinstance(p["p50"], list) else (lambda v: f"{v:8.4g}")
-        lines.append(f"  {key:<16} p50 {fmt(p['p50'])}   p95 {fmt(p['p95'])}   max {fmt(p['max'])}")
+        lines.append(f"  {key:<21} p50 {p['p50']:9.4g}   p95 {p['p95']:9.4g}   max {p['max']:9.4g}"
+                     f"   ({p['cases']} cases)")
     if len(summary.get("groups", [])) > 1:
         lines.append("  by group (cases that differ only in their draws): passed/cases, diverged, e_max p50 | p95 deg")
         for g in summary["groups"]:

@@ -178,7 +178,7 @@ def cmd_batch(args) -> int:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     summary = run_campaign(args.campaign, args.out, args.workers, args.scheduler, progress=not args.no_progress)
     print(report(summary))
-    print(f"wrote {args.out}/results.csv, {args.out}/summary.json")
+    print("wrote " + ", ".join(f"{args.out}/{name}" for name in (*summary["files"], "summary.json")))
     return 0 if summary["failed"] == 0 and summary["done"] == summary["cases"] else 1
 
 
