@@ -41,7 +41,9 @@ actuators: the aircraft's position and rate limits, the law sampled).
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
 Each finished case's summary is written atomically to ``DIR/cases/<id>/summary.json``; a
-campaign started again with the same command flies only the cases without one.
+campaign started again with the same command flies only the cases without one. ``results.csv``
+(and ``results.parquet``) then hold one row a case in the columns of :mod:`jsbadapt.results_table`,
+whose types the settings must have (a setting of another type is bad input).
 """
 
 from __future__ import annotations
@@ -298,7 +300,8 @@ def _progress(total: int, initial: int):
 
 def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True) -> dict:
-    """Fly every case not yet done; then write ``results.csv`` and ``summary.json``; return the summary."""
+    """Fly every case not yet done; then write ``results.csv`` (and ``results.parquet``, with
+    pyarrow) and ``summary.json``; return the summary."""
     meta, cases = load_campaign(campaign)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

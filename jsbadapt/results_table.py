@@ -94,7 +94,8 @@ def fits(kind: str, value) -> bool:
 
 
 def check_setting(key: str, value, where: str) -> None:
-    """Reject a campaign setting that no column holds (each run's case would fail, or lose it)."""
+    """A campaign setting its column cannot hold is bad input: its cases would each fail, and
+    the column would mix types."""
     if key in NOT_COLUMNS:
         return
     if key == "wind_ned_fps":

@@ -235,3 +235,22 @@ def test_a_run_option_of_the_wrong_type_is_bad_input(tmp_path):
     path.write_text('[run]\nwind_ned_fps = [1.0, 2.0]\n[[grid]]\nmaneuver = ["f16-fig1"]\n')
     res = batch("", path, "--out", tmp_path / "out")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "wind_ned_fps must be three numbers" in res.stderr
+
+
+def test_run_options_have_their_columns(tmp_path):
+    """Wind, sensor and loop options flown on JSBSim land in their typed columns."""
+    path = tmp_path / "campaign.toml"
+    path.write_text('[run]\nduration_s = 0.5\nwind_ned_fps = [1, -2.0, 0.5]\nsensor_noise_deg = 0.01\n'
+                    'sensor_delay_s = 0.002\nsensor_seed = 4\nautothrottle = false\nrecord_hz = 50\n'
+                    '[[grid]]\nplant = ["jsbsim"]\nmaneuver = ["f16-fig1"]\nrate_hz = [500]\n')
+    res = batch("", path, "--out", tmp_path / "out", "--workers", 1)
+    assert res.returncode in (0, 1), res.stderr
+    t = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    assert len(t) == 1 and t[0]["error"] is None
+    want = {"wind_n_fps": 1.0, "wind_e_fps": -2.0, "wind_d_fps": 0.5, "sensor_noise_deg": 0.01,
+            "sensor_delay_s": 0.002, "sensor_seed": 4, "autothrottle": False, "record_hz": 50.0, "rate_hz": 500.0,
+            "duration_s": 0.5, "sampled": None, "draw": None}
+    assert {k: t[0][k] for k in want} == want
+    header, rows = read_csv(tmp_path / "out" / "results.csv")
+    cells = dict(zip(header, rows[0]))
+    assert (cells["wind_n_fps"], cells["rate_hz"], cells["sensor_seed"], cells["sampled"]) == ("1.0", "500.0", "4", "")
