@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import data_path
+from . import data_path, schemas
 from .errors import InputError, read_toml
 
 
@@ -65,9 +65,8 @@ class Aircraft:
         if not self.control_signs:
             return None
         cs = self.control_signs
-        lo, hi = cs.get("alpha_envelope_deg", (-6.0, 20.0))
-        return control_constraints(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs.get("margin", 0.05),
-                                   cs.get("ceiling", 5.0))
+        lo, hi = cs["alpha_envelope_deg"]     # the schema's defaults filled in
+        return control_constraints(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"])
 
     def flight_condition(self, fc: str) -> FlightConditionSpec:
         try:
@@ -92,57 +91,25 @@ def find_aircraft_dir(name: str) -> Path:
     return found
 
 
-def _number(table: dict, key: str, where: str) -> float:
-    if key not in table:
-        raise InputError(f"{where}: missing {key!r}")
-    value = table[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{where}: {key!r} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def load_aircraft(name: str) -> Aircraft:
     """Read ``<name>/aircraft.toml`` found on the search path (or an aircraft directory's path)."""
     directory = find_aircraft_dir(name)
     path = directory / "aircraft.toml"
-    data = read_toml(path, "aircraft file")
-    try:
-        surfaces = tuple(
-            Surface(
-                name=s["name"],
-                output=s["output"],
-                limit_rad=math.radians(_number(s, "limit_deg", str(path))),
-                rate_limit_rad_s=math.radians(_number(s, "rate_limit_deg_s", str(path))),
-                trim_inputs=tuple((str(p), float(g)) for p, g in s.get("trim_inputs", [])),
-                sign=s.get("sign", ""),
-            )
-            for s in data["surface"]
-        )
-        if [s.name for s in surfaces] != ["aileron", "rudder", "elevator"]:
-            raise InputError(f"{path}: surfaces must be aileron, rudder, elevator in that order (u = da, dr, de)")
-        fcs = {
-            key: FlightConditionSpec(
-                name=key,
-                mach=_number(v, "mach", f"{path} [flight_condition.{key}]"),
-                altitude_ft=_number(v, "altitude_ft", f"{path} [flight_condition.{key}]"),
-                terrain_elevation_ft=float(v.get("terrain_elevation_ft", 0.0)),
-            )
-            for key, v in data.get("flight_condition", {}).items()
-        }
-        model_dir = data.get("jsbsim_model_dir")
-        return Aircraft(
-            name=data.get("name", directory.name),
-            directory=directory,
-            description=data.get("description", ""),
-            jsbsim_model=data["jsbsim_model"],
-            model_dir=(directory / model_dir) if model_dir else None,
-            remove_channels=tuple(data.get("remove_channels", [])),
-            surfaces=surfaces,
-            derived_properties=dict(data.get("derived_properties", {})),
-            initial_properties=dict(data.get("initial_properties", {})),
-            flight_conditions=fcs,
-            control_signs=dict(data["control_signs"]) if "control_signs" in data else None,
-            command_filtered_law=dict(data.get("command_filtered_law", {})),
-        )
-    except KeyError as exc:
-        raise InputError(f"{path}: missing {exc.args[0]!r}") from None
+    f = schemas.validate(schemas.AircraftFile, read_toml(path, "aircraft file"), str(path))
+    return Aircraft(
+        name=f.name or directory.name,
+        directory=directory,
+        description=f.description,
+        jsbsim_model=f.jsbsim_model,
+        model_dir=(directory / f.jsbsim_model_dir) if f.jsbsim_model_dir else None,
+        remove_channels=tuple(f.remove_channels),
+        surfaces=tuple(Surface(name=s.name, output=s.output, limit_rad=math.radians(s.limit_deg),
+                               rate_limit_rad_s=math.radians(s.rate_limit_deg_s), trim_inputs=tuple(s.trim_inputs),
+                               sign=s.sign) for s in f.surface),
+        derived_properties=dict(f.derived_properties),
+        initial_properties=dict(f.initial_properties),
+        flight_conditions={key: FlightConditionSpec(key, v.mach, v.altitude_ft, v.terrain_elevation_ft)
+                           for key, v in f.flight_condition.items()},
+        control_signs=f.control_signs.model_dump() if f.control_signs else None,
+        command_filtered_law=dict(f.command_filtered_law),
+    )

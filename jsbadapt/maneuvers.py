@@ -28,13 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import data_path
+from . import data_path, schemas
 from .command import PAPER_POLES, coefficients
 from .errors import InputError, read_toml
-from .outputs import OUTPUT_SETS
-
-_KEYS = {"name", "description", "outputs", "duration_s", "fc", "command_poles", "segment", "reference"}
-
 
 @dataclass(frozen=True)
 class Maneuver:
@@ -69,54 +65,18 @@ def _check_duration(d, where: str) -> float:
 
 
 def from_dict(data: dict, where: str) -> Maneuver:
-    unknown = [k for k in data if k not in _KEYS]
-    if unknown:
-        raise InputError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(_KEYS))})")
-    for key in ("outputs", "duration_s", "segment"):
-        if key not in data:
-            raise InputError(f"{where}: missing {key!r}")
-    outputs = data["outputs"]
-    if outputs not in OUTPUT_SETS:
-        raise InputError(f"{where}: unknown output set {outputs!r} (known: {', '.join(OUTPUT_SETS)})")
-    duration = _check_duration(data["duration_s"], where)
-    segs = data["segment"]
-    if not isinstance(segs, list) or not segs:
-        raise InputError(f"{where}: needs at least one [[segment]]")
-    segments = []
-    for i, seg in enumerate(segs):
-        w = f"{where}: segment {i + 1}"
-        if not isinstance(seg, dict) or set(seg) - {"start_s", "target_deg"} or "target_deg" not in seg:
-            raise InputError(f"{w}: a segment has start_s and target_deg (3 values) only")
-        start = seg.get("start_s", 0.0)
-        if isinstance(start, bool) or not isinstance(start, (int, float)) or not math.isfinite(start) or start < 0:
-            raise InputError(f"{w}: start_s must be a finite number >= 0, got {start!r}")
-        tg = seg["target_deg"]
-        if not isinstance(tg, list) or len(tg) != 3:
-            raise InputError(f"{w}: target_deg needs 3 values")
-        for t in tg:
-            if t != "trim" and (isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t)):
-                raise InputError(f"{w}: a target is a finite number of degrees or \"trim\", got {t!r}")
-        segments.append((float(start), tuple(t if t == "trim" else float(t) for t in tg)))
-    if segments[0][0] != 0.0:
-        raise InputError(f"{where}: the first segment must start at 0 s")
-    if any(b[0] <= a[0] for a, b in zip(segments, segments[1:])):
-        raise InputError(f"{where}: segment start times must increase")
+    """A maneuver from a parsed file (:class:`jsbadapt.schemas.ManeuverFile`); every problem an InputError."""
+    m = schemas.validate(schemas.ManeuverFile, data, where)
     poles = PAPER_POLES
-    if "command_poles" in data:
-        raw = data["command_poles"]
+    if m.command_poles is not None:
+        poles = tuple(complex(re, im) for re, im in m.command_poles)
         try:
-            poles = tuple(complex(float(re), float(im)) for re, im in raw)
-        except (TypeError, ValueError):
-            raise InputError(f"{where}: command_poles is a list of 3 [real, imag] pairs") from None
-        coefficients(poles)
-    fc = data.get("fc")
-    if fc is not None and not isinstance(fc, str):
-        raise InputError(f"{where}: fc must be a flight condition name")
-    reference = data.get("reference", {})
-    if not isinstance(reference, dict):
-        raise InputError(f"{where}: [reference] must be a table")
-    return Maneuver(str(data.get("name", Path(where).stem)), outputs, duration, tuple(segments), poles, fc,
-                    str(data.get("description", "")), reference)
+            coefficients(poles)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+    segments = tuple((s.start_s, tuple(s.target_deg)) for s in m.segment)
+    return Maneuver(m.name or Path(where).stem, m.outputs, m.duration_s, segments, poles, m.fc, m.description,
+                    m.reference.model_dump(exclude_defaults=True))
 
 
 def load(name_or_path: str) -> Maneuver:

@@ -16,22 +16,11 @@ import numpy as np
 import tomli_w
 from numba import njit
 
-from .errors import InputError, read_toml
+from . import schemas
+from .errors import read_toml
+from .names import FC_NUMBERS, INERTIA_NAMES, PLANT_ONLY_NAMES, W1_NAMES, W2_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES
 
-W1_NAMES = ("z_alpha", "y_beta")
-WP_NAMES = ("l_beta", "l_p", "l_q", "l_r", "l_beta_alpha", "l_r_alpha")
-WQ_NAMES = ("m_alpha", "m_q", "m_alpha_dot")
-WR_NAMES = ("n_beta", "n_r", "n_p", "n_p_alpha", "n_q")
-W2_NAMES = WP_NAMES + WQ_NAMES + WR_NAMES
-WU_NAMES = ("l_delta_a", "l_alpha_delta_a", "l_delta_r", "m_delta_e", "n_delta_a", "n_alpha_delta_a", "n_delta_r")
-PLANT_ONLY_NAMES = ("y_delta_a", "y_delta_r", "z_delta_e")
-INERTIA_NAMES = ("i1", "i2", "i3")
-FC_NUMBERS = ("mach", "altitude_ft", "V_fps", "alpha0_deg", "theta0_deg", "g0_fps2")
-TRIM_NUMBERS = ("da0_deg", "dr0_deg", "de0_deg", "throttle")
 
-_TABLES = {"w1": W1_NAMES, "wp": WP_NAMES, "wq": WQ_NAMES, "wr": WR_NAMES, "wu": WU_NAMES,
-           "plant_only": PLANT_ONLY_NAMES, "inertia": INERTIA_NAMES}
-_OPTIONAL = {"trim", "identification"}
 
 
 class Known(NamedTuple):
@@ -123,67 +112,21 @@ class ParameterSet:
         return d
 
 
-def _finite(value, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(f"{where} must be finite, got {value!r}")
-    return float(value)
-
-
-def _table(data: dict, table: str, names: tuple, where: str, required: bool = True) -> dict:
-    t = data.get(table)
-    if t is None:
-        if required:
-            raise InputError(f"{where}: missing table [{table}]")
-        return {}
-    if not isinstance(t, dict):
-        raise InputError(f"{where}: [{table}] must be a table")
-    unknown = [k for k in t if k not in names]
-    if unknown:
-        raise InputError(f"{where}: unknown parameter {unknown[0]!r} in [{table}] (known: {', '.join(names)})")
-    if required:
-        missing = [n for n in names if n not in t]
-        if missing:
-            raise InputError(f"{where}: missing parameter {missing[0]!r} in [{table}]")
-    return {k: _finite(v, f"{where}: [{table}] {k}") for k, v in t.items()}
-
-
 def from_dict(data: dict, where: str = "parameter set") -> ParameterSet:
-    """Validate a parsed parameter file; every problem is an :class:`InputError`."""
-    allowed = set(_TABLES) | _OPTIONAL | {"flight_condition"}
-    unknown = [k for k in data if k not in allowed]
-    if unknown:
-        raise InputError(f"{where}: unknown table [{unknown[0]}]")
-    fct = data.get("flight_condition")
-    if not isinstance(fct, dict):
-        raise InputError(f"{where}: missing table [flight_condition]")
-    bad = [k for k in fct if k not in FC_NUMBERS and k != "name"]
-    if bad:
-        raise InputError(f"{where}: unknown key {bad[0]!r} in [flight_condition]")
-    nums = {}
-    for k in FC_NUMBERS:
-        if k == "g0_fps2" and k not in fct:
-            continue
-        if k not in fct:
-            raise InputError(f"{where}: missing {k!r} in [flight_condition]")
-        nums[k] = _finite(fct[k], f"{where}: [flight_condition] {k}")
-    if nums["V_fps"] <= 0:
-        raise InputError(f"{where}: [flight_condition] V_fps must be positive, got {nums['V_fps']}")
-    fc = FlightCondition(name=str(fct.get("name", "")), **nums)
-    t = {name: _table(data, name, names, where) for name, names in _TABLES.items()}
-    trim = _table(data, "trim", TRIM_NUMBERS, where, required=False)
+    """A parameter set from a parsed file (:class:`jsbadapt.schemas.ParameterFile`); every problem an InputError."""
+    f = schemas.validate(schemas.ParameterFile, data, where)
+    fct = f.flight_condition
     return ParameterSet(
-        fc=fc,
-        inertia=np.array([t["inertia"][n] for n in INERTIA_NAMES]),
-        w1=np.array([t["w1"][n] for n in W1_NAMES]),
-        w2=np.array([t[tab][n] for tab, names in (("wp", WP_NAMES), ("wq", WQ_NAMES), ("wr", WR_NAMES))
+        fc=FlightCondition(name=fct.name, **{k: getattr(fct, k) for k in FC_NUMBERS}),
+        inertia=np.array([getattr(f.inertia, n) for n in INERTIA_NAMES]),
+        w1=np.array([getattr(f.w1, n) for n in W1_NAMES]),
+        w2=np.array([getattr(table, n) for table, names in ((f.wp, WP_NAMES), (f.wq, WQ_NAMES), (f.wr, WR_NAMES))
                      for n in names]),
-        wu=np.array([t["wu"][n] for n in WU_NAMES]),
-        plant_only=np.array([t["plant_only"][n] for n in PLANT_ONLY_NAMES]),
-        trim_u_deg=np.array([trim.get(k, 0.0) for k in TRIM_NUMBERS[:3]]),
-        throttle=trim.get("throttle", float("nan")),
-        identification=dict(data.get("identification", {})),
+        wu=np.array([getattr(f.wu, n) for n in WU_NAMES]),
+        plant_only=np.array([getattr(f.plant_only, n) for n in PLANT_ONLY_NAMES]),
+        trim_u_deg=np.array([f.trim.da0_deg, f.trim.dr0_deg, f.trim.de0_deg]),
+        throttle=float("nan") if f.trim.throttle is None else f.trim.throttle,
+        identification=dict(f.identification),
     )
 
 

@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import params as params_mod  # noqa: E402
+from . import schemas  # noqa: E402
 from .errors import InputError  # noqa: E402
 from .params import W1_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES  # noqa: E402
 
@@ -31,16 +32,28 @@ class Run:
     def __init__(self, directory: str | Path) -> None:
         self.dir = Path(directory)
         try:
-            self.summary = json.loads((self.dir / "summary.json").read_text())
+            summary = json.loads((self.dir / "summary.json").read_text())
             with open(self.dir / "timeseries.csv", newline="") as f:
                 rows = list(csv.reader(f))
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, csv.Error) as exc:
             raise InputError(f"{self.dir} is not a run directory (summary.json, timeseries.csv): {exc}") from None
-        if len(rows) < 2:
-            raise InputError(f"{self.dir}/timeseries.csv holds no samples")
-        data = np.array(rows[1:], dtype=float)
-        self.columns = {name: data[:, i] for i, name in enumerate(rows[0])}
+        self.summary = schemas.validate(schemas.RunSummary, summary, str(self.dir / "summary.json")).model_dump()
         self.outputs = self.summary["outputs"]
+        where = self.dir / "timeseries.csv"
+        if len(rows) < 2:
+            raise InputError(f"{where} holds no samples")
+        needed = ["t", "p_deg_s"] + [f"{c}_deg" for n in self.outputs for c in (n, f"{n}_c", f"e_{n}")] + \
+            [f"{u}_deg" for u, _ in SURFACES]
+        missing = [c for c in needed if c not in rows[0]]
+        if missing:
+            raise InputError(f"{where}: no column {missing[0]!r}")
+        if any(len(r) != len(rows[0]) for r in rows[1:]):
+            raise InputError(f"{where}: rows of different lengths (a truncated file?)")
+        try:
+            data = np.array(rows[1:], dtype=float)
+        except ValueError as exc:
+            raise InputError(f"{where}: {exc}") from None
+        self.columns = {name: data[:, i] for i, name in enumerate(rows[0])}
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]

@@ -1,0 +1,429 @@
+"""One schema per file kind: what a maneuver, a parameter set, an aircraft file and a run directory
+may hold, checked at the door (pydantic, strict: no type is coerced but an integer to a float;
+unknown keys are refused).
+
+Every reader calls :func:`validate`, which turns the first problem into one :class:`InputError`
+line naming the file, the key and what was expected. :func:`format_reference` writes the format
+reference (``docs/file-formats.md``) from these same models, so the two cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+import typing
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator, model_validator
+
+from .errors import InputError
+from .names import FC_NUMBERS, INERTIA_NAMES, PLANT_ONLY_NAMES, W1_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Three = Annotated[list[Positive], Field(min_length=3, max_length=3)]
+# faster than this, a command generator is no schedule the aircraft can follow, and at 1 kHz its
+# integration is no longer accurate: the flight would end in a misleading "B is singular"
+MAX_POLE_RAD_S = 100.0
+OUTPUT_SET_NAMES = ("phi-alpha-beta", "phi-theta-beta")
+
+
+class Table(BaseModel):
+    """A TOML table: strict types, unknown keys refused."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    noun: typing.ClassVar[str] = "key"     # what a key is called in messages
+
+
+# ---- maneuver -------------------------------------------------------------------------------
+
+class Segment(Table):
+    """From ``start_s`` on, the command generator is driven to ``target_deg``."""
+
+    start_s: Finite = Field(0.0, ge=0, description="start, s from the maneuver's start")
+    target_deg: list[Union[Finite, Literal["trim"]]] = Field(
+        description='three targets, deg (or "trim": the output at the trim point)', min_length=3, max_length=3)
+
+    @field_validator("target_deg", mode="before")
+    @classmethod
+    def _targets(cls, v):
+        if isinstance(v, list):
+            for t in v:
+                if t != "trim" and (isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t)):
+                    raise ValueError(f'a target is a finite number of degrees or "trim", got {t!r}')
+        return v
+
+
+class Reference(Table):
+    """Published figures shown beside a run's (the paper's, for its maneuvers)."""
+
+    source: str = Field("", description="where the figures come from")
+    e_max_deg: Three | None = Field(None, description="largest tracking error of each output, deg")
+    u_max_deg: Three | None = Field(None, description="largest deflection from trim (da, dr, de), deg")
+    p_max_deg_s: Positive | None = Field(None, description="largest roll rate, deg/s")
+    u_bound_deg: Positive | None = Field(None, description="a bound on every deflection, deg")
+
+
+class ManeuverFile(Table):
+    """A maneuver: target schedules ``ystar(t)`` for the command generator (``maneuvers/<name>.toml``)."""
+
+    name: str | None = Field(None, description="name (default: the file's stem)")
+    description: str = Field("", description="one line for people")
+    outputs: str = Field(description="output set: " + " or ".join(OUTPUT_SET_NAMES))
+    duration_s: Positive = Field(description="duration, s")
+    fc: str | None = Field(None, description="the flight condition it is meant for (default FC1)")
+    command_poles: list[Annotated[list[Finite], Field(min_length=2, max_length=2)]] | None = Field(
+        None, description="the command generator's 3 poles as [real, imag] pairs, 1/s (default the paper's "
+                          f"-1.5, -1.5 +- 1.06j); stable, in conjugate pairs, within {MAX_POLE_RAD_S:g} 1/s of 0",
+        min_length=3, max_length=3)
+    segment: list[Segment] = Field(description="the schedule: the first starts at 0 s, starts increase", min_length=1)
+    reference: Reference = Field(default_factory=Reference, description="published figures")
+
+    @field_validator("outputs")
+    @classmethod
+    def _outputs(cls, v):
+        if v not in OUTPUT_SET_NAMES:
+            raise ValueError(f"unknown output set {v!r} (known: {', '.join(OUTPUT_SET_NAMES)})")
+        return v
+
+    @field_validator("duration_s", mode="before")
+    @classmethod
+    def _duration(cls, v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"duration must be a positive finite number of seconds, got {v!r}")
+        return float(v)
+
+    @field_validator("command_poles")
+    @classmethod
+    def _poles(cls, v):
+        if v is not None and max(math.hypot(re, im) for re, im in v) > MAX_POLE_RAD_S:
+            raise ValueError(f"command poles must be within {MAX_POLE_RAD_S:g} rad/s of the origin, got {v}")
+        return v
+
+    @model_validator(mode="after")
+    def _schedule(self):
+        starts = [s.start_s for s in self.segment]
+        if starts[0] != 0.0:
+            raise ValueError("the first segment must start at 0 s")
+        if any(b <= a for a, b in zip(starts, starts[1:])):
+            raise ValueError("segment start times must increase")
+        if starts[-1] >= self.duration_s:
+            raise ValueError(f"segment {len(starts)} starts at {starts[-1]:g} s, not before the end "
+                             f"({self.duration_s:g} s)")
+        return self
+
+
+# ---- parameter set --------------------------------------------------------------------------
+
+class ParameterTable(Table):
+    noun: typing.ClassVar[str] = "parameter"
+
+
+def _parameters(name: str, names: tuple, doc: str, required: bool = True):
+    fields = {n: (Finite, ... if required else None) for n in names}
+    return create_model(name, __base__=ParameterTable, __doc__=doc, **fields)
+
+
+W1Table = _parameters("W1Table", W1_NAMES, "w1: z_alpha (1/s), y_beta (1/s)")
+WpTable = _parameters("WpTable", WP_NAMES, "wp: the rolling-moment parameters (1/s, 1/s^2 per rad)")
+WqTable = _parameters("WqTable", WQ_NAMES, "wq: the pitching-moment parameters")
+WrTable = _parameters("WrTable", WR_NAMES, "wr: the yawing-moment parameters")
+WuTable = _parameters("WuTable", WU_NAMES, "wu: the control effectiveness, 1/s^2 per rad")
+PlantOnlyTable = _parameters("PlantOnlyTable", PLANT_ONLY_NAMES, "control forces the design neglects, 1/s per rad")
+InertiaTable = _parameters("InertiaTable", INERTIA_NAMES, "inertia ratios (Iz-Iy)/Ix, (Iz-Ix)/Iy, (Iy-Ix)/Iz")
+
+
+class FlightConditionTable(Table):
+    """The flight condition a set was identified at."""
+
+    name: str = Field("", description="its name (FC1, ...)")
+    mach: Finite = Field(description="Mach number")
+    altitude_ft: Finite = Field(description="altitude, ft")
+    V_fps: Positive = Field(description="true airspeed, ft/s")
+    alpha0_deg: Finite = Field(description="trim angle of attack, deg")
+    theta0_deg: Finite = Field(description="trim pitch angle, deg")
+    g0_fps2: Positive = Field(32.174, description="gravity, ft/s^2")
+
+
+assert set(FlightConditionTable.model_fields) - {"name"} == set(FC_NUMBERS)
+
+
+class TrimTable(ParameterTable):
+    """The deflections at trim: the model's u is measured from them."""
+
+    da0_deg: Finite = 0.0
+    dr0_deg: Finite = 0.0
+    de0_deg: Finite = 0.0
+    throttle: Finite | None = None
+
+
+class ParameterFile(Table):
+    """An Eq. 28 parameter set at one flight condition (``<aircraft>/<FC>.toml``); units 1/s, 1/s^2, per rad."""
+
+    flight_condition: FlightConditionTable
+    inertia: InertiaTable
+    w1: W1Table
+    wp: WpTable
+    wq: WqTable
+    wr: WrTable
+    wu: WuTable
+    plant_only: PlantOnlyTable
+    trim: TrimTable = Field(default_factory=TrimTable)
+    identification: dict[str, Any] = Field(default_factory=dict, description="the fit's quality, as identify wrote it")
+
+
+# ---- aircraft -------------------------------------------------------------------------------
+
+SURFACE_ORDER = ("aileron", "rudder", "elevator")
+
+
+class SurfaceTable(Table):
+    """One control surface of the pass-through FCS, in the law's order u = (da, dr, de)."""
+
+    name: Literal["aileron", "rudder", "elevator"]
+    output: str = Field(description="the property the aerodynamics reads, rad")
+    limit_deg: Positive = Field(description="position limit, +- deg from zero")
+    rate_limit_deg_s: Positive = Field(description="rate limit, deg/s")
+    trim_inputs: list[tuple[str, Finite]] = Field(
+        default_factory=list, description="stock normalised commands JSBSim's trim moves, with their scale to rad")
+    sign: str = Field("", description="what a positive deflection does (for people)")
+
+    @field_validator("trim_inputs", mode="before")
+    @classmethod
+    def _pairs(cls, v):
+        if not isinstance(v, list) or not all(isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
+                                              and not isinstance(p[1], bool) and isinstance(p[1], (int, float))
+                                              for p in v):
+            raise ValueError('a list of ["property", scale] pairs')
+        return [tuple(p) for p in v]
+
+
+class AircraftFlightCondition(Table):
+    """Where to trim in level flight."""
+
+    mach: Positive
+    altitude_ft: Finite
+    terrain_elevation_ft: Finite = Field(0.0, description="the terrain below (lower it to fly sea-level air)")
+
+
+class ControlSigns(Table):
+    """Remark 1: the known signs of the control effectiveness, and the envelope the projection holds them over."""
+
+    l_delta_a: Literal[-1, 1]
+    l_delta_r: Literal[-1, 1]
+    m_delta_e: Literal[-1, 1]
+    n_delta_a: Literal[-1, 1]
+    n_delta_r: Literal[-1, 1]
+    alpha_envelope_deg: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [-6.0, 20.0]
+    margin: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.05
+    ceiling: Annotated[float, Field(gt=1, allow_inf_nan=False)] = 5.0
+
+    @field_validator("alpha_envelope_deg")
+    @classmethod
+    def _envelope(cls, v):
+        if not v[0] < v[1]:
+            raise ValueError(f"[low, high] with low < high, got {v}")
+        return v
+
+
+class AircraftFile(Table):
+    """An aircraft (``aircraft/<name>/aircraft.toml``): its JSBSim model, surfaces and flight conditions."""
+
+    name: str | None = Field(None, description="name (default: the folder's)")
+    description: str = ""
+    jsbsim_model: str = Field(description="the JSBSim model's name")
+    jsbsim_model_dir: str | None = Field(None, description="a folder of JSBSim models beside this file "
+                                                           "(default: the jsbsim package's)")
+    remove_channels: list[str] = Field(default_factory=list, description="FCS channels the pass-through removes")
+    surface: list[SurfaceTable] = Field(min_length=3, max_length=3)
+    derived_properties: dict[str, Union[str, Finite]] = Field(
+        default_factory=dict, description="properties the aerodynamics reads: a copy of another (a string) or a constant")
+    initial_properties: dict[str, Finite] = Field(default_factory=dict, description="set once after loading")
+    flight_condition: dict[str, AircraftFlightCondition] = Field(default_factory=dict)
+    control_signs: ControlSigns | None = None
+    command_filtered_law: dict[str, Any] = Field(default_factory=dict,
+                                                 description="the constraint-aware law's gains here (law file keys)")
+
+    @field_validator("surface")
+    @classmethod
+    def _order(cls, v):
+        if tuple(s.name for s in v) != SURFACE_ORDER:
+            raise ValueError("surfaces must be aileron, rudder, elevator in that order (u = da, dr, de)")
+        return v
+
+
+# ---- run directory --------------------------------------------------------------------------
+
+class RunSummary(BaseModel):
+    """A run directory's ``summary.json``: the keys the figures and reports read (others are kept)."""
+
+    model_config = ConfigDict(extra="allow", strict=True, frozen=True)
+    outputs: Annotated[list[Literal["phi", "alpha", "theta", "beta"]], Field(min_length=3, max_length=3)]
+    plant: Literal["jsbsim", "surrogate"]
+    aircraft: str
+    fc: str
+    maneuver: str
+    diverged: bool
+    diverged_at_s: Finite | None = None
+    e_max_deg: Annotated[list[Finite | None], Field(min_length=3, max_length=3)]
+    params: str | None = None
+
+
+# ---- the door -------------------------------------------------------------------------------
+
+def _is_table(t) -> bool:
+    return isinstance(t, type) and issubclass(t, BaseModel)
+
+
+def _inner(annotation):
+    """The table a field's annotation holds (through lists, tables of tables and None), and whether it
+    is a table of them by name (whose next key is a name, not a field)."""
+    origin = typing.get_origin(annotation)
+    if origin is dict:
+        return _inner(typing.get_args(annotation)[1])[0], True
+    if origin is not None:
+        for arg in typing.get_args(annotation):
+            inner, by_name = _inner(arg)
+            if _is_table(inner):
+                return inner, by_name
+        return None, False
+    return annotation, False
+
+
+def _model_at(model, loc: tuple):
+    """The table (model class) that holds the key at the end of ``loc``, or None."""
+    by_name = False
+    for key in loc:
+        if isinstance(key, int):
+            continue
+        if by_name:
+            by_name = False
+            continue
+        if not _is_table(model) or key not in model.model_fields:
+            return None
+        model, by_name = _inner(model.model_fields[key].annotation)
+    return model if _is_table(model) else None
+
+
+def _where(loc: tuple) -> str:
+    parts = []
+    for key in loc:
+        if isinstance(key, int):
+            parts[-1:] = [f"{parts[-1] if parts else ''}[{key + 1}]"]
+        else:
+            parts.append(str(key))
+    return ".".join(parts)
+
+
+def _message(model, err: dict) -> str:
+    loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and (k.startswith("function-") or k in
+                                                                        ("str", "int", "float", "literal['trim']"))))
+    kind, got = err["type"], err.get("input")
+    here = _where(loc)
+    owner = _model_at(model, loc[:-1]) if loc else model
+    noun = getattr(owner, "noun", "key")
+    if kind == "extra_forbidden":
+        table = f" in [{_where(loc[:-1])}]" if loc[:-1] else ""
+        known = f" (known: {', '.join(owner.model_fields)})" if owner is not None else ""
+        return f"unknown {noun} {loc[-1]!r}{table}{known}"
+    if kind == "missing":
+        table = f" in [{_where(loc[:-1])}]" if loc[:-1] else ""
+        return f"missing {noun} {loc[-1]!r}{table}"
+    if kind == "value_error":
+        text = err["msg"].removeprefix("Value error, ")
+        return f"{here}: {text}" if here else text
+    if kind == "finite_number":
+        return f"{here} must be finite, got {got!r}"
+    if kind in ("float_type", "int_type"):
+        return f"{here} must be a number, got {got!r}"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return f"[{here}] must be a table, got {got!r}"
+    if kind in ("list_type", "tuple_type"):
+        return f"{here} must be a list, got {got!r}"
+    if kind in ("too_short", "too_long"):
+        return f"{here}: {err['msg'].lower()}, got {got!r}"
+    return f"{here}: {err['msg'].lower()}, got {got!r}"
+
+
+def validate(model, data, where: str):
+    """``data`` (a parsed file) as an instance of ``model``; the first problem an :class:`InputError`."""
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: expected a table, got {type(data).__name__}")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        # a misspelt key is both unknown and missing: the unknown one says what went wrong
+        first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+        raise InputError(f"{where}: {_message(model, first)}") from None
+
+
+# ---- the format reference ---------------------------------------------------------------------
+
+FILE_KINDS = (("Maneuver", ManeuverFile), ("Parameter set", ParameterFile), ("Aircraft", AircraftFile),
+              ("Run directory summary", RunSummary))
+
+
+def _type_name(annotation, metadata=()) -> str:
+    """A type as a reader says it: "positive number", "list of 3 number", "table of string or number"."""
+    bounds = {type(m).__name__: m for m in metadata}
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is Annotated:
+        return _type_name(args[0], tuple(metadata) + tuple(getattr(args[1], "metadata", ()) or args[1:]))
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in args)
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in args if a is not type(None))
+    if origin in (list, tuple):
+        n = bounds.get("MinLen")
+        count = f"{n.min_length} " if n is not None and bounds.get("MaxLen") and \
+            bounds["MaxLen"].max_length == n.min_length else ""
+        items = [_type_name(a) for a in args if a is not Ellipsis]
+        return f"list of {count}" + ", ".join(f"({t})" if " or " in t else t for t in items)
+    if origin is dict:
+        return f"table of {_type_name(args[1])}"
+    if _is_table(annotation):
+        return f"`{annotation.__name__}`"
+    if annotation is float:
+        return "positive number" if "Gt" in bounds else "number"
+    return {str: "string", bool: "boolean", int: "integer", Any: "anything"}.get(annotation, str(annotation))
+
+
+def _tables(model, seen: list) -> None:
+    """``model`` and every table nested in it, depth first, each once."""
+    if model in seen:
+        return
+    seen.append(model)
+    for field in model.model_fields.values():
+        for sub in _nested(field.annotation):
+            _tables(sub, seen)
+
+
+def _nested(annotation) -> list:
+    if _is_table(annotation):
+        return [annotation]
+    return [m for a in typing.get_args(annotation) for m in _nested(a)]
+
+
+def format_reference() -> str:
+    """The file formats as Markdown, one section a file kind, one table a TOML table."""
+    out = ["# File formats", "",
+           "Made by `python scripts/file_formats.py` from `jsbadapt/schemas.py`: the schemas every command reads "
+           "its files through. Unknown keys are refused; numbers must be finite; an integer is taken where a "
+           "number is asked, nothing else is converted.", ""]
+    for title, root in FILE_KINDS:
+        out += [f"## {title}", "", (root.__doc__ or "").strip(), ""]
+        models: list = []
+        _tables(root, models)
+        for model in models:
+            if model is not root:
+                out += [f"### `{model.__name__}`", "", (model.__doc__ or "").strip(), ""]
+            out += ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+            for name, field in model.model_fields.items():
+                default = "required" if field.is_required() else (
+                    "(empty)" if field.default_factory is not None else
+                    "none" if field.default is None else repr(field.default))
+                kind = _type_name(field.annotation, field.metadata)
+                out.append(f"| `{name}` | {kind} | {default} | {field.description or ''} |")
+            out.append("")
+    return "\n".join(out)
