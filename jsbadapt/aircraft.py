@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import data_path, schemas
-from .errors import InputError, read_toml
+from .errors import InputError
+from .files import read_toml
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import __version__
+from . import __version__, files
 from .errors import InputError
 from .runner import JSBSIM_WU_FRACTION, LAW_KEYS, PAPER_WU_FRACTION
 
@@ -50,11 +50,14 @@ def _wind(text: str) -> list[float]:
     return vals
 
 
-def _numbers(text: str) -> list[float]:
+def _noise(text: str) -> list[float]:
     try:
-        return [float(t) for t in text.split(",")]
+        vals = [float(t) for t in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"comma-separated numbers, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"1 or 7 comma-separated numbers, got {text!r}") from None
+    if len(vals) not in (1, 7) or not all(math.isfinite(v) and v >= 0 for v in vals):
+        raise argparse.ArgumentTypeError(f"1 or 7 standard deviations, finite and >= 0, got {text!r}")
+    return vals
 
 
 def _disturbance_options(p) -> None:
@@ -63,7 +66,7 @@ def _disturbance_options(p) -> None:
     p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
     p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
                    help="jsbsim: steady wind, ft/s north, east, down")
-    p.add_argument("--sensor-noise", type=_numbers, metavar="SD",
+    p.add_argument("--sensor-noise", type=_noise, metavar="SD",
                    help="white noise on the state the law measures: 1 or 7 standard deviations "
                         "(p, q, r deg/s; alpha, beta, phi, theta deg)")
     p.add_argument("--sensor-delay", type=float, default=0.0, metavar="S", help="delay of the measured state, s")
@@ -97,16 +100,21 @@ def case_from_args(args):
 
 def cmd_fly(args) -> int:
     from . import metrics
-    from .runner import fly, write_run
+    from .plots import FIGURE_NAMES, figure_set
+    from .runner import RUN_FILES, fly, prepare, write_run
 
+    if args.plant == "jsbsim" and (args.sampled or args.surface_limits):
+        raise InputError("--sampled and --surface-limits are the surrogate's: JSBSim is flown sampled, "
+                         "through its own actuators")
+    if args.plant == "surrogate" and args.no_autothrottle:
+        raise InputError("--no-autothrottle is JSBSim's: the surrogate holds its speed")
     case = case_from_args(args)
+    p = prepare(case)       # every problem of the input, and of the output folder, before the flight
+    out = files.check_output_dir(args.out or Path("runs") / f"{p.maneuver.name}-{case.plant}-{p.fc}")
     result, summary = fly(case)
-    out = Path(args.out or Path("runs") / f"{summary['maneuver']}-{case.plant}-{summary['fc']}")
-    write_run(out, result, summary, args.record_hz)
-    figures = []
-    if not args.no_plots:
-        from .plots import figure_set
-        figures = figure_set(out)
+    with files.written_whole(out, RUN_FILES + FIGURE_NAMES) as tmp:
+        write_run(tmp, result, summary, args.record_hz)
+        figures = [] if args.no_plots else figure_set(tmp)
     default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and not case.command_filter and \
         case.initial_wu_fraction is None else ""
     start = "the true parameters (--oracle)" if case.oracle else \
@@ -130,12 +138,13 @@ def cmd_identify(args) -> int:
 
     if args.samples < 100:
         raise InputError(f"--samples must be at least 100, got {args.samples}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be a whole number >= 0, got {args.seed}")
     ac = load_aircraft(args.aircraft)
     out = Path(args.out or Path("runs") / f"{ac.name}-{args.fc}.toml")
-    try:    # before the identification, not after it
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot write {out}: {exc.strerror}") from None
+    if out.is_dir():
+        raise InputError(f"--out {out} is a folder: name the parameter file to write")
+    files.check_output_dir(out.parent)       # before the identification, not after it
     ps = identify(JSBSimEvaluator(ac, args.fc), args.samples, args.seed)
     header = (f"Eq. 28 parameters of {ac.name} at {args.fc}, identified from JSBSim by\n"
               f"  jsbadapt identify --aircraft {args.aircraft} --fc {args.fc} --samples {args.samples} "
@@ -160,19 +169,27 @@ def cmd_identify(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .plots import figure_set
+    from .plots import FIGURE_NAMES, Run, figure_set
+    for d in args.runs:        # every run readable before any figure is drawn
+        Run(d)
     for d in args.runs:
-        for path in figure_set(d, args.out):
-            print(f"wrote {path}")
+        out = Path(args.out or d)
+        with files.written_whole(out, FIGURE_NAMES) as tmp:
+            figure_set(d, tmp)
+        for name in FIGURE_NAMES:
+            print(f"wrote {out / name}")
     return 0
 
 
 def cmd_report(args) -> int:
     from .plots import Run
     from .report import table_rows, text_table, write_report
-    path = write_report(args.runs, args.out)
-    print(text_table(*table_rows([Run(d) for d in args.runs])))
-    print(f"wrote {path}")
+    runs = [Run(d) for d in args.runs]
+    out = Path(args.out)
+    with files.written_whole(out) as tmp:
+        write_report(args.runs, tmp)
+    print(text_table(*table_rows(runs)))
+    print(f"wrote {out / 'report.html'}")
     return 0
 
 
@@ -180,6 +197,7 @@ def cmd_batch(args) -> int:
     from .batch import report, run_campaign
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
+    files.check_output_dir(args.out)
     summary = run_campaign(args.campaign, args.out, args.workers, args.scheduler, progress=not args.no_progress)
     print(report(summary))
     print("wrote " + ", ".join(f"{args.out}/{name}" for name in (*summary["files"], "summary.json")))
@@ -187,13 +205,16 @@ def cmd_batch(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare, divergences, headline
-    from .runner import Case
+    from .compare import OUTPUTS, compare, divergences, headline
+    from .runner import Case, prepare
     case = Case(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params, rate_hz=args.rate,
                 initial_wu_fraction=args.initial_wu_fraction, autothrottle=not args.no_autothrottle,
                 command_filter=args.command_filter, surface_limits=args.surface_limits, **_disturbances(args))
-    out = Path(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-{args.fc or 'default'}")
-    report = compare(case, out, open_loop=args.open_loop, plots=not args.no_plots)
+    out = files.check_output_dir(args.out or Path("runs") / f"compare-{Path(args.maneuver).stem}-{args.aircraft}-"
+                                                         f"{args.fc or 'default'}")
+    prepare(case)          # the input's problems before either flight
+    with files.written_whole(out, OUTPUTS) as tmp:
+        report = compare(case, tmp, open_loop=args.open_loop, plots=not args.no_plots)
     print(headline(report))
     print(f"wrote {out}/compare.json")
     diverged = divergences(report)
@@ -205,8 +226,11 @@ def cmd_compare(args) -> int:
 
 def cmd_make_aircraft(args) -> int:
     from .make_aircraft import make_aircraft
-    out = make_aircraft(args.params, args.dir, name=args.name, weight_lbs=args.weight_lbs, ixx=args.ixx)
-    print(f"wrote {out}/ (aircraft.toml, {out.name if not args.name else args.name}.xml and its parameter set)")
+    out = Path(args.dir)
+    name = args.name or out.name
+    with files.written_whole(out) as tmp:
+        make_aircraft(args.params, tmp, name=name, weight_lbs=args.weight_lbs, ixx=args.ixx)
+    print(f"wrote {out}/ (aircraft.toml, {name}.xml and its parameter set)")
     return 0
 
 
@@ -271,8 +295,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--out", help="output directory (default runs/<maneuver>-<plant>-<fc>)")
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
     fly.add_argument("--law", help="TOML file of gains and initial estimates (keys: " + ", ".join(sorted(LAW_KEYS)) + ")")
-    fly.add_argument("--c11", type=_positive)
-    fly.add_argument("--c22", type=_positive)
+    fly.add_argument("--c11", type=_positive, help="the paper's c11, the output loop's gain on s (default 12.726)")
+    fly.add_argument("--c22", type=_positive, help="the paper's c22, the rate loop's gain on omega_t (default 5)")
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")
@@ -300,8 +324,8 @@ def build_parser() -> argparse.ArgumentParser:
     ident = sub.add_parser("identify", help="identify the Eq. 28 parameters of an aircraft from JSBSim")
     ident.add_argument("--aircraft", default="f16")
     ident.add_argument("--fc", default="FC1")
-    ident.add_argument("--samples", type=int, default=3000)
-    ident.add_argument("--seed", type=int, default=0)
+    ident.add_argument("--samples", type=int, default=3000, help="states sampled around the envelope (default 3000)")
+    ident.add_argument("--seed", type=int, default=0, help="the sampling's random seed (default 0)")
     ident.add_argument("--out", help="parameter file to write (default runs/<aircraft>-<fc>.toml)")
     ident.set_defaults(func=cmd_identify)
     plot = sub.add_parser("plot", help="(re)draw the figure set of run directories")
@@ -325,7 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_ = sub.add_parser("compare", help="fly the same law on JSBSim and on the surrogate; their differences")
     cmp_.add_argument("--aircraft", default="f16")
     cmp_.add_argument("--fc", help="flight condition (default: the maneuver's)")
-    cmp_.add_argument("--maneuver", default="f16-fig1")
+    cmp_.add_argument("--maneuver", default="f16-fig1", help="a maneuver's name (jsbadapt list) or a .toml file")
     cmp_.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
     cmp_.add_argument("--rate", type=_positive, default=1000.0)
     cmp_.add_argument("--initial-wu-fraction", type=_positive, help="both plants (default 0.5; 0.1 with --command-filter)")
@@ -337,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--open-loop", action="store_true",
                       help="replay JSBSim's recorded deflections through the surrogate instead")
     cmp_.add_argument("--no-plots", action="store_true")
-    cmp_.add_argument("--out", help="output directory")
+    cmp_.add_argument("--out", help="output directory (default runs/compare-<maneuver>-<aircraft>-<fc>)")
     cmp_.set_defaults(func=cmd_compare)
 
     mk = sub.add_parser("make-aircraft", help="a JSBSim aircraft whose aerodynamics is an Eq. 28 parameter set")
@@ -373,6 +397,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("jsbadapt: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:     # the reader went away (jsbadapt list | head): stop quietly, as SIGPIPE would
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:   # a bug, not bad input: one line, the traceback on request
         if os.environ.get("JSBADAPT_DEBUG"):
             raise

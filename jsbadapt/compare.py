@@ -9,7 +9,6 @@ surrogate, so that the model error is seen apart from the law's reaction to it.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -18,6 +17,7 @@ import numpy as np
 
 from . import params as params_mod
 from .aircraft import load_aircraft
+from .files import json_text
 from .runner import ESTIMATE_NAMES, STATE_NAMES, Case, RunResult, fly, write_run
 from .surrogate import SurrogatePlant
 
@@ -63,6 +63,9 @@ def replay(result: RunResult, truth: params_mod.ParameterSet) -> np.ndarray:
     return np.array(x)
 
 
+# everything compare writes into its folder
+OUTPUTS = ("compare.json", "jsbsim", "surrogate", "open_loop.csv", "open_loop.png", "overlay_roll_rate.png",
+           "overlay_outputs.png", "overlay_errors.png", "overlay_controls.png", "difference.png")
 PLANT_FIGURES = ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "diverged_at_s", "reason")
 
 
@@ -110,7 +113,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
             from .plots import difference, overlay_set
             overlay_set([out / "jsbsim", out / "surrogate"], out)
             difference(out / "jsbsim", out / "surrogate", out / "difference.png")
-    (out / "compare.json").write_text(json.dumps(report, indent=1) + "\n")
+    (out / "compare.json").write_text(json_text(report))
     return report
 
 

@@ -30,7 +30,8 @@ import numpy as np
 
 from . import data_path, schemas
 from .command import PAPER_POLES, coefficients
-from .errors import InputError, read_toml
+from .errors import InputError
+from .files import read_toml
 
 @dataclass(frozen=True)
 class Maneuver:

@@ -17,7 +17,7 @@ import tomli_w
 from numba import njit
 
 from . import schemas
-from .errors import read_toml
+from .files import read_toml
 from .names import FC_NUMBERS, INERTIA_NAMES, PLANT_ONLY_NAMES, W1_NAMES, W2_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES
 
 

@@ -24,6 +24,7 @@ from .params import W1_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES  # noqa: E4
 FIGSIZE = (9.0, 6.5)
 DPI = 100
 SURFACES = (("da", "aileron"), ("dr", "rudder"), ("de", "elevator"))
+FIGURE_NAMES = ("roll_rate.png", "outputs.png", "errors.png", "controls.png", "estimates.png")   # figure_set's
 
 
 class Run:
@@ -167,9 +168,11 @@ def figure_set(run_dir: str | Path, out_dir: str | Path | None = None) -> list[P
     run = Run(run_dir)
     out = Path(out_dir or run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [roll_rate([run], out / "roll_rate.png"), outputs([run], out / "outputs.png"),
-            errors([run], out / "errors.png"), controls([run], out / "controls.png"),
-            estimates(run, out / "estimates.png")]
+    drawn = [roll_rate([run], out / "roll_rate.png"), outputs([run], out / "outputs.png"),
+             errors([run], out / "errors.png"), controls([run], out / "controls.png"),
+             estimates(run, out / "estimates.png")]
+    assert tuple(p.name for p in drawn) == FIGURE_NAMES
+    return drawn
 
 
 def overlay_set(run_dirs, out_dir: str | Path) -> list[Path]:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import collections
 import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field, fields, replace
@@ -26,7 +25,8 @@ from numba import njit
 
 from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
-from .errors import InputError, read_toml
+from .errors import InputError
+from .files import json_text, read_toml
 from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, LawConfig, initial_state,
                   law_into, project_estimates)
 from .maneuvers import Maneuver
@@ -481,6 +481,7 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
+MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
             "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
             "allocation_weights"}
@@ -653,6 +654,12 @@ def prepare(case: Case) -> Prepared:
         maneuver = maneuver.with_duration(case.duration_s)
     if not (isinstance(case.rate_hz, (int, float)) and math.isfinite(case.rate_hz) and case.rate_hz > 0):
         raise InputError(f"the loop rate must be a positive number of Hz, got {case.rate_hz!r}")
+    steps = maneuver.duration_s * case.rate_hz
+    if steps < 1:
+        raise InputError(f"{maneuver.duration_s:g} s at {case.rate_hz:g} Hz is not one step of the loop")
+    if steps > MAX_STEPS:
+        raise InputError(f"{maneuver.duration_s:g} s at {case.rate_hz:g} Hz is {steps:.3g} steps, more than the "
+                         f"{MAX_STEPS:,} a run records (about 4 GB of memory)")
     ac = load_aircraft(case.aircraft)
     fc = case.fc or maneuver.fc or "FC1"
     ac.flight_condition(fc)
@@ -752,8 +759,11 @@ def fly_surrogate_batch(cases: list[Case]) -> list[dict]:
     return summaries
 
 
+RUN_FILES = ("summary.json", "timeseries.csv")      # what write_run writes
+
+
 def write_run(out: Path, result: RunResult, summary: dict, record_hz: float = 100.0) -> None:
     """``summary.json`` and ``timeseries.csv`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "summary.json").write_text(json_text(summary, indent=2))
     result.write_timeseries(out / "timeseries.csv", every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))
