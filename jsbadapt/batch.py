@@ -64,7 +64,8 @@ from pathlib import Path
 import numpy as np
 
 from . import results_table
-from .errors import InputError, read_toml
+from .errors import InputError
+from .files import json_text, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
              "turbulence_seed", "projection", "command_filter")
@@ -249,9 +250,9 @@ def _finish_case(spec: CaseSpec, out_dir: str, summary: dict, wall_s: float) -> 
     broken = judge(summary, spec.bounds)
     summary["passed"] = not broken
     summary["broken"] = broken
-    _atomic_write(case_dir / "summary.json", json.dumps(summary, indent=1, default=float) + "\n")
+    _atomic_write(case_dir / "summary.json", json_text(summary))
     # timing is kept beside the summary, out of the results, which must not depend on the machine
-    _atomic_write(case_dir / "timing.json", json.dumps({"wall_time_s": wall_s}) + "\n")
+    _atomic_write(case_dir / "timing.json", json_text({"wall_time_s": wall_s}, indent=None))
     return summary
 
 
@@ -286,10 +287,34 @@ def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, rec
 
 
 def done_ids(out_dir: Path) -> set[str]:
+    """The cases flown to an end; a case that raised is not done, and a resume flies it again."""
     cases = out_dir / "cases"
     if not cases.is_dir():
         return set()
-    return {p.parent.name for p in cases.glob("*/summary.json")}
+    done = set()
+    for path in cases.glob("*/summary.json"):
+        try:
+            if "error" not in json.loads(path.read_text()):
+                done.add(path.parent.name)
+        except (OSError, ValueError):     # damaged: not done
+            pass
+    return done
+
+
+def check_cases(cases: list[CaseSpec], where: str) -> None:
+    """Every case's input, before the first one flies: an :class:`InputError` naming the case. One case
+    of those that differ only in their draws stands for all (a draw makes no input invalid)."""
+    from .runner import prepare
+    seen = set()
+    for spec in cases:
+        key = json.dumps({k: v for k, v in spec.settings.items() if k not in _SAMPLE_KEYS}, sort_keys=True)
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            prepare(make_case(spec.settings))
+        except InputError as exc:
+            raise InputError(f"{where}: case {spec.id}: {exc}") from None
 
 
 def _progress(total: int, initial: int):
@@ -303,9 +328,10 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
     """Fly every case not yet done; then write ``results.csv`` (and ``results.parquet``, with
     pyarrow) and ``summary.json``; return the summary."""
     meta, cases = load_campaign(campaign)
+    check_cases(cases, str(campaign))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "campaign.json", json.dumps({"campaign": str(campaign), **meta}, indent=1) + "\n")
+    _atomic_write(out / "campaign.json", json_text({"campaign": str(campaign), **meta}))
     done = done_ids(out)
     todo = [c for c in cases if c.id not in done]
     failed = 0
@@ -452,7 +478,7 @@ def summarise(out: Path, cases: list[CaseSpec], meta: dict) -> dict:
                   for s in worst],
         "groups": [_group(key, members) for key, members in sorted(groups.items())],
     }
-    _atomic_write(out / "summary.json", json.dumps(result, indent=1) + "\n")
+    _atomic_write(out / "summary.json", json_text(result))
     return result
 
 

@@ -1,6 +1,7 @@
 """Campaigns: killed and resumed without loss, the same on a process pool and a Dask cluster."""
 
 import json
+import shutil
 import os
 import signal
 import subprocess
@@ -79,12 +80,17 @@ def test_dask_local_cluster_gives_the_process_pool_results(tmp_path):
     assert (tmp_path / "dask" / "results.csv").read_text() == (tmp_path / "pool" / "results.csv").read_text()
 
 
-def test_exit_codes_and_a_case_that_raises(tmp_path):
-    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra='[[grid]]\nplant = ["surrogate"]\n'
-                              'aircraft = ["no-such-aircraft"]\nmaneuver = ["paper-fig1"]\n')
+def test_exit_codes_and_a_case_that_raises(tmp_path, f16):
+    # a flight condition the aircraft cannot trim at: valid input that raises as it flies
+    untrimmable = tmp_path / "f16-m25"
+    shutil.copytree(f16.directory, untrimmable)
+    with open(untrimmable / "aircraft.toml", "a") as f:
+        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
+    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=f'[[grid]]\nplant = ["jsbsim"]\n'
+                              f'aircraft = ["{untrimmable}"]\nfc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
     res = batch(campaign, "--out", tmp_path / "out", "--workers", "1")
     assert res.returncode == 1
-    assert "1 failed" in res.stdout and "unknown aircraft 'no-such-aircraft'" in res.stdout
+    assert "1 failed" in res.stdout and "cannot trim" in res.stdout
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["done"] == 3 and s["errors"] == 1 and s["passed"] == 2
     # bounds a case cannot meet: exit 1
@@ -96,6 +102,38 @@ def test_exit_codes_and_a_case_that_raises(tmp_path):
     bad.write_text(CAMPAIGN.format(draws=1, duration=1.0).replace("[bounds]", "[bounds]\ne_max_pct = 3"))
     res = batch(bad, "--out", tmp_path / "bad")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "unknown key 'e_max_pct'" in res.stderr
+
+
+@pytest.mark.parametrize("grid,message", [
+    ('plant = ["surrogate"]\naircraft = ["no-such-aircraft"]\nmaneuver = ["paper-fig1"]\n', "unknown aircraft"),
+    ('plant = ["surrogate"]\nmaneuver = ["no-such-maneuver"]\n', "unknown maneuver"),
+    ('plant = ["surrogate"]\nmaneuver = ["paper-fig1"]\nrate_hz = [0.01]\n', "is not one step of the loop"),
+])
+def test_a_bad_case_flies_nothing_and_names_itself(tmp_path, grid, message):
+    campaign = write_campaign(tmp_path, draws=2, duration=1.0, extra="[[grid]]\n" + grid)
+    res = batch(campaign, "--out", tmp_path / "out", "--workers", "1")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
+    assert f"{campaign}: case " in res.stderr and res.stdout == ""
+    assert not (tmp_path / "out" / "cases").exists()
+
+
+def test_resume_flies_again_the_cases_that_raised(tmp_path, f16):
+    untrimmable = tmp_path / "f16-m25"
+    shutil.copytree(f16.directory, untrimmable)
+    with open(untrimmable / "aircraft.toml", "a") as f:
+        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
+    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=f'[[grid]]\nplant = ["jsbsim"]\n'
+                              f'aircraft = ["{untrimmable}"]\nfc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
+    assert batch(campaign, "--out", tmp_path / "out", "--workers", "1").returncode == 1
+    cases = {p.parent.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "cases").glob("*/summary.json")}
+    # the aircraft mended: the resume flies the case that raised, and only it
+    text = (untrimmable / "aircraft.toml").read_text()
+    (untrimmable / "aircraft.toml").write_text(text.replace("mach = 2.5", "mach = 0.7"))
+    assert batch(campaign, "--out", tmp_path / "out", "--workers", "1").returncode == 0
+    again = {p.parent.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "cases").glob("*/summary.json")}
+    changed = [c for c in cases if again[c] != cases[c]]
+    assert len(changed) == 1 and "error" not in json.loads(
+        (tmp_path / "out" / "cases" / changed[0] / "summary.json").read_text())
 
 
 def test_resumed_campaign_is_judged_by_its_bounds_now(tmp_path):

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import shutil
 import math
 import subprocess
 import sys
@@ -19,7 +20,7 @@ from jsbadapt.outputs import OUTPUT_SETS
 ROOT = Path(__file__).resolve().parents[1]
 
 # both output sets, surrogate and JSBSim (saturation, turbulence), a case that diverges, a case
-# that raises, Monte Carlo draws (integer columns)
+# that raises while it flies (a flight condition its aircraft cannot trim at), Monte Carlo draws (integer columns)
 CAMPAIGN = """name = "table"
 [run]
 duration_s = 1.0
@@ -39,8 +40,9 @@ maneuver = ["f16-fig1", "paper-fig3"]
 turbulence = ["light"]
 turbulence_seed = [3]
 [[grid]]
-plant = ["surrogate"]
-aircraft = ["no-such-aircraft"]
+plant = ["jsbsim"]
+aircraft = ["UNTRIMMABLE"]
+fc = ["M25"]
 maneuver = ["paper-fig3"]
 [monte_carlo]
 draws = 2
@@ -61,9 +63,14 @@ def batch(python_code: str, *argv):
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory):
+    from jsbadapt.aircraft import load_aircraft
     tmp = tmp_path_factory.mktemp("table")
+    untrimmable = tmp / "f16-m25"
+    shutil.copytree(load_aircraft("f16").directory, untrimmable)
+    with open(untrimmable / "aircraft.toml", "a") as f:
+        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
     path = tmp / "campaign.toml"
-    path.write_text(CAMPAIGN)
+    path.write_text(CAMPAIGN.replace("UNTRIMMABLE", str(untrimmable)))
     res = batch("", path, "--out", tmp / "out", "--workers", 2)
     return path, tmp / "out", res
 
@@ -133,7 +140,7 @@ def test_parquet_is_typed_and_holds_the_csv_cell_by_cell(campaign):
         sat = s.get("saturation")
         assert columns["saturation_max"][i] == (max(max(sat["position"]), max(sat["rate"])) if sat else None)
     assert set(columns["plant"]) == {"surrogate", "jsbsim"}
-    assert {columns["turbulence_seed"][i] for i in range(N_CASES) if columns["plant"][i] == "jsbsim"} == {3}
+    assert {columns["turbulence_seed"][i] for i in range(N_CASES) if columns["turbulence"][i] == "light"} == {3}
     assert sorted(set(columns["draw"])) == [0, 1]
     diverged = [i for i in range(N_CASES) if columns["diverged"][i]]
     assert diverged, "the campaign needs a diverged case"
