@@ -420,15 +420,39 @@ def _as_list(result) -> list:
     return result if isinstance(result, list) else [result]
 
 
+SCHEDULER_TIMEOUT_S = 10.0
+
+
+def _connect(Client, address: str, timeout_s: float):
+    """A Dask client of the scheduler at ``address``, or an :class:`InputError` within ``timeout_s``.
+
+    Client's own timeout covers the connection, not the handshake after it: a server that accepts
+    and never answers held it past 75 s. So the client is made in a daemon thread, abandoned at the
+    deadline (a daemon thread does not keep the process alive)."""
+    import threading
+    box: dict = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = Client(address, timeout=f"{timeout_s:g}s")
+        except Exception as exc:     # reported below as the scheduler's problem
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(timeout_s + 2.0)
+    if "client" in box:
+        return box["client"]
+    why = f"{type(box['error']).__name__}: {box['error']}" if "error" in box else f"no answer in {timeout_s:g} s"
+    raise InputError(f"cannot reach the Dask scheduler at {address}: {why}")
+
+
 def _run_dask(tasks, args, address: str, finished) -> None:
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
         raise InputError("--scheduler needs Dask: pip install 'jsbadapt[dask]'") from None
-    try:
-        client = Client(address, timeout="10s")
-    except (OSError, TimeoutError) as exc:
-        raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    client = _connect(Client, address, SCHEDULER_TIMEOUT_S)
     with client:
         futures = [client.submit(fn, payload, *args, pure=False) for fn, payload in tasks]
         for fut in as_completed(futures):

@@ -121,12 +121,17 @@ def derived_xml(ac: Aircraft, rate_limited: bool = True) -> str:
 
 def derived_model(ac: Aircraft, rate_limited: bool = True) -> tuple[Path, str]:
     """Write (once) the pass-through aircraft and return (aircraft path, model name)."""
-    text = derived_xml(ac, rate_limited)
-    digest = hashlib.sha256((GENERATOR_VERSION + text).encode()).hexdigest()[:12]
+    body = derived_xml(ac, rate_limited)
+    text = '<?xml version="1.0"?>\n' + body
+    digest = hashlib.sha256((GENERATOR_VERSION + body).encode()).hexdigest()[:12]
     model = f"{ac.jsbsim_model}-jsbadapt-{digest}"
     folder = cache_root() / "aircraft" / model
     target = folder / f"{model}.xml"
-    if not target.is_file():
+    try:
+        cached = target.read_text()
+    except (OSError, UnicodeDecodeError):
+        cached = None
+    if cached != text:     # missing, or damaged (a truncated write, a hand edit): written again
         folder.mkdir(parents=True, exist_ok=True)
         # the model's <system file=...> references resolve against its own Systems/ folder
         systems = _source_model_file(ac).parent / "Systems"
@@ -135,7 +140,7 @@ def derived_model(ac: Aircraft, rate_limited: bool = True) -> tuple[Path, str]:
         # several batch workers may race here: write aside, then rename atomically
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
-            f.write('<?xml version="1.0"?>\n' + text)
+            f.write(text)
         os.replace(tmp, target)
     return folder.parent, model
 

@@ -151,3 +151,35 @@ def test_resumed_campaign_is_judged_by_its_bounds_now(tmp_path):
     assert "x paper" in s["worst"][0]["broken"][0]
     groups = {g["group"]: g for g in s["groups"]}
     assert len(groups) == 2 and all(g["cases"] == 2 and g["passed"] == 0 for g in groups.values())
+
+
+def test_a_scheduler_that_never_answers_times_out(tmp_path):
+    import socket
+    import threading
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held = []
+    stop = threading.Event()
+
+    def accept_and_say_nothing():
+        server.settimeout(0.5)
+        while not stop.is_set():
+            try:
+                held.append(server.accept()[0])
+            except OSError:
+                pass
+
+    threading.Thread(target=accept_and_say_nothing, daemon=True).start()
+    try:
+        t0 = time.monotonic()
+        res = batch(write_campaign(tmp_path, draws=1, duration=1.0), "--out", tmp_path / "out",
+                    "--scheduler", f"tcp://127.0.0.1:{server.getsockname()[1]}", timeout=60)
+        took = time.monotonic() - t0
+    finally:
+        stop.set()
+        for c in held:
+            c.close()
+        server.close()
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "no answer in 10 s" in res.stderr, res.stderr
+    assert took < 40 and held          # it was reached, and given up on at its timeout (it hung past 75 s)

@@ -139,3 +139,13 @@ def test_check_output_dir_names_the_file_in_the_way(blocker):
 def test_an_option_of_the_other_plant_is_refused(cli, tmp_path, argv, message):
     rc, out, err = cli("fly", "--no-plots", "--out", tmp_path / "r", *argv)
     assert rc == 2 and one_line(err) and message in err, err
+
+
+def test_a_damaged_cached_aircraft_is_written_again(f16, tmp_path, monkeypatch):
+    from jsbadapt.passthrough import derived_model
+    monkeypatch.setenv("JSBADAPT_CACHE", str(tmp_path / "cache"))
+    root, model = derived_model(f16)
+    xml = root / model / f"{model}.xml"
+    whole = xml.read_text()
+    xml.write_text(whole[: len(whole) // 2])         # a write cut short
+    assert derived_model(f16) == (root, model) and xml.read_text() == whole
