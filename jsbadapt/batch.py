@@ -35,8 +35,11 @@ A campaign file (TOML)::
     fc_rel = 0.02                        # flight condition: Mach (JSBSim) or V (surrogate) x U(1 - r, 1 + r)
 
 ``[run]`` also takes ``wind_ned_fps``, ``sensor_noise_deg`` (1 or 7), ``sensor_delay_s``,
-``sensor_seed``, ``projection``, ``command_filter`` and ``surface_limits`` (the surrogate's
-actuators: the aircraft's position and rate limits, the law sampled).
+``sensor_seed``, ``projection``, ``command_filter``, ``surface_limits`` (the surrogate's
+actuators: the aircraft's position and rate limits, the law sampled), ``fdm_rate_hz`` (JSBSim's
+rate, the law's command held between its samples), ``gust_fps``, ``gust_direction_ned``,
+``gust_start_s`` and ``gust_durations_s`` (a 1-cosine gust); ``fdm_rate_hz`` and ``gust_fps``
+are grid axes too.
 
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
@@ -64,9 +67,10 @@ import numpy as np
 from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
-             "turbulence_seed", "projection", "command_filter")
+             "turbulence_seed", "projection", "command_filter", "fdm_rate_hz", "gust_fps")
 RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection",
-            "command_filter", "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed"}
+            "command_filter", "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "fdm_rate_hz",
+            "gust_fps", "gust_direction_ned", "gust_start_s", "gust_durations_s"}
 BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
@@ -183,14 +187,15 @@ def make_case(settings: dict):
                                    "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",
                                    "command_filter", "surface_limits")
           if settings.get(k) is not None}
-    for key in ("wind_ned_fps", "sensor_noise_deg"):
+    for key in ("wind_ned_fps", "sensor_noise_deg", "gust_direction_ned", "gust_durations_s"):
         if settings.get(key) is not None:
             kw[key] = tuple(np.atleast_1d(settings[key]))
-    for key in ("sensor_delay_s", "sensor_seed"):
+    for key in ("sensor_delay_s", "sensor_seed", "gust_fps", "gust_start_s"):
         if settings.get(key) is not None:
             kw[key] = settings[key]
-    if settings.get("rate_hz") is not None:
-        kw["rate_hz"] = float(settings["rate_hz"])
+    for key in ("rate_hz", "fdm_rate_hz"):
+        if settings.get(key) is not None:
+            kw[key] = float(settings[key])
     return Case(law=law, **kw, **_draw(settings))
 
 

@@ -63,6 +63,16 @@ def _disturbance_options(p) -> None:
     p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
     p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
                    help="jsbsim: steady wind, ft/s north, east, down")
+    p.add_argument("--gust", type=float, default=0.0, metavar="FPS",
+                   help="jsbsim: a 1-cosine gust (JSBSim's own) of this magnitude, ft/s")
+    p.add_argument("--gust-direction", type=_wind, default=[0.0, 1.0, 0.0], metavar="N,E,D",
+                   help="the gust's direction, north, east, down (normalised; default 0,1,0: lateral)")
+    p.add_argument("--gust-start", type=float, default=1.0, metavar="S", help="the gust's start, s (default 1)")
+    p.add_argument("--gust-durations", type=_numbers, default=[0.5, 0.0, 0.5], metavar="RISE,STEADY,FALL",
+                   help="the gust's rise, steady and fall times, s (default 0.5,0,0.5)")
+    p.add_argument("--fdm-rate", type=_positive, metavar="HZ",
+                   help="jsbsim: the FDM's rate, a whole multiple of --rate (the law's command is held between "
+                        "its samples); default 1000 Hz, or the next multiple of --rate above it")
     p.add_argument("--sensor-noise", type=_numbers, metavar="SD",
                    help="white noise on the state the law measures: 1 or 7 standard deviations "
                         "(p, q, r deg/s; alpha, beta, phi, theta deg)")
@@ -73,6 +83,8 @@ def _disturbance_options(p) -> None:
 def _disturbances(args) -> dict:
     """The Case fields of the options :func:`_disturbance_options` adds."""
     return {"turbulence": args.turbulence, "turbulence_seed": args.turbulence_seed, "wind_ned_fps": tuple(args.wind),
+            "gust_fps": args.gust, "gust_direction_ned": tuple(args.gust_direction), "gust_start_s": args.gust_start,
+            "gust_durations_s": tuple(args.gust_durations), "fdm_rate_hz": args.fdm_rate,
             "sensor_noise_deg": None if args.sensor_noise is None else tuple(args.sensor_noise),
             "sensor_delay_s": args.sensor_delay, "sensor_seed": args.sensor_seed}
 
@@ -218,7 +230,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--fc", help="flight condition (default: the maneuver's, else FC1)")
     fly.add_argument("--maneuver", default="f16-fig1", help="a built-in name or a maneuver .toml file")
     fly.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
-    fly.add_argument("--rate", type=_positive, default=1000.0, help="loop rate, Hz (default 1000)")
+    fly.add_argument("--rate", type=_positive, default=1000.0, help="the law's sample rate, Hz (default 1000)")
     fly.add_argument("--initial-wu-fraction", type=_positive,
                      help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
                           f"{PAPER_WU_FRACTION} (the paper's) on surrogate and with --command-filter)")

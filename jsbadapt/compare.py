@@ -86,9 +86,9 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
             for row in np.column_stack([t, np.degrees(js_result.x), np.degrees(xs)])[::10]:
                 w.writerow([f"{v:.8g}" for v in row])
     else:
-        # the surrogate flies undisturbed: what turbulence does is part of the difference
+        # the surrogate flies undisturbed: what turbulence and gusts do is part of the difference
         sg_result, sg_summary = fly(replace(case, plant="surrogate", sampled=True, turbulence=None,
-                                            wind_ned_fps=(0.0, 0.0, 0.0),
+                                            wind_ned_fps=(0.0, 0.0, 0.0), gust_fps=0.0, fdm_rate_hz=None,
                                             initial_wu_fraction=js_summary["initial_wu_fraction"]))
         write_run(out / "surrogate", sg_result, sg_summary)
         report["surrogate"] = {k: sg_summary[k] for k in ("e_max_deg", "u_max_deg", "p_max_deg_s", "diverged", "reason")}

@@ -3,9 +3,12 @@
 The aircraft is the pass-through derived from ``aircraft/<name>/`` (:mod:`jsbadapt.passthrough`):
 every fly-by-wire path removed, the law's deflections reaching the aerodynamics through
 actuators with the aircraft's position and rate limits. The plant trims in level flight at the
-flight condition, then each step reads ``x = (p, q, r, alpha, beta, phi, theta)``, takes
-``u = (da, dr, de)`` (rad, from trim), runs an autothrottle that holds the trim speed, and
-advances the FDM by one step of its fixed rate.
+flight condition, then each step of the law reads ``x = (p, q, r, alpha, beta, phi, theta)``,
+takes ``u = (da, dr, de)`` (rad, from trim), runs an autothrottle that holds the trim speed, and
+advances the FDM over the law's step: JSBSim runs at its own rate ``fdm_rate_hz`` (1 kHz by
+default), a whole multiple of the law's, and the law's command is held between its samples
+(a zero-order hold, as a flight computer's output is), the actuators moving towards it at their
+rate limits each FDM step.
 """
 
 from __future__ import annotations
@@ -23,6 +26,56 @@ from .passthrough import new_fdm, trim_level
 # MIL-F-8785C turbulence as JSBSim models it (atmosphere/turb-type 3, Dryden): wind at 20 ft
 # (below 1,000 ft) and the probability-of-exceedance index of the intensity (above 2,000 ft)
 TURBULENCE = {"light": (25.3, 3), "moderate": (50.6, 4), "severe": (75.9, 6)}
+FDM_RATE_HZ = 1000.0
+# JSBSim's 1-cosine gust (FGWinds), its frame 3: the direction is in local north, east, down axes
+COSINE_GUST = "atmosphere/cosine-gust/"
+GUST_FRAME_LOCAL = 3
+
+
+def fdm_rate_for(rate_hz: float, fdm_rate_hz: float | None = None) -> float:
+    """JSBSim's rate for a law sampled at ``rate_hz``: ``fdm_rate_hz`` when given (it must be a whole
+    multiple of the law's rate, so that every sample falls on an FDM step), else the smallest whole
+    multiple of the law's rate at or above :data:`FDM_RATE_HZ` (1 kHz: 1 kHz for 100 Hz, 1080 Hz for
+    120 Hz; the law's rate itself from 1 kHz up)."""
+    if fdm_rate_hz is None:
+        return rate_hz * max(1, math.ceil(FDM_RATE_HZ / rate_hz - 1e-9))
+    if not (math.isfinite(fdm_rate_hz) and fdm_rate_hz > 0):
+        raise InputError(f"the FDM rate must be a positive number of Hz, got {fdm_rate_hz!r}")
+    ratio = fdm_rate_hz / rate_hz
+    if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+        raise InputError(f"the FDM rate ({fdm_rate_hz:g} Hz) must be a whole multiple of the law's rate "
+                         f"({rate_hz:g} Hz)")
+    return float(fdm_rate_hz)
+
+
+class Gust:
+    """A discrete 1-cosine gust (JSBSim's own): ``magnitude_fps`` along ``direction_ned`` (north,
+    east, down; any length, normalised), starting ``start_s`` after the trim, rising over
+    ``rise_s``, steady over ``steady_s``, falling over ``fall_s``."""
+
+    def __init__(self, magnitude_fps: float, direction_ned=(0.0, 1.0, 0.0), start_s: float = 1.0,
+                 rise_s: float = 0.5, steady_s: float = 0.0, fall_s: float = 0.5) -> None:
+        d = np.asarray(direction_ned, float)
+        vals = (magnitude_fps, start_s, rise_s, steady_s, fall_s)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
+            raise InputError(f"gust direction: three finite numbers north,east,down, not all zero, got {direction_ned!r}")
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals) or min(vals[1:]) < 0 \
+                or rise_s + fall_s <= 0:
+            raise InputError("gust: a finite magnitude, start and durations >= 0, rise + fall > 0")
+        self.magnitude_fps, self.direction_ned = float(magnitude_fps), d / np.linalg.norm(d)
+        self.start_s, self.rise_s, self.steady_s, self.fall_s = float(start_s), float(rise_s), float(steady_s), float(fall_s)
+
+    def arm(self, fdm) -> None:
+        """Write the gust's shape into JSBSim (it starts when :meth:`fire` sets ``start``)."""
+        for name, value in (("startup-duration-sec", self.rise_s), ("steady-duration-sec", self.steady_s),
+                            ("end-duration-sec", self.fall_s), ("magnitude-ft_sec", self.magnitude_fps),
+                            ("frame", GUST_FRAME_LOCAL), ("X-velocity-ft_sec", self.direction_ned[0]),
+                            ("Y-velocity-ft_sec", self.direction_ned[1]), ("Z-velocity-ft_sec", self.direction_ned[2])):
+            fdm[COSINE_GUST + name] = float(value)
+
+    @staticmethod
+    def fire(fdm) -> None:
+        fdm[COSINE_GUST + "start"] = 1.0
 
 STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
                     "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
@@ -49,14 +102,16 @@ class Autothrottle:
 
 
 class JSBSimPlant:
-    """A JSBSim pass-through aircraft trimmed at one flight condition, stepped at ``rate_hz``."""
+    """A JSBSim pass-through aircraft trimmed at one flight condition, stepped at ``rate_hz`` (the
+    law's rate) with JSBSim itself at ``fdm_rate_hz`` (see :func:`fdm_rate_for`); ``gust`` a
+    :class:`Gust` or None."""
 
     name = "jsbsim"
     continuous = False
 
     def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True,
                  mach_scale: float = 1.0, turbulence: str | None = None, turbulence_seed: int = 0,
-                 wind_ned_fps=(0.0, 0.0, 0.0)) -> None:
+                 wind_ned_fps=(0.0, 0.0, 0.0), fdm_rate_hz: float | None = None, gust: Gust | None = None) -> None:
         if turbulence is not None and turbulence not in TURBULENCE:
             raise InputError(f"unknown turbulence {turbulence!r} (known: {', '.join(TURBULENCE)})")
         self.turbulence, self.turbulence_seed = turbulence, int(turbulence_seed)
@@ -68,6 +123,9 @@ class JSBSimPlant:
         if mach_scale != 1.0:
             self.fc = replace(self.fc, mach=self.fc.mach * mach_scale)
         self.rate_hz = rate_hz
+        self.fdm_rate_hz = fdm_rate_for(rate_hz, fdm_rate_hz)
+        self.fdm_steps = int(round(self.fdm_rate_hz / rate_hz))
+        self.gust = gust
         self.use_autothrottle = autothrottle
         self.cmd_props = [s.command_property for s in aircraft.surfaces]
         self.pos_props = [s.output for s in aircraft.surfaces]
@@ -79,7 +137,7 @@ class JSBSimPlant:
     def reset(self) -> np.ndarray:
         """Load and trim a fresh FDM (so runs are reproducible); the trimmed state."""
         self._dt = 1.0 / self.rate_hz
-        self.fdm = fdm = new_fdm(self.aircraft, self._dt)
+        self.fdm = fdm = new_fdm(self.aircraft, 1.0 / self.fdm_rate_hz)
         self.trim = trim_level(fdm, self.aircraft, self.fc)
         # disturbances start after the trim, from the trimmed state
         for prop, value in zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
@@ -91,6 +149,10 @@ class JSBSimPlant:
             fdm["atmosphere/turb-type"] = 3
             fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = w20
             fdm["atmosphere/turbulence/milspec/severity"] = severity
+        if self.gust is not None:
+            self.gust.arm(fdm)
+        self._steps = 0
+        self._gust_step = None if self.gust is None else int(round(self.gust.start_s * self.fdm_rate_hz))
         self.u0 = np.array(self.trim["u0_rad"])
         self._u0 = tuple(float(v) for v in self.u0)
         ixx, iyy, izz = (fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
@@ -143,7 +205,12 @@ class JSBSimPlant:
             if self._throttle_in <= 0:
                 self._throttle_in = self._throttle_every
                 self._set_throttle(self.autothrottle(self._get_V(), dt * self._throttle_every))
-        self.fdm.run()
+        run = self.fdm.run
+        for _ in range(self.fdm_steps):      # the command written by apply() holds over the law's step
+            if self._steps == self._gust_step:
+                Gust.fire(self.fdm)
+            run()
+            self._steps += 1
 
     def surface_positions(self) -> np.ndarray:
         """Deflections the aerodynamics reads (rad, absolute); refilled by the next call."""

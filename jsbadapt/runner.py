@@ -505,7 +505,8 @@ class Case:
     fc: str | None = None
     maneuver: str = "f16-fig1"
     params: str | None = None
-    rate_hz: float = 1000.0
+    rate_hz: float = 1000.0                # the law's sample rate
+    fdm_rate_hz: float | None = None       # JSBSim's (None: see jsbsim_plant.fdm_rate_for, 1 kHz)
     duration_s: float | None = None
     initial_wu_fraction: float | None = None
     initial_estimates: dict = field(default_factory=dict)
@@ -521,6 +522,10 @@ class Case:
     turbulence: str | None = None          # JSBSim: light, moderate or severe (MIL-F-8785C, Dryden)
     turbulence_seed: int = 0
     wind_ned_fps: tuple = (0.0, 0.0, 0.0)  # JSBSim: steady wind, north, east, down
+    gust_fps: float = 0.0                  # JSBSim: a 1-cosine gust of this magnitude (0: none)
+    gust_direction_ned: tuple = (0.0, 1.0, 0.0)   # its direction (normalised): lateral by default
+    gust_start_s: float = 1.0
+    gust_durations_s: tuple = (0.5, 0.0, 0.5)     # rise, steady, fall
     sensor_noise_deg: tuple | None = None  # (7,) std of the measured p, q, r (deg/s), alpha, beta, phi, theta (deg)
     sensor_delay_s: float = 0.0
     sensor_seed: int = 0
@@ -618,17 +623,23 @@ def _sensor(case: Case) -> dict:
 def make_plant(case: Case, ac, fc: str, truth):
     if case.plant == "surrogate":
         from .surrogate import SurrogatePlant
-        if case.turbulence or any(case.wind_ned_fps):
-            raise InputError("turbulence and wind are JSBSim's: fly them on --plant jsbsim")
+        if case.turbulence or any(case.wind_ned_fps) or case.gust_fps:
+            raise InputError("turbulence, wind and gusts are JSBSim's: fly them on --plant jsbsim")
+        if case.fdm_rate_hz is not None:
+            raise InputError("--fdm-rate is JSBSim's: the surrogate integrates at the loop step")
         if case.surface_limits:
             return SurrogatePlant(truth, limits_rad=[sf.limit_rad for sf in ac.surfaces],
                                   rate_limits_rad_s=[sf.rate_limit_rad_s for sf in ac.surfaces])
         return SurrogatePlant(truth)
     if case.plant == "jsbsim":
-        from .jsbsim_plant import JSBSimPlant
+        from .jsbsim_plant import Gust, JSBSimPlant
+        durations = tuple(case.gust_durations_s)
+        if len(durations) != 3:
+            raise InputError(f"gust durations: rise, steady, fall (s), got {durations!r}")
+        gust = Gust(case.gust_fps, case.gust_direction_ned, case.gust_start_s, *durations) if case.gust_fps else None
         return JSBSimPlant(ac, fc, case.rate_hz, autothrottle=case.autothrottle, mach_scale=case.mach_scale,
                            turbulence=case.turbulence, turbulence_seed=case.turbulence_seed,
-                           wind_ned_fps=case.wind_ned_fps)
+                           wind_ned_fps=case.wind_ned_fps, fdm_rate_hz=case.fdm_rate_hz, gust=gust)
     raise InputError(f"unknown plant {case.plant!r} (known: jsbsim, surrogate)")
 
 
@@ -711,6 +722,10 @@ def fly(case: Case) -> tuple[RunResult, dict]:
         extra["turbulence"] = case.turbulence
         extra["turbulence_seed"] = case.turbulence_seed if case.turbulence else None
         extra["wind_ned_fps"] = list(case.wind_ned_fps)
+        extra["fdm_rate_hz"] = plant.fdm_rate_hz
+        extra["gust"] = None if plant.gust is None else {
+            "magnitude_fps": plant.gust.magnitude_fps, "direction_ned": plant.gust.direction_ned.tolist(),
+            "start_s": plant.gust.start_s, "durations_s": [plant.gust.rise_s, plant.gust.steady_s, plant.gust.fall_s]}
     if getattr(plant, "limits_rad", None) is not None:
         extra["saturation"] = metrics.saturation(result.surfaces, result.dt_s, plant.limits_rad,
                                                  plant.rate_limits_rad_s)

@@ -75,8 +75,9 @@ def test_guard_B_singular(cli, tmp_path):
 
 
 def test_guard_Dh_singular(cli, tmp_path):
-    rc, out, err = cli("fly", "--maneuver", "f16-fig1", "--rate", "120", "--no-projection", "--no-plots",
-                       "--out", tmp_path)
+    # JSBSim at the law's 120 Hz: a whole loop step of command delay, which the plain law cannot fly
+    rc, out, err = cli("fly", "--maneuver", "f16-fig1", "--rate", "120", "--fdm-rate", "120", "--no-projection",
+                       "--no-plots", "--out", tmp_path)
     assert rc == 1 and "Dh is singular (Hadamard ratio" in err
 
 
@@ -111,7 +112,7 @@ def test_turbulence_is_seeded_and_jsbsims_alone(cli, tmp_path):
     rc, _, quiet = cli("fly", "--maneuver", "f16-fig1", "--duration", "0.3", "--no-plots", "--out", tmp_path / "q")
     assert (tmp_path / "q" / "timeseries.csv").read_text() != runs["a"]
     rc, _, err = cli("fly", "--plant", "surrogate", "--turbulence", "light", "--no-plots", "--out", tmp_path / "s")
-    assert rc == 2 and "turbulence and wind are JSBSim's" in err and err.count("\n") == 1
+    assert rc == 2 and "turbulence, wind and gusts are JSBSim's" in err and err.count("\n") == 1
 
 
 def test_command_filtered_law_keeps_its_lyapunov_function_through_saturation(f16, f16_sets):
