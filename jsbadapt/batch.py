@@ -182,7 +182,8 @@ def _draw(settings: dict) -> dict:
 
 def make_case(settings: dict):
     from .runner import Case, law_for
-    law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), settings.get("law", {}))
+    law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), settings.get("law", {}),
+                  rate_hz=float(settings.get("rate_hz") or Case.rate_hz))
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
                                    "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",
                                    "command_filter", "surface_limits")

@@ -42,13 +42,16 @@ def law_cost(repeats: int = 20000) -> dict:
 
 
 def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
-    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held), under the law and
-    under the constraint-aware law (f16-fig1; the latter from the paper's 10 %, which it flies)."""
+    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held), under the law,
+    under the constraint-aware law and under the least-squares law (f16-fig1; the latter two from
+    the paper's 10 %, which they fly)."""
     from .aircraft import load_aircraft
     from .jsbsim_plant import JSBSimPlant
     from .runner import Case, fly
+    from .runner import law_for
     n = int(sim_s * 1000)
-    open_rates, closed_rates, cf_rates = [], [], []
+    ls_law = law_for("f16", False, {"adaptation": "ls"}, rate_hz=1000.0)
+    open_rates, closed_rates, cf_rates, ls_rates = [], [], [], []
     for _ in range(repeats):
         plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
         plant.reset()
@@ -61,8 +64,11 @@ def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
         closed_rates.append(len(result.t) / result.loop_wall_s)
         result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, command_filter=True, initial_wu_fraction=0.1))
         cf_rates.append(len(result.t) / result.loop_wall_s)
+        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, law=ls_law))
+        ls_rates.append(len(result.t) / result.loop_wall_s)
     o, c, f = statistics.median(open_rates), statistics.median(closed_rates), statistics.median(cf_rates)
-    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cf_steps_s": f}
+    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cf_steps_s": f,
+            "ls_steps_s": statistics.median(ls_rates)}
 
 
 def surrogate_rtf(repeats: int = 3) -> float:
@@ -109,6 +115,8 @@ def main() -> int:
           f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f}")
     print(f"  ... under the constraint-aware law {j['cf_steps_s']:9.0f} steps/s ({1e6 / j['cf_steps_s']:.1f} us/step), "
           f"{j['closed_steps_s'] / j['cf_steps_s']:.2f} x the paper's law's step")
+    print(f"  ... under the least-squares law {j['ls_steps_s']:9.0f} steps/s ({1e6 / j['ls_steps_s']:.1f} us/step), "
+          f"{j['closed_steps_s'] / j['ls_steps_s']:.2f} x the paper's law's step")
     print(f"  surrogate paper-fig1 (RK4 at 1 ms): real-time factor {surrogate_rtf():.1f}")
     for N, (rate, duration) in batch_rates().items():
         print(f"  batch surrogate N = {N:5d} ({duration:g} s each): {rate:10.3g} aircraft-steps/s")

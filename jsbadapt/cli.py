@@ -94,13 +94,14 @@ def case_from_args(args):
     from .runner import Case, law_for, load_law_file
     law_data = load_law_file(args.law) if args.law else {}
     gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
-    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol")
+    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol",
+                                                "adaptation")
                   if getattr(args, k) is not None})
     fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
     return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                 rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
-                law=law_for(args.aircraft, args.command_filter, gains, adapt=not args.no_adapt),
+                law=law_for(args.aircraft, args.command_filter, gains, adapt=not args.no_adapt, rate_hz=args.rate),
                 autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
                 command_filter=args.command_filter, surface_limits=args.surface_limits,
@@ -120,12 +121,13 @@ def cmd_fly(args) -> int:
         from .plots import figure_set
         figures = figure_set(out)
     default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and not case.command_filter and \
-        case.initial_wu_fraction is None else ""
+        case.law.adaptation != "ls" and case.initial_wu_fraction is None else ""
     start = "the true parameters (--oracle)" if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
-          + (", command filtered" if case.command_filter else ""))
+          + (", command filtered" if case.command_filter else "")
+          + (", least-squares adaptation" if case.law.adaptation == "ls" else ""))
     print(metrics.table(summary, summary["reference"]))
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else ""))
     if result.diverged:
@@ -248,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--command-filter", action="store_true",
                      help="the constraint-aware law: command filters on omega_d and u with the aircraft's limits, "
                           "compensated errors for the adaptation (Farrell et al. 2009)")
+    fly.add_argument("--adaptation", choices=("lyapunov", "ls"),
+                     help="lyapunov: the paper's update (Eq. 21, 25); ls: w2h and wuh from a least-squares "
+                          "identifier on filtered regressors (the modular design; gains ls_* in a --law file)")
     fly.add_argument("--sigma", type=float, help="sigma-modification: estimates leak to their initial values at this rate, 1/s")
     fly.add_argument("--singular-tol", type=float, dest="singular_tol",
                      help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "

@@ -43,11 +43,35 @@ REF0 = 32 + 8 * MAX_CONSTRAINTS
 CF0 = REF0 + 23
 # and the reciprocals of L1, L2, L3 (23) [INV0:INV0 + 23]: the inner loop multiplies
 INV0 = CF0 + 22
-GAINS_SIZE = INV0 + 23
+# then the least-squares identifier [LS0:LS0 + 7]: on, filter pole lambda (rad/s), normalisation
+# kappa (s), forgetting rate beta (1/s), covariance trace bound, actuator model on, the share of a
+# law step's actuator travel its regressor counts (see _ls_into), the identification input's
+# duration (s), amplitudes (3, rad) and frequencies (3, Hz)
+LS0 = INV0 + 23
+GAINS_SIZE = LS0 + 14
+# the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
+# tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
+EXCITATION_HZ = (2.0, 1.4, 1.7)
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
 # chi1, chi2 (the compensating signals), u_c (the deflections, within their limits) and chi1's
 # part that the deflections' limits made (the integrator's anti-windup)
 XI_CFB_SIZE = XI_SIZE + 18
+# the least-squares identifier's own states, after the 26 of the paper's law: per axis (roll,
+# pitch, yaw) the filtered measurement h (3), the filtered regressors (9 + 4 + 8) and the
+# covariances (9 x 9, 4 x 4, 8 x 8, row-major), then the actuators' modelled deflections (3, rad
+# from trim)
+LS_SIZES = (9, 4, 8)
+LS_H = XI_SIZE
+LS_PHI = LS_H + 3
+LS_P = LS_PHI + 21
+LS_P_OFF = (LS_P, LS_P + 81, LS_P + 97)
+LS_UA = LS_P + 81 + 16 + 64
+LS_T = LS_UA + 3           # the law's clock (s): the identification input's time
+XI_LS_SIZE = LS_T + 1
+# where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
+# (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r)
+LS_THETA = np.array([5, 6, 7, 8, 9, 10, 19, 20, 21, 11, 12, 13, 22, 14, 15, 16, 17, 18, 23, 24, 25])
+ADAPTATIONS = ("lyapunov", "ls")
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -114,6 +138,16 @@ class LawConfig:
     u_lower: np.ndarray = field(default=-np.inf)
     u_upper: np.ndarray = field(default=np.inf)
     u_rate: np.ndarray = field(default=np.inf)
+    adaptation: str = "lyapunov"
+    ls_filter: float = 10.0
+    ls_kappa: float = 0.02
+    ls_forgetting: float = 0.0
+    ls_p0: float = 1e8
+    ls_pmax: float = 1.1e9
+    ls_actuators: bool = False
+    ls_ramp: float = 0.0
+    excitation_deg: np.ndarray = field(default=0.0)
+    excitation_s: float = 2.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -141,6 +175,20 @@ class LawConfig:
                 or not np.all(np.isfinite(cf[5]) & (cf[5] > 0)):
             raise InputError("command filter: omega_max, omegadot_max, u_rate and allocation_weights positive, "
                              "u_lower < 0 < u_upper")
+        if self.adaptation not in ADAPTATIONS:
+            raise InputError(f"adaptation must be one of {', '.join(ADAPTATIONS)}, got {self.adaptation!r}")
+        if self.adaptation == "ls" and self.command_filter:
+            raise InputError("the least-squares adaptation flies the law without the command filter")
+        ls = (self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax)
+        if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
+                or self.ls_pmax <= self.ls_p0:
+            raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
+        exc = np.broadcast_to(np.asarray(self.excitation_deg, float), (3,)).copy()
+        if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
+                and self.excitation_s > 0):
+            raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0")
+        if np.any(exc > 0) and self.adaptation != "ls":
+            raise InputError("the identification input (excitation_deg) serves the least-squares adaptation")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
@@ -148,7 +196,14 @@ class LawConfig:
             [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
             [self.sigma, float(m)], rows.ravel(), ref,
             [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
-            1.0 / np.concatenate([self.L1, self.L2, self.L3])]))
+            1.0 / np.concatenate([self.L1, self.L2, self.L3]),
+            [float(self.adaptation == "ls"), self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_pmax,
+             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ]))
+
+    @property
+    def xi_size(self) -> int:
+        """The length of the law's state under these options."""
+        return XI_CFB_SIZE if self.command_filter else XI_LS_SIZE if self.adaptation == "ls" else XI_SIZE
 
 
 
@@ -171,11 +226,16 @@ class LawOutput(NamedTuple):
     psi1d: np.ndarray    # (3, 2)
 
 
-def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False) -> np.ndarray:
+def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
+                  ls_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
-    with the command filter, its states at rest after them."""
-    xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE)
+    with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
+    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I``."""
+    xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
+    if ls_p0 is not None:
+        for n, o in zip(LS_SIZES, LS_P_OFF):
+            xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
     return xi
 
 
@@ -334,6 +394,8 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
             out[r, OUT_OT + i], out[r, OUT_P0D + i] = ot[i], psi0d[i]
         return 2, math.sqrt(ratio2)
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
+    if g[LS0] != 0.0:
+        u = _excited(u, xi[LS_T], g)
     for i in range(3):
         out[r, OUT_U + i], out[r, OUT_OT + i], out[r, OUT_P0D + i] = u[i], ot[i], psi0d[i]
     for i in range(6):
@@ -357,11 +419,110 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
             out[r, xd + 19 + i] = pu[i] * g[INV0 + 16 + i]
+        if g[LS0] != 0.0:           # the identifier replaces Eq. 25's w2h and wuh updates
+            _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd)
         if sigma > 0.0:
             for i in range(5, 26):
                 out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
         _project_rate(out, r, xd + 19, xi, g)
     return 0, 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _excited(u, t, g):
+    """``u`` plus the identification input at the law's time ``t`` (s): on each surface
+    ``a_i sin(2 pi f_i t) sin^2(pi t / T)`` for ``t < T`` (the window starts and ends it smoothly),
+    amplitudes ``a_i`` (rad) and frequencies ``f_i`` :data:`EXCITATION_HZ`. It gives the identifier
+    what a smooth maneuver does not: in a steady roll roll damping and aileron move together, in a
+    slow pull the elevator and alpha (m_delta_e and m_alpha are then one regressor direction)."""
+    T = g[LS0 + 7]
+    if not t < T:
+        return u
+    w = math.sin(math.pi * t / T) ** 2
+    return (u[0] + g[LS0 + 8] * math.sin(2.0 * math.pi * g[LS0 + 11] * t) * w,
+            u[1] + g[LS0 + 9] * math.sin(2.0 * math.pi * g[LS0 + 12] * t) * w,
+            u[2] + g[LS0 + 10] * math.sin(2.0 * math.pi * g[LS0 + 13] * t) * w)
+
+
+@njit(cache=True, error_model="numpy")
+def _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd):
+    """The least-squares identifier of the modular design: writes the rates of w2h, wuh and of its
+    own states into row ``r`` of ``out`` (from column ``xd``, xi's layout ``LS_*``).
+
+    Per axis a (roll, pitch, yaw) Eq. 28 is ``omegadot_a = psi0_a + phi_a . theta_a`` with
+    ``phi_a = (psi_a, Psi_u,a)`` and ``theta_a = (w2_a, wu_a)``. Both sides pass ``1 / (s + lambda)``:
+    ``h_dot = -lambda h + lambda omega_a + psi0_a`` and ``phif_dot = -lambda phif + phi_a``, so that
+    ``omega_a - h = phif . theta_a`` holds exactly from a trimmed start (its error decays as
+    exp(-lambda t)) and no derivative of a measured rate is needed. The prediction error
+    ``eps = omega_a - h - phif . theta_hat`` drives normalised least squares with forgetting
+    (Ioannou and Sun, Robust Adaptive Control, 4.3.6):
+
+        theta_hat_dot = P phif eps / m2,   P_dot = beta (1 - tr P / pmax) P - P phif phif^T P / m2,
+        m2 = 1 + kappa phif^T P phif
+
+    ``kappa`` (s) bounds the speed of adaptation along any regressor direction to 1/kappa (so a
+    forward-Euler step of the law, dt < kappa, cannot overshoot); the forgetting keeps the
+    identifier alert to a parameter the regressors stop exciting, and tr P stays below pmax.
+    The regressors need the deflections the surfaces make, not the ones commanded: a ten-fold
+    command of a 10 % start runs into the rate limits, and a regressor of commands would read that
+    as a weak surface. With ``ls_actuators`` the identifier models the actuators as JSBSim moves
+    them, the rate limiter ``ua_next = clip(ua + clip(u - ua, +-u_rate / actuator_wn), u_lower,
+    u_upper)`` a law step (``actuator_wn`` the loop rate; its state ``ua``), and its regressor
+    deflection over the step is ``ua + ls_ramp (ua_next - ua)``: the mean position over the FDM
+    steps of a law step, where the first FDM step still moves the aircraft with the old position
+    (JSBSim's frame order) and the rest ramp, ``ls_ramp = (N - 1) / (2 N)`` for N FDM steps a law
+    step (0 at the FDM's rate: a command acts from the next step). Without, ``u`` itself (the
+    continuous surrogate's ideal surfaces).
+    """
+    lam, kap, beta, pmax = g[LS0 + 1], g[LS0 + 2], g[LS0 + 3], g[LS0 + 4]
+    pp, pq, pr = rows
+    out[r, xd + LS_T] = 1.0
+    if g[LS0 + 5] != 0.0:
+        wa, ramp = g[CF0 + 3], g[LS0 + 6]
+        ur = np.empty(3)
+        for i in range(3):
+            ua = xi[LS_UA + i]
+            step = min(max(u[i] - ua, -g[CF0 + 13 + i] / wa), g[CF0 + 13 + i] / wa)
+            nxt = min(max(ua + step, g[CF0 + 7 + i]), g[CF0 + 10 + i])
+            out[r, xd + LS_UA + i] = wa * (nxt - ua)
+            ur[i] = ua + ramp * (nxt - ua)
+        u = (ur[0], ur[1], ur[2])
+    phi = np.empty(21)
+    for i in range(6):
+        phi[i] = pp[i]
+    phi[6], phi[7], phi[8] = u[0], u[0] * dal, u[1]
+    for i in range(3):
+        phi[9 + i] = pq[i]
+    phi[12] = u[2]
+    for i in range(5):
+        phi[13 + i] = pr[i]
+    phi[18], phi[19], phi[20] = u[0], u[0] * dal, u[1]
+    pf = np.empty(9)
+    off = 0
+    for a in range(3):
+        n, po = LS_SIZES[a], LS_P_OFF[a]
+        h = xi[LS_H + a]
+        out[r, xd + LS_H + a] = -lam * h + lam * x[a] + p0[a]
+        eps = x[a] - h
+        for i in range(n):
+            eps -= xi[LS_PHI + off + i] * xi[LS_THETA[off + i]]
+            out[r, xd + LS_PHI + off + i] = -lam * xi[LS_PHI + off + i] + phi[off + i]
+        pphi = 0.0
+        trace = 0.0
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += xi[po + i * n + j] * xi[LS_PHI + off + j]
+            pf[i] = acc
+            pphi += acc * xi[LS_PHI + off + i]
+            trace += xi[po + i * n + i]
+        m2 = 1.0 + kap * pphi
+        forget = beta * (1.0 - trace / pmax)
+        for i in range(n):
+            out[r, xd + LS_THETA[off + i]] = pf[i] * eps / m2
+            for j in range(n):
+                out[r, xd + po + i * n + j] = forget * xi[po + i * n + j] - pf[i] * pf[j] / m2
+        off += n
 
 
 @njit(cache=True)
@@ -529,6 +690,21 @@ def project_estimates(xi, g):
         if slack < 0.0 and norm > 0.0:
             for i in range(7):
                 xi[19 + i] -= slack * g[c + i] / g[21 + i] / norm
+
+
+def modular_gains(rate_hz: float) -> dict:
+    """The backstepping gains of the least-squares (modular) law at a loop rate of ``rate_hz``.
+
+    The identifier learns the aircraft in a fraction of a second, so the feedback no longer has to
+    cover a ten-fold parameter error with gain: ``c11 = 5``, ``K0 = min(20, rate_hz / 5)``,
+    ``c22 = min(15, 0.15 rate_hz)``. The caps are what the F-16's actuators carry: with the
+    paper's ``K0 = 81`` a degree of error asks for tens of degrees of elevator, the 60 deg/s rate
+    limit turns that into a limit cycle (measured: f16-fig1 on JSBSim from 10 % diverges at 7.7 s
+    at 1 kHz, at 2.4 s at 100 Hz); the rate terms keep the error dynamics' fastest poles (rad/s)
+    at a fifth of the sample rate (Hz) or less, where a sampled and held law loses little phase
+    (at 50 Hz: K0 = 10, c22 = 7.5).
+    """
+    return {"c11": 5.0, "K0": min(20.0, rate_hz / 5.0), "c22": min(15.0, 0.15 * rate_hz)}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

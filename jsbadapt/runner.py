@@ -28,7 +28,7 @@ from . import command, maneuvers, metrics, model, params as params_mod
 from .aircraft import load_aircraft
 from .errors import InputError, read_toml
 from .law import (OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, W2H, WUH, LawConfig, initial_state,
-                  law_into, project_estimates)
+                  law_into, modular_gains, project_estimates)
 from .maneuvers import Maneuver
 from .outputs import OutputSet, output_set, y_t
 from .params import W1_NAMES, W2_NAMES, WU_NAMES, Known
@@ -483,7 +483,8 @@ PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
             "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
-            "allocation_weights"}
+            "allocation_weights", "adaptation", "ls_filter", "ls_kappa", "ls_forgetting", "ls_p0", "ls_pmax", "excitation_deg",
+            "excitation_s"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -541,11 +542,16 @@ def load_law_file(path: str | Path) -> dict:
     return data
 
 
-def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True) -> LawConfig:
+def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True,
+            rate_hz: float = 1000.0) -> LawConfig:
     """The gains a case flies by default, under ``values`` by name: the paper's for its law; for
     the constraint-aware law the aircraft's ``[command_filtered_law]`` (gains that tolerate the
-    paper's 10 % estimates on this airframe's actuators), the paper's where it names none."""
+    paper's 10 % estimates on this airframe's actuators), the paper's where it names none; for the
+    least-squares adaptation (``adaptation = "ls"``) :func:`jsbadapt.law.modular_gains` at the
+    loop rate ``rate_hz``."""
     defaults = load_aircraft(aircraft).command_filtered_law if command_filter else {}
+    if (values or {}).get("adaptation") == "ls":
+        defaults = {**defaults, **modular_gains(rate_hz)}
     unknown = [k for k in defaults if k not in LAW_KEYS]
     if unknown:
         raise InputError(f"aircraft {aircraft!r} [command_filtered_law]: unknown key {unknown[0]!r}")
@@ -563,16 +569,19 @@ def law_config(values: dict, adapt: bool = True) -> LawConfig:
         raise InputError(f"bad law option: {exc}") from None
 
 
-def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mod.ParameterSet | None):
+def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mod.ParameterSet | None,
+                cfg: LawConfig):
     fraction = case.initial_wu_fraction
     if fraction is None:
         # the plain law on JSBSim needs a better start than the paper's; the constraint-aware law's
-        # gains were tuned from the paper's
-        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" and not case.command_filter else PAPER_WU_FRACTION
+        # gains were tuned from the paper's, and the least-squares law learns from it
+        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" and not case.command_filter \
+            and cfg.adaptation != "ls" else PAPER_WU_FRACTION
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) \
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
-    xi0 = initial_state(reference.wu, float(fraction), case.command_filter)
+    xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
@@ -677,8 +686,10 @@ def prepare(case: Case) -> Prepared:
                           case.params_scale, case.mach_scale)
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
-    xi0, fraction = _initial_xi(case, reference, truth)
     cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter)
+    if case.command_filter and cfg.adaptation == "ls":
+        raise InputError("the least-squares adaptation flies the law without the command filter")
+    xi0, fraction = _initial_xi(case, reference, truth, cfg)
     if case.projection and cfg.adapt:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:
@@ -686,14 +697,19 @@ def prepare(case: Case) -> Prepared:
             # initial estimates outside the set start on its boundary (a few passes: the rows interact)
             for _ in range(10):
                 project_estimates(xi0, cfg.packed)
-    if case.command_filter:
+    if case.command_filter or (cfg.adaptation == "ls" and (case.plant == "jsbsim" or case.surface_limits)):
         # the actuators' limits about the trim deflections of the set at this condition
         trim_u = np.radians(params_mod.load(ac.params_path(fc)).trim_u_deg if not case.params
                             else reference.trim_u_deg)
         limits = np.array([sf.limit_rad for sf in ac.surfaces])
-        cfg = replace(cfg, command_filter=True, u_lower=-limits - trim_u, u_upper=limits - trim_u,
+        cfg = replace(cfg, command_filter=case.command_filter, u_lower=-limits - trim_u, u_upper=limits - trim_u,
                       u_rate=np.array([sf.rate_limit_rad_s for sf in ac.surfaces]),
                       actuator_wn=cfg.actuator_wn or float(case.rate_hz))
+        if cfg.adaptation == "ls":
+            # the identifier's model of the actuators: N FDM steps a law step (1 on the surrogate)
+            from .jsbsim_plant import fdm_rate_for
+            n_fdm = round(fdm_rate_for(case.rate_hz, case.fdm_rate_hz) / case.rate_hz) if case.plant == "jsbsim" else 1
+            cfg = replace(cfg, ls_actuators=True, ls_ramp=(n_fdm - 1) / (2.0 * n_fdm))
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
@@ -701,6 +717,7 @@ def prepare(case: Case) -> Prepared:
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} FC1",
              "oracle": case.oracle, "adapt": cfg.adapt, "reference": maneuver.reference,
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
+             "adaptation": cfg.adaptation,
              "loop": "sampled" if case.sampled or case.surface_limits or case.plant == "jsbsim" else "continuous",
              "surface_limits": case.plant == "jsbsim" or case.surface_limits,
              "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(
