@@ -240,8 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--out", help="output directory (default runs/<maneuver>-<plant>-<fc>)")
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
     fly.add_argument("--law", help="TOML file of gains and initial estimates (keys: " + ", ".join(sorted(LAW_KEYS)) + ")")
-    fly.add_argument("--c11", type=_positive)
-    fly.add_argument("--c22", type=_positive)
+    fly.add_argument("--c11", type=_gain_list, help="one value, or three (phi, alpha|theta, beta)")
+    fly.add_argument("--c22", type=_gain_list, help="one value, or three (p, q, r)")
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")

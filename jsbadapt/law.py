@@ -48,7 +48,10 @@ INV0 = CF0 + 22
 # law step's actuator travel its regressor counts (see _ls_into), the identification input's
 # duration (s), amplitudes (3, rad) and frequencies (3, Hz)
 LS0 = INV0 + 23
-GAINS_SIZE = LS0 + 14
+# then c11 and c22 by channel [C1:C1 + 3], [C2:C2 + 3] (the paper's scalars repeated by default)
+C1 = LS0 + 14
+C2 = C1 + 3
+GAINS_SIZE = C2 + 3
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
 EXCITATION_HZ = (2.0, 1.4, 1.7)
@@ -87,7 +90,10 @@ def _diag(value, n: int, name: str) -> np.ndarray:
 class LawConfig:
     """Gains (the paper's Section VI by default) and options of the law.
 
-    ``K0`` (3,), ``L1`` (2,), ``L2`` (14,), ``L3`` (7,) are diagonals; a scalar fills all.
+    ``K0`` (3,), ``L1`` (2,), ``L2`` (14,), ``L3`` (7,) are diagonals; a scalar fills all. ``c11``
+    and ``c22`` are the paper's scalars, or one a channel (3,): c11 by output, c22 by body rate (the
+    Lyapunov function then falls by s' C11 s + omega_t' C22 omega_t; the command-filtered law takes
+    scalars).
     ``adapt=False`` freezes the estimates at their initial values (a dynamic inversion on
     those parameters). ``singular_tol`` is the smallest Hadamard ratio
     ``|det M| / prod(row norms of M)`` (1 for orthogonal rows, 0 for singular) accepted for
@@ -117,8 +123,8 @@ class LawConfig:
     never rises on the design model, limits or not.
     """
 
-    c11: float = 12.726
-    c22: float = 5.0
+    c11: float | np.ndarray = 12.726
+    c22: float | np.ndarray = 5.0
     K0: np.ndarray = field(default=81.0)
     L1: np.ndarray = field(default=10.0)
     L2: np.ndarray = field(default=10.0)
@@ -152,10 +158,17 @@ class LawConfig:
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
             object.__setattr__(self, name, _diag(getattr(self, name), n, name))
-        for name in ("c11", "c22"):
+        for name in ("c11", "c22"):        # a scalar, or one a channel: (phi, alpha|theta, beta), (p, q, r)
             v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise InputError(f"gain {name} must be positive and finite, got {v}")
+            if np.ndim(v) == 0:
+                if not np.isfinite(v) or v <= 0:
+                    raise InputError(f"gain {name} must be positive and finite, got {v}")
+                object.__setattr__(self, name, float(v))
+            else:
+                object.__setattr__(self, name, _diag(v, 3, name))
+        c1, c2 = (np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy() for n in ("c11", "c22"))
+        if self.command_filter and (np.ptp(c1) > 0 or np.ptp(c2) > 0):
+            raise InputError("the command-filtered law takes one c11 and one c22 for all channels")
         if not 0 <= self.singular_tol < 1:
             raise InputError(f"singular_tol must be in [0, 1), got {self.singular_tol}")
         if not (math.isfinite(self.sigma) and self.sigma >= 0):
@@ -193,12 +206,12 @@ class LawConfig:
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         object.__setattr__(self, "packed", np.concatenate([
-            [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
+            [c1[0], c2[0]], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
             [self.sigma, float(m)], rows.ravel(), ref,
             [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
             1.0 / np.concatenate([self.L1, self.L2, self.L3]),
             [float(self.adaptation == "ls"), self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_pmax,
-             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ]))
+             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2]))
 
     @property
     def xi_size(self) -> int:
@@ -320,7 +333,7 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     (:func:`law_kernel` and the loop kernels of :mod:`jsbadapt.runner`). Arguments as :func:`law`, with the output set's id and the gains packed
     (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
-    c11, c22 = g[0], g[1]
+    c1, c2 = (g[C1], g[C1 + 1], g[C1 + 2]), (g[C2], g[C2 + 1], g[C2 + 2])     # c11, c22 by channel
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     n = len(xi)
     y = y_t(out_id, x)
@@ -337,9 +350,9 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(out_id, x, w1h, k)
     P0 = Phi0_t(out_id, x, k, tr)
-    a = (-c11 * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
-         -c11 * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
-         -c11 * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
+    a = (-c1[0] * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
+         -c1[1] * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
+         -c1[2] * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g[CF0] != 0.0:
         return _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r)
@@ -348,7 +361,7 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
 
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
     JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k, tr), jac_B_t(out_id, x, od, k, tr)
-    cK0, cK1, cK2 = c11 + g[2], c11 + g[3], c11 + g[4]
+    cK0, cK1, cK2 = c1[0] + g[2], c1[1] + g[3], c1[2] + g[4]
     pab = out_id == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
          -(JP[3] + J0[3] + JB[3]),
@@ -375,18 +388,18 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
            G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
-    rhs = (gf0[0] + cK0 * zc[1, 0] - c11 * g[2] * e[0] - Pwd[0] + zc[2, 0],
-           gf0[1] + cK1 * zc[1, 1] - c11 * g[3] * e[1] - Pwd[1] + zc[2, 1],
-           gf0[2] + cK2 * zc[1, 2] - c11 * g[4] * e[2] - Pwd[2] + zc[2, 2])
+    rhs = (gf0[0] + cK0 * zc[1, 0] - c1[0] * g[2] * e[0] - Pwd[0] + zc[2, 0],
+           gf0[1] + cK1 * zc[1, 1] - c1[1] * g[3] * e[1] - Pwd[1] + zc[2, 1],
+           gf0[2] + cK2 * zc[1, 2] - c1[2] * g[4] * e[2] - Pwd[2] + zc[2, 2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, k)
     rows = model.psi_rows_t(x, k, tr)
     pp, pq, pr = rows
     p1w = model.rows_w_t(rows, xi, 5)
     Bts = _mtv3(B, s)
-    v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c22 * ot[0],
-         -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
-         -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c22 * ot[2])
+    v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c2[0] * ot[0],
+         -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c2[1] * ot[1],
+         -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c2[2] * ot[2])
     Dh = model.D_t(x, (xi[19], xi[20], xi[21], xi[22], xi[23], xi[24], xi[25]), k)
     ratio2 = _ratio2_9(Dh)
     if not ratio2 >= tol * tol:

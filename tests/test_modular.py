@@ -134,3 +134,17 @@ def test_excitation_without_least_squares_is_bad_input(cli, tmp_path):
     law_file.write_text("excitation_deg = 1.0\n")
     rc, out, err = cli("fly", "--law", law_file, "--out", tmp_path / "r")
     assert rc == 2 and "least-squares" in err and err.count("\n") == 1, err
+
+
+def test_per_channel_gains_are_the_papers_when_equal_and_act_by_channel(f16_sets):
+    """c11 and c22 as three equal values fly the paper's law to the bit; a lower c11 in one
+    channel changes that channel's response."""
+    m = maneuvers.load("paper-fig3").with_duration(1.0)
+    truth = f16_sets[m.fc]
+    xi0 = initial_state(f16_sets["FC1"].wu, 0.1)
+    runs = [simulate(SurrogatePlant(truth), m, RunOptions(xi0=xi0, law=cfg))
+            for cfg in (LawConfig(), LawConfig(c11=[12.726] * 3, c22=[5.0] * 3), LawConfig(c11=[12.726, 12.726, 2.0]))]
+    np.testing.assert_array_equal(runs[0].u, runs[1].u)
+    assert np.abs(runs[2].u - runs[0].u).max() > 1e-6
+    with pytest.raises(Exception, match="one c11"):
+        LawConfig(c11=[1.0, 2.0, 3.0], command_filter=True)
