@@ -38,8 +38,9 @@ A campaign file (TOML)::
 ``sensor_seed``, ``projection``, ``command_filter``, ``surface_limits`` (the surrogate's
 actuators: the aircraft's position and rate limits, the law sampled), ``fdm_rate_hz`` (JSBSim's
 rate, the law's command held between its samples), ``gust_fps``, ``gust_direction_ned``,
-``gust_start_s`` and ``gust_durations_s`` (a 1-cosine gust); ``fdm_rate_hz`` and ``gust_fps``
-are grid axes too.
+``gust_start_s`` and ``gust_durations_s`` (a 1-cosine gust); ``fdm_rate_hz``, ``gust_fps``,
+``wind_ned_fps``, ``sensor_noise_deg``, ``sensor_delay_s`` and ``adaptation`` (the law's update:
+``lyapunov`` or ``ls``) are grid axes too.
 
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
@@ -67,7 +68,8 @@ import numpy as np
 from .errors import InputError, read_toml
 
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
-             "turbulence_seed", "projection", "command_filter", "fdm_rate_hz", "gust_fps")
+             "turbulence_seed", "projection", "command_filter", "fdm_rate_hz", "gust_fps", "adaptation",
+             "wind_ned_fps", "sensor_noise_deg", "sensor_delay_s")
 RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection",
             "command_filter", "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "fdm_rate_hz",
             "gust_fps", "gust_direction_ned", "gust_start_s", "gust_durations_s"}
@@ -182,7 +184,10 @@ def _draw(settings: dict) -> dict:
 
 def make_case(settings: dict):
     from .runner import Case, law_for
-    law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), settings.get("law", {}),
+    values = dict(settings.get("law", {}))
+    if settings.get("adaptation") is not None:
+        values["adaptation"] = settings["adaptation"]
+    law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), values,
                   rate_hz=float(settings.get("rate_hz") or Case.rate_hz))
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
                                    "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",

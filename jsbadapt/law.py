@@ -51,7 +51,9 @@ LS0 = INV0 + 23
 # then c11 and c22 by channel [C1:C1 + 3], [C2:C2 + 3] (the paper's scalars repeated by default)
 C1 = LS0 + 14
 C2 = C1 + 3
-GAINS_SIZE = C2 + 3
+# then the least-squares law's prediction horizon (s) [PRED]
+PRED = C2 + 3
+GAINS_SIZE = PRED + 1
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
 EXCITATION_HZ = (2.0, 1.4, 1.7)
@@ -107,6 +109,11 @@ class LawConfig:
     their update (see :func:`control_constraints`); ``sigma`` (1/s) leaks every estimate
     towards ``sigma_reference`` (23,), its initial value by default (sigma-modification).
 
+    ``adaptation="ls"`` replaces Eq. 25's updates of w2h and wuh by a least-squares identifier
+    (:func:`_ls_into`; its gains ``ls_*``, an identification input ``excitation_deg`` over
+    ``excitation_s``, a state predictor ``predict_s``): the modular design (Krstic, Kanellakopoulos
+    and Kokotovic 1995, ch. 5-6), the paper's controller unchanged, its estimates from an identifier.
+
     ``command_filter=True`` is the constraint-aware law (command-filtered backstepping, Farrell,
     Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
     (``filter_wn``, ``filter_zeta``, magnitudes ``omega_max`` rad/s, rates ``omegadot_max`` rad/s^2)
@@ -154,6 +161,7 @@ class LawConfig:
     ls_ramp: float = 0.0
     excitation_deg: np.ndarray = field(default=0.0)
     excitation_s: float = 2.0
+    predict_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -200,6 +208,11 @@ class LawConfig:
         if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
                 and self.excitation_s > 0):
             raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0")
+        tau = self.predict_s
+        if not (math.isfinite(tau) and 0.0 <= tau <= 0.1):
+            raise InputError(f"predict_s must be between 0 and 0.1 s, got {tau!r}")
+        if tau > 0 and self.adaptation != "ls":
+            raise InputError("the state predictor (predict_s) serves the least-squares law, whose actuator model it uses")
         if np.any(exc > 0) and self.adaptation != "ls":
             raise InputError("the identification input (excitation_deg) serves the least-squares adaptation")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -211,7 +224,7 @@ class LawConfig:
             [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
             1.0 / np.concatenate([self.L1, self.L2, self.L3]),
             [float(self.adaptation == "ls"), self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_pmax,
-             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2]))
+             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2, [tau]]))
 
     @property
     def xi_size(self) -> int:
@@ -336,6 +349,11 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     c1, c2 = (g[C1], g[C1 + 1], g[C1 + 2]), (g[C2], g[C2 + 1], g[C2 + 2])     # c11, c22 by channel
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     n = len(xi)
+    xm = x                      # the measured state: the identifier's
+    predicting = g[LS0] != 0.0 and g[PRED] > 0.0
+    if predicting:              # the controller acts on the state its command will meet
+        x = _predicted(x, xi, k, g, tr)
+        tr = model.trig_t(x, k)
     y = y_t(out_id, x)
     e = (y[0] - zc[0, 0], y[1] - zc[0, 1], y[2] - zc[0, 2])
     s = (e[0] + g[2] * xi[0], e[1] + g[3] * xi[1], e[2] + g[4] * xi[2])
@@ -432,13 +450,41 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
             out[r, xd + 19 + i] = pu[i] * g[INV0 + 16 + i]
-        if g[LS0] != 0.0:           # the identifier replaces Eq. 25's w2h and wuh updates
+        if predicting:              # the identifier replaces Eq. 25's w2h and wuh updates
+            _ls_into(xm, u, xi, model.psi0_t(xm, k), model.psi_rows_t(xm, k, model.trig_t(xm, k)),
+                     xm[3] - k.alpha0, g, out, r, xd)
+        elif g[LS0] != 0.0:
             _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd)
         if sigma > 0.0:
             for i in range(5, 26):
                 out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
         _project_rate(out, r, xd + 19, xi, g)
     return 0, 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _predicted(x, xi, k, g, tr):
+    """The state ``g[PRED]`` seconds ahead of the measured ``x`` (7,), by one Euler step of the
+    design model at the current estimates under the identifier's modelled deflections ``ua``: the
+    predictor that compensates the delay between a measurement and the command acting on the
+    aircraft (a sensor's latency, JSBSim's one FDM step, half the hold of a sampled law). Off by
+    default (``predict_s = 0``): measured on JSBSim at 100 Hz from 10 %, paper-fig3 with a 10 ms
+    sensor delay flies at ``predict_s = 0.016`` (e_max 0.21, 0.19, 0.031 deg) and diverges at 0 or
+    0.01, but at 0.006 in calm air f16-fig1 diverges at 10.8 s: the one-step prediction at the
+    early, wrong estimates costs more than the delay it removes."""
+    d = np.zeros((1, 7))
+    w1h = np.array([xi[3], xi[4]])
+    w2h = np.empty(14)
+    for i in range(14):
+        w2h[i] = xi[5 + i]
+    wuh = np.empty(7)
+    for i in range(7):
+        wuh[i] = xi[19 + i]
+    model.xdot_into(x, (xi[LS_UA], xi[LS_UA + 1], xi[LS_UA + 2]), w1h, w2h, wuh, np.zeros(3), k, d, 0, 0, tr)
+    xp = np.empty(7)
+    for i in range(7):
+        xp[i] = x[i] + g[PRED] * d[0, i]
+    return xp
 
 
 @njit(cache=True, error_model="numpy")

@@ -484,7 +484,7 @@ JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
             "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
             "allocation_weights", "adaptation", "ls_filter", "ls_kappa", "ls_forgetting", "ls_p0", "ls_pmax", "excitation_deg",
-            "excitation_s"}
+            "excitation_s", "predict_s"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -710,6 +710,7 @@ def prepare(case: Case) -> Prepared:
             from .jsbsim_plant import fdm_rate_for
             n_fdm = round(fdm_rate_for(case.rate_hz, case.fdm_rate_hz) / case.rate_hz) if case.plant == "jsbsim" else 1
             cfg = replace(cfg, ls_actuators=True, ls_ramp=(n_fdm - 1) / (2.0 * n_fdm))
+
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),

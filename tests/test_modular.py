@@ -148,3 +148,18 @@ def test_per_channel_gains_are_the_papers_when_equal_and_act_by_channel(f16_sets
     assert np.abs(runs[2].u - runs[0].u).max() > 1e-6
     with pytest.raises(Exception, match="one c11"):
         LawConfig(c11=[1.0, 2.0, 3.0], command_filter=True)
+
+
+def test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates(f16_sets, rng):
+    from jsbadapt.law import LS_UA, _predicted
+    ps = f16_sets["FC1"]
+    cfg = LawConfig(adaptation="ls", predict_s=0.016)
+    x = model.trim_state(ps) + rng.normal(0, 0.05, 7)
+    xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+    xi[3:26] += rng.normal(0, 0.5, 23)
+    xi[LS_UA:LS_UA + 3] = rng.normal(0, 0.05, 3)
+    est = ps.__class__(**{**ps.__dict__, "w1": xi[3:5], "w2": xi[5:19], "wu": xi[19:26], "plant_only": np.zeros(3)})
+    expect = x + 0.016 * model.xdot(x, xi[LS_UA:LS_UA + 3], est, ps.known)
+    np.testing.assert_allclose(_predicted(x, xi, ps.known, cfg.packed, model.trig_t(x, ps.known)), expect, rtol=1e-12)
+    with pytest.raises(Exception, match="least-squares"):
+        LawConfig(predict_s=0.01)
