@@ -216,6 +216,29 @@ def cmd_make_aircraft(args) -> int:
     return 0
 
 
+def cmd_margins(args) -> int:
+    from . import params as params_mod
+    from .aircraft import load_aircraft
+    from .jsbsim_plant import fdm_rate_for
+    from .margins import margins, table
+    from .runner import law_for
+    ac = load_aircraft(args.aircraft)
+    ac.flight_condition(args.fc)
+    truth = params_mod.load(ac.params_path(args.fc))
+    fdm = fdm_rate_for(args.rate, args.fdm_rate)
+    values = {"adaptation": args.adaptation} if args.adaptation == "ls" else {}
+    cfg = law_for(ac.name, False, values, adapt=False, rate_hz=args.rate)
+    rows, pole = margins(truth, args.outputs, cfg, args.rate, int(round(fdm / args.rate)))
+    gains = f"c11 {cfg.c11}, K0 {cfg.K0.tolist()}, c22 {cfg.c22}"
+    print(f"{ac.name} {args.fc}, {args.outputs}, the law at {args.rate:g} Hz over JSBSim at {fdm:g} Hz, "
+          f"{'the least-squares law' if args.adaptation == 'ls' else 'the paper'}'s gains ({gains}), estimates at the identified set")
+    print("loop-at-a-time margins at each actuator (the other two loops closed; the classic need: 6 dB, 45 deg):")
+    print(table(rows))
+    print(f"all loops closed: largest pole |z| = {pole:.6f}" + (" (stable but for the zero dynamics)"
+                                                              if pole < 1 + 1e-5 else " (unstable)"))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import main as bench_main
     return bench_main()
@@ -319,6 +342,16 @@ def build_parser() -> argparse.ArgumentParser:
     mk.add_argument("--weight-lbs", type=_positive, default=21000.0)
     mk.add_argument("--ixx", type=_positive, default=12289.0, help="roll inertia, slug ft^2 (the others follow i1-i3)")
     mk.set_defaults(func=cmd_make_aircraft)
+
+    mg = sub.add_parser("margins", help="gain and phase margins at each actuator of the law linearised about trim")
+    mg.add_argument("--aircraft", default="f16")
+    mg.add_argument("--fc", default="FC1")
+    mg.add_argument("--outputs", choices=("phi-alpha-beta", "phi-theta-beta"), default="phi-alpha-beta")
+    mg.add_argument("--rate", type=_positive, default=1000.0, help="the law's rate, Hz")
+    mg.add_argument("--fdm-rate", type=_positive, help="JSBSim's rate, Hz (default as fly's)")
+    mg.add_argument("--adaptation", choices=("lyapunov", "ls"), default="lyapunov",
+                    help="whose gains: the paper's, or the least-squares law's (from the loop rate)")
+    mg.set_defaults(func=cmd_margins)
 
     bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
     bench.set_defaults(func=cmd_bench)

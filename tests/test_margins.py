@@ -1,0 +1,36 @@
+"""`jsbadapt margins`: loop-at-a-time margins of the law linearised about trim (python-control)."""
+
+import numpy as np
+import pytest
+
+from jsbadapt.law import LawConfig, modular_gains
+from jsbadapt.margins import margins, sampled_loop
+
+
+@pytest.mark.parametrize("rate,steps,gains", [(1000.0, 1, {}), (1000.0, 1, modular_gains(1000.0))])
+def test_the_gain_margin_is_where_the_loop_meets_the_unit_circle(f16_sets, rate, steps, gains):
+    """Scaling one actuator's loop by its gain margin puts a closed-loop pole on the unit circle:
+    the margins belong to the loop the law and the sampled aircraft make."""
+    truth = f16_sets["FC1"]
+    cfg = LawConfig(adapt=False, **gains)
+    rows, pole = margins(truth, "phi-alpha-beta", cfg, rate, steps)
+    assert pole < 1 + 1e-5                              # stable, but for theta's zero dynamics
+    A, B, K = sampled_loop(truth, "phi-alpha-beta", cfg, rate, steps)
+
+    def on_circle(K):
+        return int(np.sum(np.abs(np.abs(np.linalg.eigvals(A + B @ K)) - 1.0) < 1e-3))
+    for i, row in enumerate(rows):
+        assert np.isfinite(row["gain_margin_db"]) and 0 < row["phase_margin_deg"] < 180, row
+        scaled = K.copy()
+        scaled[i] *= 10 ** (row["gain_margin_db"] / 20)
+        # beside the zero dynamics' pole, one (or a pair) more on the unit circle
+        assert on_circle(scaled) > on_circle(K), row
+
+
+def test_margins_command(cli):
+    rc, out, err = cli("margins", "--fc", "FC2", "--rate", "100", "--adaptation", "ls")
+    assert rc == 0, err
+    assert out.count("\n") >= 6 and "aileron" in out and "elevator" in out and "100 Hz over JSBSim at 1000 Hz" in out
+    assert "stable but for the zero dynamics" in out
+    rc, out, err = cli("margins", "--rate", "100", "--fdm-rate", "150")
+    assert rc == 2 and err.count("\n") == 1
