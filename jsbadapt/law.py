@@ -53,7 +53,9 @@ C1 = LS0 + 14
 C2 = C1 + 3
 # then the least-squares law's prediction horizon (s) [PRED]
 PRED = C2 + 3
-GAINS_SIZE = PRED + 1
+# and the identifier's high-pass corner (rad/s) [HP]
+HP = PRED + 1
+GAINS_SIZE = HP + 1
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
 EXCITATION_HZ = (2.0, 1.4, 1.7)
@@ -72,7 +74,9 @@ LS_P = LS_PHI + 21
 LS_P_OFF = (LS_P, LS_P + 81, LS_P + 97)
 LS_UA = LS_P + 81 + 16 + 64
 LS_T = LS_UA + 3           # the law's clock (s): the identification input's time
-XI_LS_SIZE = LS_T + 1
+LS_G = LS_T + 1            # the high-pass filter's states: of the measurement (3), of the regressors (21)
+LS_GPHI = LS_G + 3
+XI_LS_SIZE = LS_GPHI + 21
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r)
 LS_THETA = np.array([5, 6, 7, 8, 9, 10, 19, 20, 21, 11, 12, 13, 22, 14, 15, 16, 17, 18, 23, 24, 25])
@@ -162,6 +166,7 @@ class LawConfig:
     excitation_deg: np.ndarray = field(default=0.0)
     excitation_s: float = 2.0
     predict_s: float = 0.0
+    ls_highpass: float = 1.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -200,7 +205,7 @@ class LawConfig:
             raise InputError(f"adaptation must be one of {', '.join(ADAPTATIONS)}, got {self.adaptation!r}")
         if self.adaptation == "ls" and self.command_filter:
             raise InputError("the least-squares adaptation flies the law without the command filter")
-        ls = (self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax)
+        ls = (self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax, self.ls_highpass)
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
@@ -224,7 +229,7 @@ class LawConfig:
             [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
             1.0 / np.concatenate([self.L1, self.L2, self.L3]),
             [float(self.adaptation == "ls"), self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_pmax,
-             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2, [tau]]))
+             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2, [tau, self.ls_highpass]]))
 
     @property
     def xi_size(self) -> int:
@@ -557,23 +562,31 @@ def _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd):
         phi[13 + i] = pr[i]
     phi[18], phi[19], phi[20] = u[0], u[0] * dal, u[1]
     pf = np.empty(9)
+    mu = g[HP]
+    pg = np.empty(21)           # the regressors the identifier fits: filtered, then high-passed
+    for i in range(21):
+        lp = xi[LS_GPHI + i]
+        out[r, xd + LS_GPHI + i] = -mu * lp + xi[LS_PHI + i]
+        pg[i] = xi[LS_PHI + i] - mu * lp
     off = 0
     for a in range(3):
         n, po = LS_SIZES[a], LS_P_OFF[a]
         h = xi[LS_H + a]
         out[r, xd + LS_H + a] = -lam * h + lam * x[a] + p0[a]
-        eps = x[a] - h
+        yf = x[a] - h
+        out[r, xd + LS_G + a] = -mu * xi[LS_G + a] + yf
+        eps = yf - mu * xi[LS_G + a]
         for i in range(n):
-            eps -= xi[LS_PHI + off + i] * xi[LS_THETA[off + i]]
+            eps -= pg[off + i] * xi[LS_THETA[off + i]]
             out[r, xd + LS_PHI + off + i] = -lam * xi[LS_PHI + off + i] + phi[off + i]
         pphi = 0.0
         trace = 0.0
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += xi[po + i * n + j] * xi[LS_PHI + off + j]
+                acc += xi[po + i * n + j] * pg[off + j]
             pf[i] = acc
-            pphi += acc * xi[LS_PHI + off + i]
+            pphi += acc * pg[off + i]
             trace += xi[po + i * n + i]
         m2 = 1.0 + kap * pphi
         forget = beta * (1.0 - trace / pmax)
@@ -757,11 +770,13 @@ def modular_gains(rate_hz: float) -> dict:
     The identifier learns the aircraft in a fraction of a second, so the feedback no longer has to
     cover a ten-fold parameter error with gain: ``c11 = 5``, ``K0 = min(20, rate_hz / 5)``,
     ``c22 = min(15, 0.15 rate_hz)``. The caps are what the F-16's actuators carry: with the
-    paper's ``K0 = 81`` a degree of error asks for tens of degrees of elevator, the 60 deg/s rate
-    limit turns that into a limit cycle (measured: f16-fig1 on JSBSim from 10 % diverges at 7.7 s
-    at 1 kHz, at 2.4 s at 100 Hz); the rate terms keep the error dynamics' fastest poles (rad/s)
-    at a fifth of the sample rate (Hz) or less, where a sampled and held law loses little phase
-    (at 50 Hz: K0 = 10, c22 = 7.5).
+    paper's gains a degree of error asks for tens of degrees of elevator, the 60 deg/s rate limit
+    turns that into a limit cycle (measured, the least-squares law with the paper's gains: f16-fig1
+    on JSBSim from 10 % diverges at 7.4 s at 1 kHz, at 2.4 s at 100 Hz); the rate terms keep the
+    error dynamics' fastest poles (rad/s) at a fifth of the sample rate (Hz) or less, where a
+    sampled and held law loses little phase (at 50 Hz: K0 = 10, c22 = 7.5). ``jsbadapt margins``
+    gives the linear margins of the result: 28 dB / 72 deg at 1 kHz, 62 deg at 100 Hz (FC1); they
+    are ample, the limit is the actuators' rate, which a linear margin does not see.
     """
     return {"c11": 5.0, "K0": min(20.0, rate_hz / 5.0), "c22": min(15.0, 0.15 * rate_hz)}
 

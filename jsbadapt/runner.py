@@ -484,7 +484,7 @@ JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
             "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
             "allocation_weights", "adaptation", "ls_filter", "ls_kappa", "ls_forgetting", "ls_p0", "ls_pmax", "excitation_deg",
-            "excitation_s", "predict_s"}
+            "excitation_s", "predict_s", "ls_highpass"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})

@@ -163,3 +163,20 @@ def test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates(f1
     np.testing.assert_allclose(_predicted(x, xi, ps.known, cfg.packed, model.trig_t(x, ps.known)), expect, rtol=1e-12)
     with pytest.raises(Exception, match="least-squares"):
         LawConfig(predict_s=0.01)
+
+
+def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
+    """f16-fig1 on JSBSim at 100 Hz from the identified estimates: without the identifier's
+    high-pass its pitch estimates fall (m_delta_e from -16 to -1.2 per rad near 6 s, fitting what
+    Eq. 28 does not model) and the run diverges; with it the run flies within the paper's e_m."""
+    from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
+    from jsbadapt.runner import Case, fly, law_for
+    truth = f16_sets["FC1"]
+    est = dict(zip(W1_NAMES + W2_NAMES + WU_NAMES, map(float, truth.w)))
+    runs = {}
+    for mu in (1.0, 0.0):
+        law_ = law_for("f16", False, {"adaptation": "ls", "ls_highpass": mu}, rate_hz=100.0)
+        runs[mu] = fly(Case(maneuver="f16-fig1", rate_hz=100.0, law=law_, initial_estimates=est))[1]
+    assert not runs[1.0]["diverged"] and runs[0.0]["diverged"]
+    paper = runs[1.0]["reference"]["e_max_deg"]
+    assert all(e <= p for e, p in zip(runs[1.0]["e_max_deg"], paper)), runs[1.0]["e_max_deg"]
