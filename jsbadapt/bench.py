@@ -15,30 +15,42 @@ import numpy as np
 
 
 def law_cost(repeats: int = 20000) -> dict:
-    """Median and p90 (us) of one ``law()`` call, at states recorded along paper-fig1 / paper-fig3."""
+    """Median and p90 (us) of one ``law()`` call, at states recorded along paper-fig1 / paper-fig3,
+    for the paper's law and the least-squares law: ``{(outputs, adaptation): (median, p90)}``."""
     from . import maneuvers
-    from .law import LawConfig, law
-    from .runner import Case, fly
+    from .law import law
+    from .runner import Case, fly, law_for
     result = {}
-    for name in ("paper-fig1", "paper-fig3"):
-        run, _ = fly(Case(plant="surrogate", maneuver=name))
-        k = run.plant_known
-        idx = np.linspace(0, len(run.t) - 1, 200).astype(int)
-        states = [(run.x[i].copy(), run.xi[i].copy(), np.array([run.yc[i], np.zeros(3), np.zeros(3)]))
-                  for i in idx]
-        out, cfg = run.outputs, LawConfig()
-        for x, xi, zc in states[:5]:
-            law(x, xi, zc, out, k, cfg)
-        samples = []
-        clock = time.perf_counter_ns
-        for j in range(repeats):
-            x, xi, zc = states[j % len(states)]
-            t0 = clock()
-            law(x, xi, zc, out, k, cfg)
-            samples.append(clock() - t0)
-        samples.sort()
-        result[maneuvers.load(name).outputs] = (samples[len(samples) // 2] / 1e3, samples[int(0.9 * len(samples))] / 1e3)
+    for adaptation in ("lyapunov", "ls"):
+        cfg = law_for("f16", False, {"adaptation": adaptation})
+        for name in ("paper-fig1", "paper-fig3"):
+            run, _ = fly(Case(plant="surrogate", maneuver=name, law=cfg))
+            k = run.plant_known
+            idx = np.linspace(0, len(run.t) - 1, 200).astype(int)
+            xi_full = initial_state_like(cfg, run)
+            states = [(run.x[i].copy(), np.r_[run.xi[i], xi_full[26:]],
+                       np.array([run.yc[i], np.zeros(3), np.zeros(3)])) for i in idx]
+            out = run.outputs
+            for x, xi, zc in states[:5]:
+                law(x, xi, zc, out, k, cfg)
+            samples = []
+            clock = time.perf_counter_ns
+            for j in range(repeats):
+                x, xi, zc = states[j % len(states)]
+                t0 = clock()
+                law(x, xi, zc, out, k, cfg)
+                samples.append(clock() - t0)
+            samples.sort()
+            result[(maneuvers.load(name).outputs, adaptation)] = (samples[len(samples) // 2] / 1e3,
+                                                                  samples[int(0.9 * len(samples))] / 1e3)
     return result
+
+
+def initial_state_like(cfg, run) -> np.ndarray:
+    """A law state of ``cfg``'s size whose states beyond the paper's 26 (the identifier's) are at
+    their start: the record keeps the 26 only, and the cost does not depend on their values."""
+    from .law import initial_state
+    return initial_state(run.xi[0, 19:26], 1.0, ls_p0=cfg.ls_p0 if cfg.adaptation == "ls" else None)
 
 
 def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
@@ -107,8 +119,11 @@ def batch_rates(sizes=(1, 100, 1000, 10000), steps_per_size: float = 2e6) -> dic
 
 def main() -> int:
     print("jsbadapt benchmark (medians; compare ratios within one run)")
-    for name, (med, p90) in law_cost().items():
-        print(f"  law step, {name:<15} median {med:6.2f} us   p90 {p90:6.2f} us")
+    costs = law_cost()
+    for (name, adaptation), (med, p90) in costs.items():
+        law_name = "the paper's law" if adaptation == "lyapunov" else "least-squares law"
+        ratio = "" if adaptation == "lyapunov" else f"   {med / costs[(name, 'lyapunov')][0]:.2f} x the paper's law's"
+        print(f"  law step, {law_name:<17} {name:<15} median {med:6.2f} us   p90 {p90:6.2f} us{ratio}")
     j = jsbsim_rates()
     print(f"  JSBSim F-16 at 1 kHz, 16 s: open loop {j['open_steps_s']:9.0f} steps/s "
           f"({1e6 / j['open_steps_s']:.1f} us/step), under the law {j['closed_steps_s']:9.0f} steps/s "

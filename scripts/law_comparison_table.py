@@ -1,5 +1,5 @@
-"""The README table of a law_comparison campaign: per law, maneuver and disturbance, how many cases
-diverged and the 95th percentile of e_max over the cases that flew to the end.
+"""The README table of a law_comparison campaign: per maneuver and disturbance, for each law, how
+many cases diverged and e_max (deg; its 95th percentile over the seeds that flew to the end).
 
     python scripts/law_comparison_table.py runs/law-comparison
 """
@@ -23,7 +23,7 @@ def group(s):
         parts.append(f"{s['turbulence']} turbulence x20")
     if s["sensor_noise_deg"] or s["sensor_delay_s"]:
         parts.append("noise + 10 ms delay")
-    dist = " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
+    dist = "all of them together x20" if len(parts) == 4 else " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
     return law, s["maneuver"], dist
 
 
@@ -32,14 +32,21 @@ def main(run_dir):
     for path in glob.glob(f"{run_dir}/cases/*/summary.json"):
         s = json.load(open(path))
         groups[group(s)].append(s)
-    order = {"paper": 0, "constraint-aware": 1, "least-squares": 2}
-    print("| law | maneuver | condition | diverged | e_max p95 of the flown cases (deg) |")
-    print("| --- | --- | --- | --- | --- |")
-    for key in sorted(groups, key=lambda k: (k[1], k[2], order[k[0]])):
-        cases = groups[key]
-        flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
-        p95 = ", ".join(f"{v:.3g}" for v in np.percentile(flown, 95, axis=0)) if flown else "-"
-        print(f"| {key[0]} | {key[1]} | {key[2]} | {sum(c['diverged'] for c in cases)}/{len(cases)} | {p95} |")
+    laws = ("paper", "constraint-aware", "least-squares")
+    print("| maneuver | condition | " + " | ".join(laws) + " |")
+    print("| --- | --- | " + " | ".join("---" for _ in laws) + " |")
+    for man, dist in sorted({(k[1], k[2]) for k in groups}):
+        cells = []
+        for law in laws:
+            cases = groups.get((law, man, dist), [])
+            flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
+            div = sum(c["diverged"] for c in cases)
+            cell = f"{div}/{len(cases)} diverged" if div else ""
+            if flown:
+                p95 = ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
+                cell += ("; " if cell else "") + (f"p95 {p95}" if len(cases) > 1 else p95)
+            cells.append(cell)
+        print(f"| {man} | {dist} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
