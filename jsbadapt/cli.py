@@ -95,7 +95,7 @@ def case_from_args(args):
     law_data = load_law_file(args.law) if args.law else {}
     gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
     gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol",
-                                                "adaptation")
+                                                "adaptation", "design_noise_deg")
                   if getattr(args, k) is not None})
     fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
     return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
@@ -276,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--adaptation", choices=("lyapunov", "ls"),
                      help="lyapunov: the paper's update (Eq. 21, 25); ls: w2h and wuh from a least-squares "
                           "identifier on filtered regressors (the modular design; gains ls_* in a --law file)")
+    fly.add_argument("--design-noise", type=float, dest="design_noise_deg", metavar="DEG",
+                     help="with --adaptation ls: the gains for sensors of this angle noise (deg, 1 sigma), "
+                          "channel by channel from the actuators' rates and control power (law.modular_gains)")
     fly.add_argument("--sigma", type=float, help="sigma-modification: estimates leak to their initial values at this rate, 1/s")
     fly.add_argument("--singular-tol", type=float, dest="singular_tol",
                      help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "

@@ -764,21 +764,39 @@ def project_estimates(xi, g):
                 xi[19 + i] -= slack * g[c + i] / g[21 + i] / norm
 
 
-def modular_gains(rate_hz: float) -> dict:
+def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, rate_limits_rad_s=None,
+                  share: float = 0.5) -> dict:
     """The backstepping gains of the least-squares (modular) law at a loop rate of ``rate_hz``.
 
-    The identifier learns the aircraft in a fraction of a second, so the feedback no longer has to
-    cover a ten-fold parameter error with gain: ``c11 = 5``, ``K0 = min(20, rate_hz / 5)``,
-    ``c22 = min(15, 0.15 rate_hz)``. The caps are what the F-16's actuators carry: with the
-    paper's gains a degree of error asks for tens of degrees of elevator, the 60 deg/s rate limit
-    turns that into a limit cycle (measured, the least-squares law with the paper's gains: f16-fig1
-    on JSBSim from 10 % diverges at 7.4 s at 1 kHz, at 2.4 s at 100 Hz); the rate terms keep the
-    error dynamics' fastest poles (rad/s) at a fifth of the sample rate (Hz) or less, where a
-    sampled and held law loses little phase (at 50 Hz: K0 = 10, c22 = 7.5). ``jsbadapt margins``
-    gives the linear margins of the result: 28 dB / 72 deg at 1 kHz, 62 deg at 100 Hz (FC1); they
-    are ample, the limit is the actuators' rate, which a linear margin does not see.
+    Without a design noise (``noise_deg = 0``): ``c11 = 5``, ``K0 = min(20, rate_hz / 5)``,
+    ``c22 = min(15, 0.15 rate_hz)``. The identifier learns the aircraft in a fraction of a second,
+    so the feedback no longer has to cover a ten-fold parameter error with gain. The caps are what
+    the F-16's actuators carry: with the paper's gains a degree of error asks for tens of degrees of
+    elevator, the 60 deg/s rate limit turns that into a limit cycle (measured, the least-squares law
+    with the paper's gains: f16-fig1 on JSBSim from 10 % diverges at 7.4 s at 1 kHz, at 2.4 s at
+    100 Hz); the rate terms keep the error dynamics' fastest poles (rad/s) at a fifth of the sample
+    rate (Hz) or less, where a sampled and held law loses little phase (at 50 Hz: K0 = 10,
+    c22 = 7.5). ``jsbadapt margins`` gives the linear margins: 28 dB / 72 deg at 1 kHz, 62 deg at
+    100 Hz (FC1).
+
+    With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
+    follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
+    commanded deflection of channel i by about ``(c11_i + K0_i) c22 sigma / b_i`` each sample
+    (``b_i`` its control power ``control_power`` (3,): |l_delta_a|, |m_delta_e|, |n_delta_r| per
+    rad s^2), and the actuator moves ``R_i / rate_hz`` (``rate_limits_rad_s`` (3,): aileron, rudder,
+    elevator). Keeping that to ``share`` of a sample's travel gives
+    ``c11_i + K0_i = min(5 + min(20, rate_hz / 5), share R_i b_i / (sigma c22 rate_hz))``, split
+    1 : 4 as above, with ``c22 = min(8, 0.15 rate_hz)``. On the F-16 at 100 Hz and 0.05 deg: roll (4, 16), pitch
+    (2.4, 9.6), sideslip (0.9, 3.6). Beyond the noise's limit a surface sits on its rate limit and the
+    loop opens (measured: 0.05 deg of angle noise diverges the noise-free gains on JSBSim).
     """
-    return {"c11": 5.0, "K0": min(20.0, rate_hz / 5.0), "c22": min(15.0, 0.15 * rate_hz)}
+    if noise_deg <= 0:
+        return {"c11": 5.0, "K0": min(20.0, rate_hz / 5.0), "c22": min(15.0, 0.15 * rate_hz)}
+    b = np.abs(np.asarray(control_power, float))
+    R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
+    c22 = min(8.0, 0.15 * rate_hz)
+    total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))
+    return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

@@ -484,7 +484,7 @@ JSBSIM_WU_FRACTION = 0.5
 LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
             "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
             "allocation_weights", "adaptation", "ls_filter", "ls_kappa", "ls_forgetting", "ls_p0", "ls_pmax", "excitation_deg",
-            "excitation_s", "predict_s", "ls_highpass"}
+            "excitation_s", "predict_s", "ls_highpass", "design_noise_deg"}
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -548,14 +548,24 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     the constraint-aware law the aircraft's ``[command_filtered_law]`` (gains that tolerate the
     paper's 10 % estimates on this airframe's actuators), the paper's where it names none; for the
     least-squares adaptation (``adaptation = "ls"``) :func:`jsbadapt.law.modular_gains` at the
-    loop rate ``rate_hz``."""
-    defaults = load_aircraft(aircraft).command_filtered_law if command_filter else {}
-    if (values or {}).get("adaptation") == "ls":
-        defaults = {**defaults, **modular_gains(rate_hz)}
+    loop rate ``rate_hz``, for the sensors' ``design_noise_deg`` (0 by default), the aircraft's
+    actuators and its FC1 control power."""
+    ac = load_aircraft(aircraft)
+    defaults = ac.command_filtered_law if command_filter else {}
+    values = dict(values or {})
+    noise = values.pop("design_noise_deg", 0.0)
+    if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not (math.isfinite(noise) and noise >= 0):
+        raise InputError(f"design_noise_deg must be a non-negative number, got {noise!r}")
+    if values.get("adaptation") == "ls":
+        wu = params_mod.load(ac.params_path("FC1" if "FC1" in ac.flight_conditions else next(iter(ac.flight_conditions)))).wu
+        power = [wu[WU_NAMES.index(n)] for n in ("l_delta_a", "m_delta_e", "n_delta_r")]
+        defaults = {**defaults, **modular_gains(rate_hz, noise, power, [sf.rate_limit_rad_s for sf in ac.surfaces])}
+    elif noise:
+        raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]
     if unknown:
         raise InputError(f"aircraft {aircraft!r} [command_filtered_law]: unknown key {unknown[0]!r}")
-    return law_config({**defaults, **(values or {})}, adapt)
+    return law_config({**defaults, **values}, adapt)
 
 
 def law_config(values: dict, adapt: bool = True) -> LawConfig:

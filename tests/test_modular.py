@@ -180,3 +180,33 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     assert not runs[1.0]["diverged"] and runs[0.0]["diverged"]
     paper = runs[1.0]["reference"]["e_max_deg"]
     assert all(e <= p for e, p in zip(runs[1.0]["e_max_deg"], paper)), runs[1.0]["e_max_deg"]
+
+
+def test_gains_designed_for_the_sensor_noise_fly_where_the_noise_free_ones_diverge():
+    """0.05 deg of angle noise on JSBSim at 100 Hz: the noise-free gains put the surfaces on their
+    rate limits and diverge; the gains modular_gains designs for that noise fly, and keep each
+    channel's noise-driven command within half a sample's actuator travel."""
+    from jsbadapt.aircraft import load_aircraft
+    from jsbadapt.runner import Case, fly, law_for
+    noise = (0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05)
+    flown = {}
+    for design in (0.0, 0.05):
+        law_ = law_for("f16", False, {"adaptation": "ls", "design_noise_deg": design}, rate_hz=100.0)
+        flown[design] = fly(Case(maneuver="paper-fig3", rate_hz=100.0, law=law_, sensor_noise_deg=noise))[1]
+        if design:
+            ac = load_aircraft("f16")
+            R = np.array([s.rate_limit_rad_s for s in ac.surfaces])[[0, 2, 1]]
+            from jsbadapt import params
+            wu = params.load(ac.params_path("FC1")).wu
+            b = np.abs(wu[[0, 3, 6]])
+            per_sample = (np.asarray(law_.c11) + law_.K0) * law_.c22 * math.radians(0.05) / b
+            np.testing.assert_allclose(per_sample, 0.5 * R / 100.0, rtol=1e-9)
+    assert flown[0.0]["diverged"] and not flown[0.05]["diverged"], flown
+    assert max(flown[0.05]["e_max_deg"]) < 0.5
+
+
+def test_design_noise_is_the_least_squares_laws(cli, tmp_path):
+    rc, out, err = cli("fly", "--design-noise", "0.05", "--out", tmp_path)
+    assert rc == 2 and "least-squares" in err and err.count("\n") == 1, err
+    rc, out, err = cli("fly", "--adaptation", "ls", "--design-noise", "-1", "--out", tmp_path)
+    assert rc == 2 and err.count("\n") == 1, err
