@@ -50,6 +50,13 @@ def _wind(text: str) -> list[float]:
     return vals
 
 
+def _numbers(text: str) -> list[float]:
+    try:
+        return [float(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"comma-separated numbers, got {text!r}") from None
+
+
 def _noise(text: str) -> list[float]:
     try:
         vals = [float(t) for t in text.split(",")]
@@ -66,6 +73,16 @@ def _disturbance_options(p) -> None:
     p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
     p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
                    help="jsbsim: steady wind, ft/s north, east, down")
+    p.add_argument("--gust", type=float, default=0.0, metavar="FPS",
+                   help="jsbsim: a 1-cosine gust (JSBSim's own) of this magnitude, ft/s")
+    p.add_argument("--gust-direction", type=_wind, default=[0.0, 1.0, 0.0], metavar="N,E,D",
+                   help="the gust's direction, north, east, down (normalised; default 0,1,0: lateral)")
+    p.add_argument("--gust-start", type=float, default=1.0, metavar="S", help="the gust's start, s (default 1)")
+    p.add_argument("--gust-durations", type=_numbers, default=[0.5, 0.0, 0.5], metavar="RISE,STEADY,FALL",
+                   help="the gust's rise, steady and fall times, s (default 0.5,0,0.5)")
+    p.add_argument("--fdm-rate", type=_positive, metavar="HZ",
+                   help="jsbsim: the FDM's rate, a whole multiple of --rate (the law's command is held between "
+                        "its samples); default 1000 Hz, or the next multiple of --rate above it")
     p.add_argument("--sensor-noise", type=_noise, metavar="SD",
                    help="white noise on the state the law measures: 1 or 7 standard deviations "
                         "(p, q, r deg/s; alpha, beta, phi, theta deg)")
@@ -76,6 +93,8 @@ def _disturbance_options(p) -> None:
 def _disturbances(args) -> dict:
     """The Case fields of the options :func:`_disturbance_options` adds."""
     return {"turbulence": args.turbulence, "turbulence_seed": args.turbulence_seed, "wind_ned_fps": tuple(args.wind),
+            "gust_fps": args.gust, "gust_direction_ned": tuple(args.gust_direction), "gust_start_s": args.gust_start,
+            "gust_durations_s": tuple(args.gust_durations), "fdm_rate_hz": args.fdm_rate,
             "sensor_noise_deg": None if args.sensor_noise is None else tuple(args.sensor_noise),
             "sensor_delay_s": args.sensor_delay, "sensor_seed": args.sensor_seed}
 
@@ -85,13 +104,14 @@ def case_from_args(args):
     from .runner import Case, law_for, load_law_file
     law_data = load_law_file(args.law) if args.law else {}
     gains = {k: v for k, v in law_data.items() if k not in ("initial_wu_fraction", "initial_estimates")}
-    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol")
+    gains.update({k: getattr(args, k) for k in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma", "singular_tol",
+                                                "adaptation", "design_noise_deg")
                   if getattr(args, k) is not None})
     fraction = args.initial_wu_fraction if args.initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
     return Case(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                 rate_hz=args.rate, duration_s=args.duration, initial_wu_fraction=fraction,
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
-                law=law_for(args.aircraft, args.command_filter, gains, adapt=not args.no_adapt),
+                law=law_for(args.aircraft, args.command_filter, gains, adapt=not args.no_adapt, rate_hz=args.rate),
                 autothrottle=not args.no_autothrottle,
                 oracle=args.oracle, sampled=args.sampled, projection=not args.no_projection,
                 command_filter=args.command_filter, surface_limits=args.surface_limits,
@@ -116,12 +136,13 @@ def cmd_fly(args) -> int:
         write_run(tmp, result, summary, args.record_hz)
         figures = [] if args.no_plots else figure_set(tmp)
     default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and not case.command_filter and \
-        case.initial_wu_fraction is None else ""
+        case.law.adaptation != "ls" and case.initial_wu_fraction is None else ""
     start = "the true parameters (--oracle)" if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
-          + (", command filtered" if case.command_filter else ""))
+          + (", command filtered" if case.command_filter else "")
+          + (", least-squares adaptation" if case.law.adaptation == "ls" else ""))
     print(metrics.table(summary, summary["reference"]))
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else ""))
     if result.diverged:
@@ -269,6 +290,29 @@ def cmd_list(args) -> int:
     return 0
 
 
+def cmd_margins(args) -> int:
+    from . import params as params_mod
+    from .aircraft import load_aircraft
+    from .jsbsim_plant import fdm_rate_for
+    from .margins import margins, table
+    from .runner import law_for
+    ac = load_aircraft(args.aircraft)
+    ac.flight_condition(args.fc)
+    truth = params_mod.load(ac.params_path(args.fc))
+    fdm = fdm_rate_for(args.rate, args.fdm_rate)
+    values = {"adaptation": args.adaptation} if args.adaptation == "ls" else {}
+    cfg = law_for(ac.name, False, values, adapt=False, rate_hz=args.rate)
+    rows, pole = margins(truth, args.outputs, cfg, args.rate, int(round(fdm / args.rate)))
+    gains = f"c11 {cfg.c11}, K0 {cfg.K0.tolist()}, c22 {cfg.c22}"
+    print(f"{ac.name} {args.fc}, {args.outputs}, the law at {args.rate:g} Hz over JSBSim at {fdm:g} Hz, "
+          f"{'the least-squares law' if args.adaptation == 'ls' else 'the paper'}'s gains ({gains}), estimates at the identified set")
+    print("loop-at-a-time margins at each actuator (the other two loops closed; the classic need: 6 dB, 45 deg):")
+    print(table(rows))
+    print(f"all loops closed: largest pole |z| = {pole:.6f}" + (" (stable but for the zero dynamics)"
+                                                              if pole < 1 + 1e-5 else " (unstable)"))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import main as bench_main
     return bench_main()
@@ -287,7 +331,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--fc", help="flight condition (default: the maneuver's, else FC1)")
     fly.add_argument("--maneuver", default="f16-fig1", help="a maneuver's name (jsbadapt list) or a .toml file")
     fly.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
-    fly.add_argument("--rate", type=_positive, default=1000.0, help="loop rate, Hz (default 1000)")
+    fly.add_argument("--rate", type=_positive, default=1000.0, help="the law's sample rate, Hz (default 1000)")
     fly.add_argument("--initial-wu-fraction", type=_positive,
                      help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
                           f"{PAPER_WU_FRACTION} (the paper's) on surrogate and with --command-filter)")
@@ -295,8 +339,11 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--out", help="output directory (default runs/<maneuver>-<plant>-<fc>)")
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
     fly.add_argument("--law", help="TOML file of gains and initial estimates (keys: " + ", ".join(sorted(LAW_KEYS)) + ")")
-    fly.add_argument("--c11", type=_positive, help="the paper's c11, the output loop's gain on s (default 12.726)")
-    fly.add_argument("--c22", type=_positive, help="the paper's c22, the rate loop's gain on omega_t (default 5)")
+    fly.add_argument("--c11", type=_gain_list,
+                     help="the paper's c11, the output loop's gain on s: one value (default 12.726), or three "
+                          "(phi, alpha|theta, beta)")
+    fly.add_argument("--c22", type=_gain_list,
+                     help="the paper's c22, the rate loop's gain on omega_t: one value (default 5), or three (p, q, r)")
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")
@@ -305,6 +352,12 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--command-filter", action="store_true",
                      help="the constraint-aware law: command filters on omega_d and u with the aircraft's limits, "
                           "compensated errors for the adaptation (Farrell et al. 2009)")
+    fly.add_argument("--adaptation", choices=("lyapunov", "ls"),
+                     help="lyapunov: the paper's update (Eq. 21, 25); ls: w2h and wuh from a least-squares "
+                          "identifier on filtered regressors (the modular design; gains ls_* in a --law file)")
+    fly.add_argument("--design-noise", type=float, dest="design_noise_deg", metavar="DEG",
+                     help="with --adaptation ls: the gains for sensors of this angle noise (deg, 1 sigma), "
+                          "channel by channel from the actuators' rates and control power (law.modular_gains)")
     fly.add_argument("--sigma", type=float, help="sigma-modification: estimates leak to their initial values at this rate, 1/s")
     fly.add_argument("--singular-tol", type=float, dest="singular_tol",
                      help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "
@@ -374,6 +427,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     lst = sub.add_parser("list", help="the aircraft and maneuvers found, and the folders searched for them")
     lst.set_defaults(func=cmd_list)
+
+    mg = sub.add_parser("margins", help="gain and phase margins at each actuator of the law linearised about trim")
+    mg.add_argument("--aircraft", default="f16")
+    mg.add_argument("--fc", default="FC1")
+    mg.add_argument("--outputs", choices=("phi-alpha-beta", "phi-theta-beta"), default="phi-alpha-beta")
+    mg.add_argument("--rate", type=_positive, default=1000.0, help="the law's rate, Hz")
+    mg.add_argument("--fdm-rate", type=_positive, help="JSBSim's rate, Hz (default as fly's)")
+    mg.add_argument("--adaptation", choices=("lyapunov", "ls"), default="lyapunov",
+                    help="whose gains: the paper's, or the least-squares law's (from the loop rate)")
+    mg.set_defaults(func=cmd_margins)
 
     bench = sub.add_parser("bench", help="measure the law, JSBSim and the surrogate on this machine")
     bench.set_defaults(func=cmd_bench)

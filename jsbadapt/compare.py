@@ -102,9 +102,9 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
             open_loop_figure(out / "open_loop.csv", out / "open_loop.png",
                              f"Open loop: JSBSim's deflections through the surrogate, {report['maneuver']} at {report['fc']}")
     else:
-        # the surrogate flies undisturbed: what turbulence does is part of the difference
+        # the surrogate flies undisturbed: what turbulence and gusts do is part of the difference
         sg_result, sg_summary = fly(replace(case, plant="surrogate", sampled=True, turbulence=None,
-                                            wind_ned_fps=(0.0, 0.0, 0.0),
+                                            wind_ned_fps=(0.0, 0.0, 0.0), gust_fps=0.0, fdm_rate_hz=None,
                                             initial_wu_fraction=js_summary["initial_wu_fraction"]))
         write_run(out / "surrogate", sg_result, sg_summary)
         report["surrogate"] = {k: sg_summary.get(k) for k in PLANT_FIGURES}

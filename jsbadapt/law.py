@@ -43,11 +43,44 @@ REF0 = 32 + 8 * MAX_CONSTRAINTS
 CF0 = REF0 + 23
 # and the reciprocals of L1, L2, L3 (23) [INV0:INV0 + 23]: the inner loop multiplies
 INV0 = CF0 + 22
-GAINS_SIZE = INV0 + 23
+# then the least-squares identifier [LS0:LS0 + 7]: on, filter pole lambda (rad/s), normalisation
+# kappa (s), forgetting rate beta (1/s), covariance trace bound, actuator model on, the share of a
+# law step's actuator travel its regressor counts (see _ls_into), the identification input's
+# duration (s), amplitudes (3, rad) and frequencies (3, Hz)
+LS0 = INV0 + 23
+# then c11 and c22 by channel [C1:C1 + 3], [C2:C2 + 3] (the paper's scalars repeated by default)
+C1 = LS0 + 14
+C2 = C1 + 3
+# then the least-squares law's prediction horizon (s) [PRED]
+PRED = C2 + 3
+# and the identifier's high-pass corner (rad/s) [HP]
+HP = PRED + 1
+GAINS_SIZE = HP + 1
+# the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
+# tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
+EXCITATION_HZ = (2.0, 1.4, 1.7)
 # the command-filtered law's own states, after the 26 of the paper's law: omega_c, omega_c_dot,
 # chi1, chi2 (the compensating signals), u_c (the deflections, within their limits) and chi1's
 # part that the deflections' limits made (the integrator's anti-windup)
 XI_CFB_SIZE = XI_SIZE + 18
+# the least-squares identifier's own states, after the 26 of the paper's law: per axis (roll,
+# pitch, yaw) the filtered measurement h (3), the filtered regressors (9 + 4 + 8) and the
+# covariances (9 x 9, 4 x 4, 8 x 8, row-major), then the actuators' modelled deflections (3, rad
+# from trim)
+LS_SIZES = (9, 4, 8)
+LS_H = XI_SIZE
+LS_PHI = LS_H + 3
+LS_P = LS_PHI + 21
+LS_P_OFF = (LS_P, LS_P + 81, LS_P + 97)
+LS_UA = LS_P + 81 + 16 + 64
+LS_T = LS_UA + 3           # the law's clock (s): the identification input's time
+LS_G = LS_T + 1            # the high-pass filter's states: of the measurement (3), of the regressors (21)
+LS_GPHI = LS_G + 3
+XI_LS_SIZE = LS_GPHI + 21
+# where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
+# (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r)
+LS_THETA = np.array([5, 6, 7, 8, 9, 10, 19, 20, 21, 11, 12, 13, 22, 14, 15, 16, 17, 18, 23, 24, 25])
+ADAPTATIONS = ("lyapunov", "ls")
 
 
 def _diag(value, n: int, name: str) -> np.ndarray:
@@ -63,7 +96,10 @@ def _diag(value, n: int, name: str) -> np.ndarray:
 class LawConfig:
     """Gains (the paper's Section VI by default) and options of the law.
 
-    ``K0`` (3,), ``L1`` (2,), ``L2`` (14,), ``L3`` (7,) are diagonals; a scalar fills all.
+    ``K0`` (3,), ``L1`` (2,), ``L2`` (14,), ``L3`` (7,) are diagonals; a scalar fills all. ``c11``
+    and ``c22`` are the paper's scalars, or one a channel (3,): c11 by output, c22 by body rate (the
+    Lyapunov function then falls by s' C11 s + omega_t' C22 omega_t; the command-filtered law takes
+    scalars).
     ``adapt=False`` freezes the estimates at their initial values (a dynamic inversion on
     those parameters). ``singular_tol`` is the smallest Hadamard ratio
     ``|det M| / prod(row norms of M)`` (1 for orthogonal rows, 0 for singular) accepted for
@@ -76,6 +112,11 @@ class LawConfig:
     ``a . wuh >= b``, keep the control-effectiveness estimates in a convex set by projecting
     their update (see :func:`control_constraints`); ``sigma`` (1/s) leaks every estimate
     towards ``sigma_reference`` (23,), its initial value by default (sigma-modification).
+
+    ``adaptation="ls"`` replaces Eq. 25's updates of w2h and wuh by a least-squares identifier
+    (:func:`_ls_into`; its gains ``ls_*``, an identification input ``excitation_deg`` over
+    ``excitation_s``, a state predictor ``predict_s``): the modular design (Krstic, Kanellakopoulos
+    and Kokotovic 1995, ch. 5-6), the paper's controller unchanged, its estimates from an identifier.
 
     ``command_filter=True`` is the constraint-aware law (command-filtered backstepping, Farrell,
     Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
@@ -93,8 +134,8 @@ class LawConfig:
     never rises on the design model, limits or not.
     """
 
-    c11: float = 12.726
-    c22: float = 5.0
+    c11: float | np.ndarray = 12.726
+    c22: float | np.ndarray = 5.0
     K0: np.ndarray = field(default=81.0)
     L1: np.ndarray = field(default=10.0)
     L2: np.ndarray = field(default=10.0)
@@ -114,14 +155,33 @@ class LawConfig:
     u_lower: np.ndarray = field(default=-np.inf)
     u_upper: np.ndarray = field(default=np.inf)
     u_rate: np.ndarray = field(default=np.inf)
+    adaptation: str = "lyapunov"
+    ls_filter: float = 10.0
+    ls_kappa: float = 0.02
+    ls_forgetting: float = 0.0
+    ls_p0: float = 1e8
+    ls_pmax: float = 1.1e9
+    ls_actuators: bool = False
+    ls_ramp: float = 0.0
+    excitation_deg: np.ndarray = field(default=0.0)
+    excitation_s: float = 2.0
+    predict_s: float = 0.0
+    ls_highpass: float = 1.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
             object.__setattr__(self, name, _diag(getattr(self, name), n, name))
-        for name in ("c11", "c22"):
+        for name in ("c11", "c22"):        # a scalar, or one a channel: (phi, alpha|theta, beta), (p, q, r)
             v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise InputError(f"gain {name} must be positive and finite, got {v}")
+            if np.ndim(v) == 0:
+                if not np.isfinite(v) or v <= 0:
+                    raise InputError(f"gain {name} must be positive and finite, got {v}")
+                object.__setattr__(self, name, float(v))
+            else:
+                object.__setattr__(self, name, _diag(v, 3, name))
+        c1, c2 = (np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy() for n in ("c11", "c22"))
+        if self.command_filter and (np.ptp(c1) > 0 or np.ptp(c2) > 0):
+            raise InputError("the command-filtered law takes one c11 and one c22 for all channels")
         if not 0 <= self.singular_tol < 1:
             raise InputError(f"singular_tol must be in [0, 1), got {self.singular_tol}")
         if not (math.isfinite(self.sigma) and self.sigma >= 0):
@@ -141,14 +201,40 @@ class LawConfig:
                 or not np.all(np.isfinite(cf[5]) & (cf[5] > 0)):
             raise InputError("command filter: omega_max, omegadot_max, u_rate and allocation_weights positive, "
                              "u_lower < 0 < u_upper")
+        if self.adaptation not in ADAPTATIONS:
+            raise InputError(f"adaptation must be one of {', '.join(ADAPTATIONS)}, got {self.adaptation!r}")
+        if self.adaptation == "ls" and self.command_filter:
+            raise InputError("the least-squares adaptation flies the law without the command filter")
+        ls = (self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax, self.ls_highpass)
+        if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
+                or self.ls_pmax <= self.ls_p0:
+            raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
+        exc = np.broadcast_to(np.asarray(self.excitation_deg, float), (3,)).copy()
+        if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
+                and self.excitation_s > 0):
+            raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0")
+        tau = self.predict_s
+        if not (math.isfinite(tau) and 0.0 <= tau <= 0.1):
+            raise InputError(f"predict_s must be between 0 and 0.1 s, got {tau!r}")
+        if tau > 0 and self.adaptation != "ls":
+            raise InputError("the state predictor (predict_s) serves the least-squares law, whose actuator model it uses")
+        if np.any(exc > 0) and self.adaptation != "ls":
+            raise InputError("the identification input (excitation_deg) serves the least-squares adaptation")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         object.__setattr__(self, "packed", np.concatenate([
-            [self.c11, self.c22], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
+            [c1[0], c2[0]], self.K0, self.L1, self.L2, self.L3, [float(self.adapt), self.singular_tol],
             [self.sigma, float(m)], rows.ravel(), ref,
             [float(self.command_filter), self.filter_wn, self.filter_zeta, wa], *cf,
-            1.0 / np.concatenate([self.L1, self.L2, self.L3])]))
+            1.0 / np.concatenate([self.L1, self.L2, self.L3]),
+            [float(self.adaptation == "ls"), self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_pmax,
+             float(self.ls_actuators), self.ls_ramp, self.excitation_s], np.radians(exc), EXCITATION_HZ, c1, c2, [tau, self.ls_highpass]]))
+
+    @property
+    def xi_size(self) -> int:
+        """The length of the law's state under these options."""
+        return XI_CFB_SIZE if self.command_filter else XI_LS_SIZE if self.adaptation == "ls" else XI_SIZE
 
 
 
@@ -171,11 +257,16 @@ class LawOutput(NamedTuple):
     psi1d: np.ndarray    # (3, 2)
 
 
-def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False) -> np.ndarray:
+def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
+                  ls_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
-    with the command filter, its states at rest after them."""
-    xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE)
+    with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
+    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I``."""
+    xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
+    if ls_p0 is not None:
+        for n, o in zip(LS_SIZES, LS_P_OFF):
+            xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
     return xi
 
 
@@ -260,9 +351,14 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     (:func:`law_kernel` and the loop kernels of :mod:`jsbadapt.runner`). Arguments as :func:`law`, with the output set's id and the gains packed
     (:attr:`LawConfig.packed`). The comments name the paper's equations.
     """
-    c11, c22 = g[0], g[1]
+    c1, c2 = (g[C1], g[C1 + 1], g[C1 + 2]), (g[C2], g[C2 + 1], g[C2 + 2])     # c11, c22 by channel
     adapt, tol, sigma = g[28] != 0.0, g[29], g[30]
     n = len(xi)
+    xm = x                      # the measured state: the identifier's
+    predicting = g[LS0] != 0.0 and g[PRED] > 0.0
+    if predicting:              # the controller acts on the state its command will meet
+        x = _predicted(x, xi, k, g, tr)
+        tr = model.trig_t(x, k)
     y = y_t(out_id, x)
     e = (y[0] - zc[0, 0], y[1] - zc[0, 1], y[2] - zc[0, 2])
     s = (e[0] + g[2] * xi[0], e[1] + g[3] * xi[1], e[2] + g[4] * xi[2])
@@ -277,9 +373,9 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(out_id, x, w1h, k)
     P0 = Phi0_t(out_id, x, k, tr)
-    a = (-c11 * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
-         -c11 * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
-         -c11 * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
+    a = (-c1[0] * s[0] - Pw[0] - (P0[0] - zc[1, 0] + g[2] * e[0]),
+         -c1[1] * s[1] - Pw[1] - (P0[1] - zc[1, 1] + g[3] * e[1]),
+         -c1[2] * s[2] - Pw[2] - (P0[2] - zc[1, 2] + g[4] * e[2]))
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g[CF0] != 0.0:
         return _cfb_into(x, xi, e, s, B, od, out_id, k, g, out, r)
@@ -288,7 +384,7 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
 
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
     JP, J0, JB = jac_Phi_t(out_id, x, w1h, k), jac_Phi0_t(out_id, x, k, tr), jac_B_t(out_id, x, od, k, tr)
-    cK0, cK1, cK2 = c11 + g[2], c11 + g[3], c11 + g[4]
+    cK0, cK1, cK2 = c1[0] + g[2], c1[1] + g[3], c1[2] + g[4]
     pab = out_id == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
          -(JP[3] + J0[3] + JB[3]),
@@ -315,18 +411,18 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
            G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
-    rhs = (gf0[0] + cK0 * zc[1, 0] - c11 * g[2] * e[0] - Pwd[0] + zc[2, 0],
-           gf0[1] + cK1 * zc[1, 1] - c11 * g[3] * e[1] - Pwd[1] + zc[2, 1],
-           gf0[2] + cK2 * zc[1, 2] - c11 * g[4] * e[2] - Pwd[2] + zc[2, 2])
+    rhs = (gf0[0] + cK0 * zc[1, 0] - c1[0] * g[2] * e[0] - Pwd[0] + zc[2, 0],
+           gf0[1] + cK1 * zc[1, 1] - c1[1] * g[3] * e[1] - Pwd[1] + zc[2, 1],
+           gf0[2] + cK2 * zc[1, 2] - c1[2] * g[4] * e[2] - Pwd[2] + zc[2, 2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, k)
     rows = model.psi_rows_t(x, k, tr)
     pp, pq, pr = rows
     p1w = model.rows_w_t(rows, xi, 5)
     Bts = _mtv3(B, s)
-    v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c22 * ot[0],
-         -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c22 * ot[1],
-         -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c22 * ot[2])
+    v = (-Bts[0] - (p0[0] - psi0d[0] + psi1d[0] * xi[3] + psi1d[1] * xi[4] + p1w[0]) - c2[0] * ot[0],
+         -Bts[1] - (p0[1] - psi0d[1] + psi1d[2] * xi[3] + psi1d[3] * xi[4] + p1w[1]) - c2[1] * ot[1],
+         -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c2[2] * ot[2])
     Dh = model.D_t(x, (xi[19], xi[20], xi[21], xi[22], xi[23], xi[24], xi[25]), k)
     ratio2 = _ratio2_9(Dh)
     if not ratio2 >= tol * tol:
@@ -334,6 +430,8 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
             out[r, OUT_OT + i], out[r, OUT_P0D + i] = ot[i], psi0d[i]
         return 2, math.sqrt(ratio2)
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
+    if g[LS0] != 0.0:
+        u = _excited(u, xi[LS_T], g)
     for i in range(3):
         out[r, OUT_U + i], out[r, OUT_OT + i], out[r, OUT_P0D + i] = u[i], ot[i], psi0d[i]
     for i in range(6):
@@ -357,11 +455,146 @@ def law_into(x, xi, zc, out_id, k, g, out, r, tr):
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
             out[r, xd + 19 + i] = pu[i] * g[INV0 + 16 + i]
+        if predicting:              # the identifier replaces Eq. 25's w2h and wuh updates
+            _ls_into(xm, u, xi, model.psi0_t(xm, k), model.psi_rows_t(xm, k, model.trig_t(xm, k)),
+                     xm[3] - k.alpha0, g, out, r, xd)
+        elif g[LS0] != 0.0:
+            _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd)
         if sigma > 0.0:
             for i in range(5, 26):
                 out[r, xd + i] -= sigma * (xi[i] - g[REF0 - 3 + i])
         _project_rate(out, r, xd + 19, xi, g)
     return 0, 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _predicted(x, xi, k, g, tr):
+    """The state ``g[PRED]`` seconds ahead of the measured ``x`` (7,), by one Euler step of the
+    design model at the current estimates under the identifier's modelled deflections ``ua``: the
+    predictor that compensates the delay between a measurement and the command acting on the
+    aircraft (a sensor's latency, JSBSim's one FDM step, half the hold of a sampled law). Off by
+    default (``predict_s = 0``): measured on JSBSim at 100 Hz from 10 %, paper-fig3 with a 10 ms
+    sensor delay flies at ``predict_s = 0.016`` (e_max 0.21, 0.19, 0.031 deg) and diverges at 0 or
+    0.01, but at 0.006 in calm air f16-fig1 diverges at 10.8 s: the one-step prediction at the
+    early, wrong estimates costs more than the delay it removes."""
+    d = np.zeros((1, 7))
+    w1h = np.array([xi[3], xi[4]])
+    w2h = np.empty(14)
+    for i in range(14):
+        w2h[i] = xi[5 + i]
+    wuh = np.empty(7)
+    for i in range(7):
+        wuh[i] = xi[19 + i]
+    model.xdot_into(x, (xi[LS_UA], xi[LS_UA + 1], xi[LS_UA + 2]), w1h, w2h, wuh, np.zeros(3), k, d, 0, 0, tr)
+    xp = np.empty(7)
+    for i in range(7):
+        xp[i] = x[i] + g[PRED] * d[0, i]
+    return xp
+
+
+@njit(cache=True, error_model="numpy")
+def _excited(u, t, g):
+    """``u`` plus the identification input at the law's time ``t`` (s): on each surface
+    ``a_i sin(2 pi f_i t) sin^2(pi t / T)`` for ``t < T`` (the window starts and ends it smoothly),
+    amplitudes ``a_i`` (rad) and frequencies ``f_i`` :data:`EXCITATION_HZ`. It gives the identifier
+    what a smooth maneuver does not: in a steady roll roll damping and aileron move together, in a
+    slow pull the elevator and alpha (m_delta_e and m_alpha are then one regressor direction)."""
+    T = g[LS0 + 7]
+    if not t < T:
+        return u
+    w = math.sin(math.pi * t / T) ** 2
+    return (u[0] + g[LS0 + 8] * math.sin(2.0 * math.pi * g[LS0 + 11] * t) * w,
+            u[1] + g[LS0 + 9] * math.sin(2.0 * math.pi * g[LS0 + 12] * t) * w,
+            u[2] + g[LS0 + 10] * math.sin(2.0 * math.pi * g[LS0 + 13] * t) * w)
+
+
+@njit(cache=True, error_model="numpy")
+def _ls_into(x, u, xi, p0, rows, dal, g, out, r, xd):
+    """The least-squares identifier of the modular design: writes the rates of w2h, wuh and of its
+    own states into row ``r`` of ``out`` (from column ``xd``, xi's layout ``LS_*``).
+
+    Per axis a (roll, pitch, yaw) Eq. 28 is ``omegadot_a = psi0_a + phi_a . theta_a`` with
+    ``phi_a = (psi_a, Psi_u,a)`` and ``theta_a = (w2_a, wu_a)``. Both sides pass ``1 / (s + lambda)``:
+    ``h_dot = -lambda h + lambda omega_a + psi0_a`` and ``phif_dot = -lambda phif + phi_a``, so that
+    ``omega_a - h = phif . theta_a`` holds exactly from a trimmed start (its error decays as
+    exp(-lambda t)) and no derivative of a measured rate is needed. The prediction error
+    ``eps = omega_a - h - phif . theta_hat`` drives normalised least squares with forgetting
+    (Ioannou and Sun, Robust Adaptive Control, 4.3.6):
+
+        theta_hat_dot = P phif eps / m2,   P_dot = beta (1 - tr P / pmax) P - P phif phif^T P / m2,
+        m2 = 1 + kappa phif^T P phif
+
+    ``kappa`` (s) bounds the speed of adaptation along any regressor direction to 1/kappa (so a
+    forward-Euler step of the law, dt < kappa, cannot overshoot); the forgetting keeps the
+    identifier alert to a parameter the regressors stop exciting, and tr P stays below pmax.
+    The regressors need the deflections the surfaces make, not the ones commanded: a ten-fold
+    command of a 10 % start runs into the rate limits, and a regressor of commands would read that
+    as a weak surface. With ``ls_actuators`` the identifier models the actuators as JSBSim moves
+    them, the rate limiter ``ua_next = clip(ua + clip(u - ua, +-u_rate / actuator_wn), u_lower,
+    u_upper)`` a law step (``actuator_wn`` the loop rate; its state ``ua``), and its regressor
+    deflection over the step is ``ua + ls_ramp (ua_next - ua)``: the mean position over the FDM
+    steps of a law step, where the first FDM step still moves the aircraft with the old position
+    (JSBSim's frame order) and the rest ramp, ``ls_ramp = (N - 1) / (2 N)`` for N FDM steps a law
+    step (0 at the FDM's rate: a command acts from the next step). Without, ``u`` itself (the
+    continuous surrogate's ideal surfaces).
+    """
+    lam, kap, beta, pmax = g[LS0 + 1], g[LS0 + 2], g[LS0 + 3], g[LS0 + 4]
+    pp, pq, pr = rows
+    out[r, xd + LS_T] = 1.0
+    if g[LS0 + 5] != 0.0:
+        wa, ramp = g[CF0 + 3], g[LS0 + 6]
+        ur = np.empty(3)
+        for i in range(3):
+            ua = xi[LS_UA + i]
+            step = min(max(u[i] - ua, -g[CF0 + 13 + i] / wa), g[CF0 + 13 + i] / wa)
+            nxt = min(max(ua + step, g[CF0 + 7 + i]), g[CF0 + 10 + i])
+            out[r, xd + LS_UA + i] = wa * (nxt - ua)
+            ur[i] = ua + ramp * (nxt - ua)
+        u = (ur[0], ur[1], ur[2])
+    phi = np.empty(21)
+    for i in range(6):
+        phi[i] = pp[i]
+    phi[6], phi[7], phi[8] = u[0], u[0] * dal, u[1]
+    for i in range(3):
+        phi[9 + i] = pq[i]
+    phi[12] = u[2]
+    for i in range(5):
+        phi[13 + i] = pr[i]
+    phi[18], phi[19], phi[20] = u[0], u[0] * dal, u[1]
+    pf = np.empty(9)
+    mu = g[HP]
+    pg = np.empty(21)           # the regressors the identifier fits: filtered, then high-passed
+    for i in range(21):
+        lp = xi[LS_GPHI + i]
+        out[r, xd + LS_GPHI + i] = -mu * lp + xi[LS_PHI + i]
+        pg[i] = xi[LS_PHI + i] - mu * lp
+    off = 0
+    for a in range(3):
+        n, po = LS_SIZES[a], LS_P_OFF[a]
+        h = xi[LS_H + a]
+        out[r, xd + LS_H + a] = -lam * h + lam * x[a] + p0[a]
+        yf = x[a] - h
+        out[r, xd + LS_G + a] = -mu * xi[LS_G + a] + yf
+        eps = yf - mu * xi[LS_G + a]
+        for i in range(n):
+            eps -= pg[off + i] * xi[LS_THETA[off + i]]
+            out[r, xd + LS_PHI + off + i] = -lam * xi[LS_PHI + off + i] + phi[off + i]
+        pphi = 0.0
+        trace = 0.0
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += xi[po + i * n + j] * pg[off + j]
+            pf[i] = acc
+            pphi += acc * pg[off + i]
+            trace += xi[po + i * n + i]
+        m2 = 1.0 + kap * pphi
+        forget = beta * (1.0 - trace / pmax)
+        for i in range(n):
+            out[r, xd + LS_THETA[off + i]] = pf[i] * eps / m2
+            for j in range(n):
+                out[r, xd + po + i * n + j] = forget * xi[po + i * n + j] - pf[i] * pf[j] / m2
+        off += n
 
 
 @njit(cache=True)
@@ -529,6 +762,41 @@ def project_estimates(xi, g):
         if slack < 0.0 and norm > 0.0:
             for i in range(7):
                 xi[19 + i] -= slack * g[c + i] / g[21 + i] / norm
+
+
+def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, rate_limits_rad_s=None,
+                  share: float = 0.5) -> dict:
+    """The backstepping gains of the least-squares (modular) law at a loop rate of ``rate_hz``.
+
+    Without a design noise (``noise_deg = 0``): ``c11 = 5``, ``K0 = min(20, rate_hz / 5)``,
+    ``c22 = min(15, 0.15 rate_hz)``. The identifier learns the aircraft in a fraction of a second,
+    so the feedback no longer has to cover a ten-fold parameter error with gain. The caps are what
+    the F-16's actuators carry: with the paper's gains a degree of error asks for tens of degrees of
+    elevator, the 60 deg/s rate limit turns that into a limit cycle (measured, the least-squares law
+    with the paper's gains: f16-fig1 on JSBSim from 10 % diverges at 7.4 s at 1 kHz, at 2.4 s at
+    100 Hz); the rate terms keep the error dynamics' fastest poles (rad/s) at a fifth of the sample
+    rate (Hz) or less, where a sampled and held law loses little phase (at 50 Hz: K0 = 10,
+    c22 = 7.5). ``jsbadapt margins`` gives the linear margins: 28 dB / 72 deg at 1 kHz, 62 deg at
+    100 Hz (FC1).
+
+    With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
+    follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
+    commanded deflection of channel i by about ``(c11_i + K0_i) c22 sigma / b_i`` each sample
+    (``b_i`` its control power ``control_power`` (3,): |l_delta_a|, |m_delta_e|, |n_delta_r| per
+    rad s^2), and the actuator moves ``R_i / rate_hz`` (``rate_limits_rad_s`` (3,): aileron, rudder,
+    elevator). Keeping that to ``share`` of a sample's travel gives
+    ``c11_i + K0_i = min(5 + min(20, rate_hz / 5), share R_i b_i / (sigma c22 rate_hz))``, split
+    1 : 4 as above, with ``c22 = min(8, 0.15 rate_hz)``. On the F-16 at 100 Hz and 0.05 deg: roll (4, 16), pitch
+    (2.4, 9.6), sideslip (0.9, 3.6). Beyond the noise's limit a surface sits on its rate limit and the
+    loop opens (measured: 0.05 deg of angle noise diverges the noise-free gains on JSBSim).
+    """
+    if noise_deg <= 0:
+        return {"c11": 5.0, "K0": min(20.0, rate_hz / 5.0), "c22": min(15.0, 0.15 * rate_hz)}
+    b = np.abs(np.asarray(control_power, float))
+    R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
+    c22 = min(8.0, 0.15 * rate_hz)
+    total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))
+    return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

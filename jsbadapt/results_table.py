@@ -43,8 +43,18 @@ SETTINGS = (
     ("wind_n_fps", FLOAT, "JSBSim steady wind, north, ft/s"),
     ("wind_e_fps", FLOAT, "JSBSim steady wind, east, ft/s"),
     ("wind_d_fps", FLOAT, "JSBSim steady wind, down, ft/s"),
-    ("sensor_noise_deg", FLOAT, "sensor noise, one standard deviation for every state, deg and deg/s "
-                                "(null: none, or one a state: see the case's summary.json)"),
+    ("fdm_rate_hz", FLOAT, "JSBSim's rate, Hz (null: 1000, or the next multiple of rate_hz above it)"),
+    ("adaptation", STRING, "the estimates' update: lyapunov (the paper's) or ls (least squares) (null: lyapunov)"),
+    ("gust_fps", FLOAT, "JSBSim 1-cosine gust magnitude, ft/s (null: none)"),
+    ("gust_start_s", FLOAT, "the gust's start, s (null: 1)"),
+    ("gust_direction_n", FLOAT, "the gust's direction, north component (null: lateral, 0,1,0)"),
+    ("gust_direction_e", FLOAT, "the gust's direction, east component"),
+    ("gust_direction_d", FLOAT, "the gust's direction, down component"),
+    ("gust_rise_s", FLOAT, "the gust's rise time, s (null: 0.5)"),
+    ("gust_steady_s", FLOAT, "the gust's steady time, s (null: 0)"),
+    ("gust_fall_s", FLOAT, "the gust's fall time, s (null: 0.5)"),
+    *((f"sensor_noise_{n}", FLOAT, f"sensor noise on {n.split('_')[0]}, one standard deviation (null: none)")
+      for n in ("p_deg_s", "q_deg_s", "r_deg_s", "alpha_deg", "beta_deg", "phi_deg", "theta_deg")),
     ("sensor_delay_s", FLOAT, "sensor delay, s"),
     ("sensor_seed", INT, "sensor noise seed"),
     ("record_hz", FLOAT, "timeseries rate, Hz"),
@@ -56,7 +66,11 @@ SETTINGS = (
 )
 # settings that are no column: the gains are the campaign's, one table for every case
 NOT_COLUMNS = {"law"}
-WIND = ("wind_n_fps", "wind_e_fps", "wind_d_fps")
+SENSOR_NOISE = tuple(name for name, _, _ in SETTINGS if name.startswith("sensor_noise_"))
+# settings of three numbers, each in three columns
+TRIPLES = {"wind_ned_fps": ("wind_n_fps", "wind_e_fps", "wind_d_fps"),
+           "gust_direction_ned": ("gust_direction_n", "gust_direction_e", "gust_direction_d"),
+           "gust_durations_s": ("gust_rise_s", "gust_steady_s", "gust_fall_s")}
 
 FIGURES = (
     *((f"e_max_{n}_deg", FLOAT, f"largest |error| of {n}, deg") for n in OUTPUT_NAMES),
@@ -98,13 +112,14 @@ def check_setting(key: str, value, where: str) -> None:
     the column would mix types."""
     if key in NOT_COLUMNS:
         return
-    if key == "wind_ned_fps":
+    if key in TRIPLES:
         if not (isinstance(value, list) and len(value) == 3 and all(fits(FLOAT, v) for v in value)):
-            raise InputError(f"{where}: wind_ned_fps must be three numbers (north, east, down), got {value!r}")
+            raise InputError(f"{where}: {key} must be three numbers, got {value!r}")
         return
-    if key == "sensor_noise_deg" and isinstance(value, list):
-        if len(value) not in (1, 7) or not all(fits(FLOAT, v) for v in value):
-            raise InputError(f"{where}: sensor_noise_deg must be 1 or 7 numbers, got {value!r}")
+    if key == "sensor_noise_deg":
+        values = value if isinstance(value, list) else [value]
+        if len(values) not in (1, 7) or not all(fits(FLOAT, v) for v in values):
+            raise InputError(f"{where}: sensor_noise_deg must be a number, or 1 or 7 numbers, got {value!r}")
         return
     kind = TYPES[key]
     if not fits(kind, value):
@@ -128,12 +143,13 @@ def _cell(kind: str, value):
 def row(summary: dict) -> dict:
     """One case's row: every column of :data:`COLUMNS`, in order, None for null."""
     settings = dict(summary["settings"])
-    wind = settings.pop("wind_ned_fps", None)
-    if wind is not None:
-        settings.update(zip(WIND, wind))
-    noise = settings.get("sensor_noise_deg")
-    if isinstance(noise, list):
-        settings["sensor_noise_deg"] = noise[0] if len(noise) == 1 else None
+    for key, columns in TRIPLES.items():
+        if settings.get(key) is not None:
+            settings.update(zip(columns, settings.pop(key)))
+    noise = settings.pop("sensor_noise_deg", None)
+    if noise is not None:        # one for every state, or one a state
+        settings.update(zip(SENSOR_NOISE, noise * 7 if isinstance(noise, list) and len(noise) == 1 else
+                            noise if isinstance(noise, list) else [noise] * 7))
     values = {"case_id": summary["case_id"], **{k: settings.get(k) for k, _, _ in SETTINGS}}
     outputs = summary.get("outputs")
     if outputs:

@@ -205,9 +205,10 @@ def test_every_setting_and_output_has_a_column():
     names = {name for name, _, _ in results_table.COLUMNS}
     assert len(names) == len(results_table.COLUMNS)
     settings = set(GRID_AXES) | RUN_KEYS | {"draw", "seed", "params_rel", "estimates_rel", "fc_rel"}
-    settings -= {"timeseries", "law", "wind_ned_fps"}       # not settings of a case; the gains; three columns
+    # not settings of a case; the gains; three or seven columns
+    settings -= {"timeseries", "law", "sensor_noise_deg"} | set(results_table.TRIPLES)
     assert settings <= names, settings - names
-    assert set(results_table.WIND) <= names
+    assert {c for columns in results_table.TRIPLES.values() for c in columns} <= names
     labels = {n for labels, _, _ in OUTPUT_SETS.values() for n in labels}
     assert labels == set(results_table.OUTPUT_NAMES)
 
@@ -222,6 +223,11 @@ def test_shipped_campaigns_fit_the_schema(campaign_file):
         for key, value in spec.settings.items():
             if key in row:
                 assert row[key] == value and results_table.fits(results_table.TYPES[key], value), (key, value)
+        noise = spec.settings.get("sensor_noise_deg")
+        if noise is not None:
+            want = noise * 7 if isinstance(noise, list) and len(noise) == 1 else noise if isinstance(noise, list) \
+                else [noise] * 7
+            assert [row[c] for c in results_table.SENSOR_NOISE] == want
 
 
 @pytest.mark.parametrize("line, message", [
@@ -254,7 +260,8 @@ def test_run_options_have_their_columns(tmp_path):
     assert res.returncode in (0, 1), res.stderr
     t = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
     assert len(t) == 1 and t[0]["error"] is None
-    want = {"wind_n_fps": 1.0, "wind_e_fps": -2.0, "wind_d_fps": 0.5, "sensor_noise_deg": 0.01,
+    want = {"wind_n_fps": 1.0, "wind_e_fps": -2.0, "wind_d_fps": 0.5, "sensor_noise_q_deg_s": 0.01,
+            "sensor_noise_theta_deg": 0.01,
             "sensor_delay_s": 0.002, "sensor_seed": 4, "autothrottle": False, "record_hz": 50.0, "rate_hz": 500.0,
             "duration_s": 0.5, "sampled": None, "draw": None}
     assert {k: t[0][k] for k in want} == want
