@@ -310,8 +310,8 @@ def _where(loc: tuple) -> str:
     for key in loc:
         if isinstance(key, int):
             parts[-1:] = [f"{parts[-1] if parts else ''}[{key + 1}]"]
-        else:
-            parts.append(str(key))
+        else:       # a key of a table of tables may be anything: quoted unless a plain name
+            parts.append(key if key.replace("_", "").replace("-", "").replace("/", "").isalnum() else repr(key))
     return ".".join(parts)
 
 
