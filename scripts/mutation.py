@@ -1,0 +1,103 @@
+"""Mutation testing of the core with Cosmic Ray: plant small bugs one at a time, run the tests that
+should catch them, and list the ones that survive.
+
+    pip install cosmic-ray
+    python scripts/mutation.py [--modules command outputs model] [--sample 200] [--seed 2026]
+
+It works on a clone of HEAD in a temporary folder (Cosmic Ray edits the sources in place), with
+numba's JIT off (``NUMBA_DISABLE_JIT=1``: a mutant then costs no compilation; the kernels run as
+the Python they are written in). Operators that cannot make a plausible bug here are left out:
+bitwise, shift, power, modulo and floor-division replacements, removing a decorator (``@njit``
+only), ``True``/``False`` swaps (``cache=True`` only). ``--sample N`` draws N of the remaining
+mutants at random. It prints the share killed and the diff of every survivor, and keeps the
+session in ``runs/mutation/<modules>.sqlite`` (``cr-report`` reads it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import sqlite3
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+# the tests that should catch a bug in each module, run with the JIT off
+TESTS = {
+    "command": ["tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
+    "outputs": ["tests/test_jacobians.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
+    "model": ["tests/test_jacobians.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
+    "law": ["tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py", "tests/test_jacobians.py"],
+}
+EXCLUDED = [
+    "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
+    "core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)_.*",
+    "core/ReplaceBinaryOperator_(Mul_Add|Add_Mul|Add_Div|Sub_Mul|Sub_Div|Mul_Sub|Div_Add|Div_Sub)",
+    "core/ReplaceUnaryOperator_.*_(Not|Invert|UAdd)", "core/ReplaceUnaryOperator_(Not|Invert|UAdd)_.*",
+    "core/RemoveDecorator", "core/ReplaceTrueWithFalse", "core/ReplaceFalseWithTrue",
+]
+
+
+def config(modules: list[str]) -> str:
+    tests = sorted({t for m in modules for t in TESTS[m]})
+    paths = ", ".join(f'"jsbadapt/{m}.py"' for m in modules)
+    excluded = ",\n  ".join(f'"{e}"' for e in EXCLUDED)
+    return (f'[cosmic-ray]\nmodule-path = [{paths}]\ntimeout = 300.0\nexcluded-modules = []\n'
+            f'test-command = "env NUMBA_DISABLE_JIT=1 {sys.executable} -m pytest -x -q -p no:cacheprovider '
+            f'{" ".join(tests)}"\n\n[cosmic-ray.distributor]\nname = "local"\n\n'
+            f'[cosmic-ray.filters.operators-filter]\nexclude-operators = [\n  {excluded},\n]\n')
+
+
+def sample(db: Path, n: int | None, seed: int) -> int:
+    """Mark all but ``n`` random mutants still to run as skipped; the number that will run."""
+    with sqlite3.connect(db) as c:
+        done = {r[0] for r in c.execute("select job_id from work_results")}
+        todo = sorted(r[0] for r in c.execute("select job_id from work_items") if r[0] not in done)
+        if n is not None and n < len(todo):
+            random.Random(seed).shuffle(todo)
+            for job in todo[n:]:
+                c.execute("insert into work_results (worker_outcome, output, test_outcome, diff, job_id) "
+                          "values ('SKIPPED', 'not in the sample', NULL, NULL, ?)", (job,))
+            todo = todo[:n]
+    return len(todo)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modules", nargs="+", default=["command", "outputs", "model"], choices=sorted(TESTS))
+    ap.add_argument("--sample", type=int, help="run this many mutants, drawn at random (default all)")
+    ap.add_argument("--seed", type=int, default=2026)
+    args = ap.parse_args()
+    out = ROOT / "runs" / "mutation"
+    out.mkdir(parents=True, exist_ok=True)
+    db = out / f"{'-'.join(args.modules)}.sqlite"
+    db.unlink(missing_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        clone = Path(tmp) / "jsbadapt"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+        (clone / "mutation.toml").write_text(config(args.modules))
+
+        def cr(*argv):
+            subprocess.run(list(argv), cwd=clone, check=True)
+
+        cr("cosmic-ray", "init", "mutation.toml", str(db))
+        cr("cr-filter-operators", str(db), "mutation.toml")
+        print(f"{sample(db, args.sample, args.seed)} mutants to run", flush=True)
+        cr("cosmic-ray", "exec", "mutation.toml", str(db))
+    with sqlite3.connect(db) as c:
+        outcomes = dict(c.execute("select test_outcome, count(*) from work_results where test_outcome is not null "
+                                  "group by 1").fetchall())
+        survivors = c.execute("select diff from work_results where test_outcome = 'SURVIVED'").fetchall()
+    run = sum(outcomes.values())
+    killed = outcomes.get("KILLED", 0)
+    for (diff,) in survivors:
+        print(diff)
+    print(f"{killed} of {run} mutants killed ({killed / max(run, 1):.1%}); {len(survivors)} survived "
+          f"({', '.join(args.modules)}); session {db}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
