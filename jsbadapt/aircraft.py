@@ -112,5 +112,5 @@ def load_aircraft(name: str) -> Aircraft:
         flight_conditions={key: FlightConditionSpec(key, v.mach, v.altitude_ft, v.terrain_elevation_ft)
                            for key, v in f.flight_condition.items()},
         control_signs=f.control_signs.model_dump() if f.control_signs else None,
-        command_filtered_law=dict(f.command_filtered_law),
+        command_filtered_law=f.command_filtered_law.values(),
     )

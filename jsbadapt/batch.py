@@ -67,7 +67,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import results_table
+from . import results_table, schemas
 from .errors import InputError
 from .files import json_text, read_toml
 
@@ -77,7 +77,6 @@ GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fract
 RUN_KEYS = {"duration_s", "timeseries", "law", "autothrottle", "record_hz", "sampled", "wind_ned_fps", "projection",
             "command_filter", "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "fdm_rate_hz",
             "gust_fps", "gust_direction_ned", "gust_start_s", "gust_durations_s"}
-BOUND_KEYS = {"e_max_paper_factor", "e_max_deg", "final_error_deg", "diverged", "saturation_max"}
 MC_KEYS = {"draws", "seed", "params_rel", "estimates_rel", "fc_rel"}
 TOP_KEYS = {"name", "description", "run", "bounds", "grid", "monte_carlo"}
 
@@ -113,11 +112,15 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
     data = read_toml(path, "campaign")
     where = str(path)
     _check_table(data, TOP_KEYS, where)
-    run = _check_table(data.get("run", {}), RUN_KEYS, f"{where} [run]")
+    run = dict(_check_table(data.get("run", {}), RUN_KEYS, f"{where} [run]"))
     for key, value in run.items():
-        if key != "timeseries":
+        if key not in ("timeseries", "law"):
             results_table.check_setting(key, value, f"{where} [run]")
-    bounds = _check_table(data.get("bounds", {}), BOUND_KEYS, f"{where} [bounds]")
+    if "timeseries" in run and not isinstance(run["timeseries"], bool):
+        raise InputError(f"{where} [run]: timeseries must be true or false, got {run['timeseries']!r}")
+    if "law" in run:
+        run["law"] = schemas.validate(schemas.LawFile, run["law"], f"{where} [run.law]").values()
+    bounds = schemas.validate(schemas.BoundsTable, data.get("bounds", {}), f"{where} [bounds]").values()
     mc = _check_table(data.get("monte_carlo", {}), MC_KEYS, f"{where} [monte_carlo]")
     grids = data.get("grid")
     if not isinstance(grids, list) or not grids:
@@ -133,7 +136,7 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
     for gi, grid in enumerate(grids):
         gw = f"{where} [[grid]] {gi + 1}"
         grid = dict(_check_table(grid, set(GRID_AXES) | {"bounds"}, gw))
-        gb = _check_table(grid.pop("bounds", {}), BOUND_KEYS, f"{gw} bounds")
+        gb = schemas.validate(schemas.BoundsTable, grid.pop("bounds", {}), f"{gw} bounds").values()
         if "maneuver" not in grid:
             raise InputError(f"{gw}: needs a maneuver axis")
         axes = []
@@ -193,6 +196,9 @@ def _draw(settings: dict) -> dict:
 def make_case(settings: dict):
     from .runner import Case, law_for
     values = dict(settings.get("law", {}))
+    # the law table's initial estimates are the case's, not gains
+    estimates = values.pop("initial_estimates", {})
+    fraction = values.pop("initial_wu_fraction", None)
     if settings.get("adaptation") is not None:
         values["adaptation"] = settings["adaptation"]
     law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), values,
@@ -210,7 +216,9 @@ def make_case(settings: dict):
     for key in ("rate_hz", "fdm_rate_hz"):
         if settings.get(key) is not None:
             kw[key] = float(settings[key])
-    return Case(law=law, **kw, **_draw(settings))
+    if fraction is not None:
+        kw.setdefault("initial_wu_fraction", fraction)       # a grid's or [run]'s value stands over the law table's
+    return Case(law=law, initial_estimates=estimates, **kw, **_draw(settings))
 
 
 def judge(summary: dict, bounds: dict) -> list[str]:

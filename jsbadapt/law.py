@@ -22,6 +22,7 @@ from numba import njit
 from . import model
 from .errors import InputError
 from .model import _mtv, _mv
+from .schemas import MAX_LOOP_GAIN
 from .outputs import (PHI_ALPHA_BETA, B_t, OutputSet, Phi0_t, Phi_of, Phi_w_t, PhiT_t, jac_B_t, jac_Phi0_t,
                       jac_Phi_t, y_t)
 from .params import WU_NAMES, Known
@@ -179,6 +180,10 @@ class LawConfig:
                 object.__setattr__(self, name, float(v))
             else:
                 object.__setattr__(self, name, _diag(v, 3, name))
+        for name in ("c11", "c22", "K0"):
+            if np.any(np.asarray(getattr(self, name)) > MAX_LOOP_GAIN):
+                raise InputError(f"gain {name} must be at most {MAX_LOOP_GAIN:g} (a loop past that closes at no "
+                                 f"sample rate), got {np.asarray(getattr(self, name)).tolist()}")
         c1, c2 = (np.broadcast_to(np.asarray(getattr(self, n), float), (3,)).copy() for n in ("c11", "c22"))
         if self.command_filter and (np.ptp(c1) > 0 or np.ptp(c2) > 0):
             raise InputError("the command-filtered law takes one c11 and one c22 for all channels")

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from . import command, maneuvers, metrics, model, params as params_mod
+from . import command, maneuvers, metrics, model, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import json_text, read_toml
@@ -482,10 +482,7 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
-LAW_KEYS = {"c11", "c22", "K0", "L1", "L2", "L3", "singular_tol", "sigma", "initial_wu_fraction",
-            "initial_estimates", "filter_wn", "filter_zeta", "actuator_wn", "omega_max", "omegadot_max",
-            "allocation_weights", "adaptation", "ls_filter", "ls_kappa", "ls_forgetting", "ls_p0", "ls_pmax", "excitation_deg",
-            "excitation_s", "predict_s", "ls_highpass", "design_noise_deg"}
+LAW_KEYS = set(schemas.LawFile.model_fields)     # a --law file's keys
 _ESTIMATE_SLOTS = ({n: W1H.start + i for i, n in enumerate(W1_NAMES)}
                    | {n: W2H.start + i for i, n in enumerate(W2_NAMES)}
                    | {n: WUH.start + i for i, n in enumerate(WU_NAMES)})
@@ -536,11 +533,7 @@ class Case:
 
 def load_law_file(path: str | Path) -> dict:
     """A TOML file of gains and initial estimates (keys ``LAW_KEYS``)."""
-    data = read_toml(path, "law file")
-    unknown = [k for k in data if k not in LAW_KEYS]
-    if unknown:
-        raise InputError(f"{path}: unknown key {unknown[0]!r} (known: {', '.join(sorted(LAW_KEYS))})")
-    return data
+    return schemas.validate(schemas.LawFile, read_toml(path, "law file"), str(path)).values()
 
 
 def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True,
@@ -736,6 +729,7 @@ def prepare(case: Case) -> Prepared:
              "oracle": case.oracle, "adapt": cfg.adapt, "reference": maneuver.reference,
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
              "adaptation": cfg.adaptation,
+             "gains": {n: np.asarray(getattr(cfg, n)).tolist() for n in ("c11", "c22", "K0", "L1", "L2", "L3")},
              "loop": "sampled" if case.sampled or case.surface_limits or case.plant == "jsbsim" else "continuous",
              "surface_limits": case.plant == "jsbsim" or case.surface_limits,
              "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(

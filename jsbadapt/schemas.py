@@ -172,6 +172,80 @@ class ParameterFile(Table):
     identification: dict[str, Any] = Field(default_factory=dict, description="the fit's quality, as identify wrote it")
 
 
+# ---- law ------------------------------------------------------------------------------------
+
+# a loop gain past this is no loop a sampled law closes: the flight would end in a misleading
+# "B is singular" once the numbers overflow (the law refuses it too, from options)
+MAX_LOOP_GAIN = 1e4
+LoopGain = Annotated[float, Field(gt=0, le=MAX_LOOP_GAIN, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+def _per(item, n: int):
+    """One value, or one a channel (``n``)."""
+    return Union[item, Annotated[list[item], Field(min_length=n, max_length=n)]]
+
+
+EstimatesTable = create_model(
+    "EstimatesTable", __base__=ParameterTable, __doc__="initial estimates by parameter name (1/s, 1/s^2, per rad)",
+    **{n: (Finite | None, None) for n in W1_NAMES + WP_NAMES + WQ_NAMES + WR_NAMES + WU_NAMES})
+
+
+class LawFile(Table):
+    """The law's gains and initial estimates: a ``--law`` file, a campaign's ``[run.law]``, an aircraft's
+    ``[command_filtered_law]``. Every key is optional: what is not named keeps its default."""
+
+    c11: _per(LoopGain, 3) | None = Field(None, description="output loop gain on s, one or (phi, alpha or theta, beta)"
+                                                             " (the paper's 12.726)")
+    c22: _per(LoopGain, 3) | None = Field(None, description="rate loop gain on omega_t, one or (p, q, r) (5)")
+    K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
+    L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
+    L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")
+    L3: _per(Positive, 7) | None = Field(None, description="wu adaptation (10)")
+    singular_tol: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] | None = Field(
+        None, description="smallest Hadamard ratio of B and Dh accepted (0.1)")
+    sigma: NonNegative | None = Field(None, description="sigma-modification leak, 1/s (0)")
+    initial_wu_fraction: Positive | None = Field(None, description="wuh(0) as a fraction of the FC1 wu")
+    initial_estimates: EstimatesTable | None = Field(None, description="single initial estimates by name")
+    filter_wn: Positive | None = Field(None, description="constraint-aware law: command filter bandwidth, rad/s")
+    filter_zeta: Positive | None = Field(None, description="constraint-aware law: command filter damping")
+    actuator_wn: Positive | None = Field(None, description="constraint-aware law: actuator model bandwidth, rad/s")
+    omega_max: _per(Positive, 3) | None = Field(None, description="constraint-aware law: body rate limits, rad/s")
+    omegadot_max: _per(Positive, 3) | None = Field(None, description="constraint-aware law: rate limits, rad/s^2")
+    allocation_weights: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="constraint-aware law: roll, pitch, yaw weights of the allocation")
+    adaptation: Literal["lyapunov", "ls"] | None = Field(None, description="the paper's update, or least squares")
+    ls_filter: Positive | None = Field(None, description="least squares: regressor filter 1/(s + a), rad/s")
+    ls_highpass: NonNegative | None = Field(None, description="least squares: high-pass s/(s + b), rad/s")
+    ls_kappa: Positive | None = Field(None, description="least squares: normalisation")
+    ls_forgetting: NonNegative | None = Field(None, description="least squares: forgetting, 1/s")
+    ls_p0: Positive | None = Field(None, description="least squares: initial covariance")
+    ls_pmax: Positive | None = Field(None, description="least squares: covariance ceiling")
+    excitation_deg: _per(NonNegative, 3) | None = Field(None, description="least squares: identification input, deg")
+    excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")
+    predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s")
+    design_noise_deg: NonNegative | None = Field(None, description="least squares: design the gains for this "
+                                                                   "angle noise, deg")
+
+    def values(self) -> dict:
+        """The keys the file names, as plain values."""
+        return self.model_dump(exclude_unset=True, exclude_none=True)
+
+
+class BoundsTable(Table):
+    """A campaign's pass bounds (``[bounds]``, and a grid's ``[grid.bounds]`` over them)."""
+
+    e_max_paper_factor: Positive | None = Field(None, description="e_max <= factor x the maneuver's published e_m")
+    e_max_deg: _per(Positive, 3) | None = Field(None, description="e_max <= this, deg: one, or one an output")
+    final_error_deg: Positive | None = Field(None, description="every final error <= this, deg")
+    diverged: bool | None = Field(None, description="true: a divergence does not fail the case (default false)")
+    saturation_max: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
+        None, description="largest share of steps a surface may sit at a limit")
+
+    def values(self) -> dict:
+        return self.model_dump(exclude_unset=True, exclude_none=True)
+
+
 # ---- aircraft -------------------------------------------------------------------------------
 
 SURFACE_ORDER = ("aileron", "rudder", "elevator")
@@ -241,8 +315,8 @@ class AircraftFile(Table):
     initial_properties: dict[str, Finite] = Field(default_factory=dict, description="set once after loading")
     flight_condition: dict[str, AircraftFlightCondition] = Field(default_factory=dict)
     control_signs: ControlSigns | None = None
-    command_filtered_law: dict[str, Any] = Field(default_factory=dict,
-                                                 description="the constraint-aware law's gains here (law file keys)")
+    command_filtered_law: LawFile = Field(default_factory=LawFile,
+                                          description="the constraint-aware law's gains on this aircraft")
 
     @field_validator("surface")
     @classmethod
@@ -315,9 +389,14 @@ def _where(loc: tuple) -> str:
     return ".".join(parts)
 
 
+def _union_branch(key) -> bool:
+    """Whether a location's part names the branch of a union pydantic tried, not a key."""
+    return isinstance(key, str) and (key in ("str", "int", "float", "bool", "list")
+                                     or key.startswith(("constrained-", "function-", "list[", "literal[", "dict[")))
+
+
 def _message(model, err: dict) -> str:
-    loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and (k.startswith("function-") or k in
-                                                                        ("str", "int", "float", "literal['trim']"))))
+    loc = tuple(k for k in err["loc"] if not _union_branch(k))
     kind, got = err["type"], err.get("input")
     here = _where(loc)
     owner = _model_at(model, loc[:-1]) if loc else model
@@ -355,12 +434,21 @@ def validate(model, data, where: str):
         errors = exc.errors()
         # a misspelt key is both unknown and missing: the unknown one says what went wrong
         first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+        loc = tuple(k for k in first["loc"] if not _union_branch(k))
+        branches = [e for e in errors if tuple(k for k in e["loc"] if not _union_branch(k)) == loc]
+        owner = _model_at(model, loc[:-1]) if loc else None
+        if len(branches) > 1 and owner is not None and loc[-1] in owner.model_fields:
+            # a value of none of a union's kinds: say the kinds, not the first branch's complaint
+            field = owner.model_fields[loc[-1]]
+            raise InputError(f"{where}: {_where(loc)} must be {_type_name(field.annotation, field.metadata)}, "
+                             f"got {first.get('input')!r}") from None
         raise InputError(f"{where}: {_message(model, first)}") from None
 
 
 # ---- the format reference ---------------------------------------------------------------------
 
-FILE_KINDS = (("Maneuver", ManeuverFile), ("Parameter set", ParameterFile), ("Aircraft", AircraftFile),
+FILE_KINDS = (("Maneuver", ManeuverFile), ("Parameter set", ParameterFile), ("Law", LawFile), ("Campaign bounds", BoundsTable),
+              ("Aircraft", AircraftFile),
               ("Run directory summary", RunSummary))
 
 
@@ -385,7 +473,8 @@ def _type_name(annotation, metadata=()) -> str:
     if _is_table(annotation):
         return f"`{annotation.__name__}`"
     if annotation is float:
-        return "positive number" if "Gt" in bounds else "number"
+        kind = "positive number" if "Gt" in bounds else "number"
+        return f"{kind} up to {bounds['Le'].le:g}" if "Le" in bounds else kind
     return {str: "string", bool: "boolean", int: "integer", Any: "anything"}.get(annotation, str(annotation))
 
 

@@ -210,3 +210,68 @@ def test_fuzz_run_directories(run_dir, tmp_path, data):
         Run(d)
     except InputError as exc:
         assert "\n" not in str(exc)
+
+
+@pytest.mark.parametrize("text,message", [
+    ('c11 = "12"\n', "c11 must be positive number up to 10000 or list of 3 positive number up to 10000, got '12'"),
+    ("c11 = true\n", "c11 must be positive number up to 10000 or list of 3 positive number up to 10000, got True"),
+    ("K0 = [1.0, 2.0]\n", "K0 must be positive number up to 10000 or list of 3 positive number up to 10000, got"),
+    ("c111 = 5.0\n", "unknown key 'c111'"),
+    ("c11 = 1e300\n", "c11 must be positive number up to 10000 or list of 3 positive number up to 10000, got 1e+300"),
+    ("initial_estimates = 5\n", "[initial_estimates] must be a table, got 5"),
+    ("[initial_estimates]\nz_alfa = 1.0\n", "unknown parameter 'z_alfa' in [initial_estimates]"),
+    ('adaptation = "lsq"\n', "adaptation: input should be 'lyapunov' or 'ls', got 'lsq'"),
+    ("L2 = [1.0, 2.0]\n", "L2 must be positive number or list of 14 positive number"),
+])
+def test_bad_law_files_name_the_key(cli, tmp_path, text, message):
+    law = tmp_path / "law.toml"
+    law.write_text(text)
+    rc, out, err = cli("fly", "--plant", "surrogate", "--law", law, "--no-plots", "--out", tmp_path / "r")
+    assert rc == 2 and one_line(err) and f"{law}: " in err and message in err, err
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_option_past_the_loop_gain_bound_is_bad_input(cli, tmp_path):
+    rc, out, err = cli("fly", "--plant", "surrogate", "--c11", "1e300", "--no-plots", "--out", tmp_path / "r")
+    assert rc == 2 and one_line(err) and "gain c11 must be at most 10000" in err, err
+
+
+CAMPAIGN = """name = "c"
+[run]
+duration_s = 0.5
+{run}
+[bounds]
+{bounds}
+[[grid]]
+plant = ["surrogate"]
+maneuver = ["paper-fig3"]
+"""
+
+
+@pytest.mark.parametrize("run,bounds,message", [
+    ("", "e_max_deg = [1.0, 2.0]", "[bounds]: e_max_deg must be positive number or list of 3 positive number"),
+    ("", 'diverged = "no"', "[bounds]: diverged: input should be a valid boolean, got 'no'"),
+    ("", "saturation_max = 2.0", "[bounds]: saturation_max: input should be less than or equal to 1"),
+    ("[run.law]\nc111 = 5.0", "", "[run.law]: unknown key 'c111'"),
+    ('[run.law]\nK0 = "81"', "", "[run.law]: K0 must be positive number up to 10000 or list of 3"),
+    ('timeseries = "no"', "", "[run]: timeseries must be true or false, got 'no'"),
+])
+def test_bad_campaign_values_are_bad_input(tmp_path, run, bounds, message):
+    from jsbadapt.batch import load_campaign
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(run=run, bounds=bounds))
+    with pytest.raises(InputError) as exc:
+        load_campaign(path)
+    assert str(exc.value).startswith(str(path)) and message in str(exc.value), str(exc.value)
+
+
+def test_a_campaign_law_table_keeps_its_initial_estimates(tmp_path):
+    from jsbadapt.batch import load_campaign, make_case
+    from jsbadapt.runner import prepare
+    path = tmp_path / "c.toml"
+    path.write_text(CAMPAIGN.format(run="[run.law]\nc11 = 8.0\ninitial_wu_fraction = 0.3\n"
+                                        "[run.law.initial_estimates]\nz_alpha = -1.0", bounds=""))
+    _, cases = load_campaign(path)
+    p = prepare(make_case(cases[0].settings))
+    # they were dropped: the case flew the 10 % start and w1h(0) = 0
+    assert p.law.c11 == 8.0 and p.extra["initial_wu_fraction"] == 0.3 and p.xi0[3] == -1.0
