@@ -62,6 +62,8 @@ def test_gains_and_estimates_from_the_command_line_and_a_file(cli, tmp_path, f16
     assert first["z_alpha_hat"] == -1.0
     assert first["l_delta_a_hat"] == pytest.approx(0.3 * f16_sets["FC1"].value("l_delta_a"))
     assert "wuh(0) = 0.3" in out
+    gains = json.loads((tmp_path / "r" / "summary.json").read_text())["gains"]
+    assert gains["c11"] == 8.0 and gains["c22"] == 4.0 and gains["L3"] == [5.0] * 7 and gains["K0"] == [81.0] * 3
 
 
 BAD_PARAMS = [
