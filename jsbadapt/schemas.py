@@ -34,6 +34,10 @@ class Table(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
     noun: typing.ClassVar[str] = "key"     # what a key is called in messages
 
+    def values(self) -> dict:
+        """The keys the file names, as plain values (for tables whose keys are all optional)."""
+        return self.model_dump(exclude_unset=True, exclude_none=True)
+
 
 # ---- maneuver -------------------------------------------------------------------------------
 
@@ -227,10 +231,6 @@ class LawFile(Table):
     design_noise_deg: NonNegative | None = Field(None, description="least squares: design the gains for this "
                                                                    "angle noise, deg")
 
-    def values(self) -> dict:
-        """The keys the file names, as plain values."""
-        return self.model_dump(exclude_unset=True, exclude_none=True)
-
 
 class BoundsTable(Table):
     """A campaign's pass bounds (``[bounds]``, and a grid's ``[grid.bounds]`` over them)."""
@@ -241,9 +241,6 @@ class BoundsTable(Table):
     diverged: bool | None = Field(None, description="true: a divergence does not fail the case (default false)")
     saturation_max: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
         None, description="largest share of steps a surface may sit at a limit")
-
-    def values(self) -> dict:
-        return self.model_dump(exclude_unset=True, exclude_none=True)
 
 
 # ---- aircraft -------------------------------------------------------------------------------

@@ -1,13 +1,13 @@
 """Campaigns: killed and resumed without loss, the same on a process pool and a Dask cluster."""
 
 import json
-import shutil
 import os
 import signal
 import subprocess
 import sys
 import time
 
+import aircraft_copies
 import pytest
 
 CAMPAIGN = """name = "test"
@@ -31,6 +31,12 @@ def write_campaign(tmp_path, draws, duration, extra=""):
     path = tmp_path / "campaign.toml"
     path.write_text(CAMPAIGN.format(draws=draws, duration=duration) + extra)
     return path
+
+
+def untrimmable_grid(f16, where):
+    """A grid of one JSBSim case that raises as it flies: a flight condition its aircraft cannot trim at."""
+    return (f'[[grid]]\nplant = ["jsbsim"]\naircraft = ["{aircraft_copies.untrimmable(f16, where)}"]\n'
+            'fc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
 
 
 def batch(*argv, **kw):
@@ -81,13 +87,7 @@ def test_dask_local_cluster_gives_the_process_pool_results(tmp_path):
 
 
 def test_exit_codes_and_a_case_that_raises(tmp_path, f16):
-    # a flight condition the aircraft cannot trim at: valid input that raises as it flies
-    untrimmable = tmp_path / "f16-m25"
-    shutil.copytree(f16.directory, untrimmable)
-    with open(untrimmable / "aircraft.toml", "a") as f:
-        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
-    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=f'[[grid]]\nplant = ["jsbsim"]\n'
-                              f'aircraft = ["{untrimmable}"]\nfc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
+    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=untrimmable_grid(f16, tmp_path))
     res = batch(campaign, "--out", tmp_path / "out", "--workers", "1")
     assert res.returncode == 1
     assert "1 failed" in res.stdout and "cannot trim" in res.stdout
@@ -118,12 +118,8 @@ def test_a_bad_case_flies_nothing_and_names_itself(tmp_path, grid, message):
 
 
 def test_resume_flies_again_the_cases_that_raised(tmp_path, f16):
+    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=untrimmable_grid(f16, tmp_path))
     untrimmable = tmp_path / "f16-m25"
-    shutil.copytree(f16.directory, untrimmable)
-    with open(untrimmable / "aircraft.toml", "a") as f:
-        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
-    campaign = write_campaign(tmp_path, draws=1, duration=1.0, extra=f'[[grid]]\nplant = ["jsbsim"]\n'
-                              f'aircraft = ["{untrimmable}"]\nfc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
     assert batch(campaign, "--out", tmp_path / "out", "--workers", "1").returncode == 1
     cases = {p.parent.name: p.stat().st_mtime_ns for p in (tmp_path / "out" / "cases").glob("*/summary.json")}
     # the aircraft mended: the resume flies the case that raised, and only it

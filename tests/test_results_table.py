@@ -2,7 +2,6 @@
 
 import csv
 import json
-import shutil
 import math
 import subprocess
 import sys
@@ -11,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+import aircraft_copies
 import pytest
 
 from jsbadapt import results_table
@@ -65,10 +65,7 @@ def batch(python_code: str, *argv):
 def campaign(tmp_path_factory):
     from jsbadapt.aircraft import load_aircraft
     tmp = tmp_path_factory.mktemp("table")
-    untrimmable = tmp / "f16-m25"
-    shutil.copytree(load_aircraft("f16").directory, untrimmable)
-    with open(untrimmable / "aircraft.toml", "a") as f:
-        f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
+    untrimmable = aircraft_copies.untrimmable(load_aircraft("f16"), tmp)
     path = tmp / "campaign.toml"
     path.write_text(CAMPAIGN.replace("UNTRIMMABLE", str(untrimmable)))
     res = batch("", path, "--out", tmp / "out", "--workers", 2)
