@@ -51,7 +51,9 @@ def test_killed_campaign_resumes_and_loses_nothing(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "jsbadapt", "batch", str(campaign), "--out", str(killed),
                              "--workers", "2", "--no-progress"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
+    # a fresh clone compiles the kernels first (a minute on a loaded 2-core machine: 120 s once ran
+    # out in CI); the deadline only stops a broken run
+    deadline = time.time() + 600
     while time.time() < deadline and len(list(killed.glob("cases/*/summary.json"))) < 6:
         time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGKILL)
