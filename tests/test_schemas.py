@@ -275,3 +275,49 @@ def test_a_campaign_law_table_keeps_its_initial_estimates(tmp_path):
     p = prepare(make_case(cases[0].settings))
     # they were dropped: the case flew the 10 % start and w1h(0) = 0
     assert p.law.c11 == 8.0 and p.extra["initial_wu_fraction"] == 0.3 and p.xi0[3] == -1.0
+
+
+LAW = {"c11": 8.0, "K0": [81.0, 81.0, 81.0], "L3": 5.0, "adaptation": "ls", "initial_wu_fraction": 0.3,
+       "initial_estimates": {"z_alpha": -1.0, "l_delta_a": 20.0}, "omega_max": [3.8, 0.75, 1.2]}
+CAMPAIGN_DOC = tomllib.loads("""name = "fuzz"
+[run]
+duration_s = 0.5
+wind_ned_fps = [0.0, 5.0, 0.0]
+[run.law]
+c11 = 8.0
+[bounds]
+e_max_paper_factor = 2.0
+e_max_deg = [1.0, 0.5, 0.1]
+diverged = false
+[[grid]]
+plant = ["surrogate", "jsbsim"]
+maneuver = ["paper-fig3"]
+rate_hz = [100.0]
+[grid.bounds]
+final_error_deg = 0.1
+[monte_carlo]
+draws = 2
+seed = 1
+params_rel = 0.1
+""")
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_law_files_and_campaigns(tmp_path, data):
+    from jsbadapt.batch import check_cases, load_campaign
+    from jsbadapt.runner import law_config, load_law_file
+    law = tmp_path / "law.toml"
+    campaign = tmp_path / "campaign.toml"
+    try:
+        law.write_text(tomli_w.dumps(_fuzzed(LAW, data)))
+        campaign.write_text(tomli_w.dumps(_fuzzed(CAMPAIGN_DOC, data)))
+    except (TypeError, ValueError):   # not writable as TOML: no file to read
+        return
+    for read in (lambda: law_config({k: v for k, v in load_law_file(law).items()
+                                     if k not in ("initial_wu_fraction", "initial_estimates")}),
+                 lambda: check_cases(load_campaign(campaign)[1], str(campaign))):
+        try:
+            read()
+        except InputError as exc:
+            assert "\n" not in str(exc)
