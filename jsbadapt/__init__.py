@@ -2,6 +2,7 @@
 
 Modules, one responsibility each:
 
+- ``names``       the Eq. 28 parameters' names
 - ``params``      surrogate parameter sets (the Eq. 28 coefficients) and their TOML files
 - ``model``       the Eq. 28 reduced-order model as regressor functions
 - ``outputs``     the two output sets, (phi, alpha, beta) and (phi, theta, beta)
@@ -16,6 +17,9 @@ Modules, one responsibility each:
 - ``identify``    least-squares identification of Eq. 28 from JSBSim
 - ``runner``      closed-loop simulation of a plant under the law
 - ``metrics``     e_max, u_max, p_max, saturation and the paper's figures
+- ``margins``     loop-at-a-time margins of the law linearised about trim
+- ``batch``       campaigns; ``results_table`` their typed results table
+- ``schemas``     one schema per file kind; ``files`` reading and writing them
 - ``cli``         the ``jsbadapt`` command
 - ``kernel_cache`` keeps numba's cache of the compiled kernels consistent with their sources
 """
