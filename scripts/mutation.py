@@ -26,11 +26,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 # the tests that should catch a bug in each module, run with the JIT off
 TESTS = {
-    "command": ["tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
-    "outputs": ["tests/test_jacobians.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
-    "model": ["tests/test_jacobians.py", "tests/test_fast_law.py", "tests/test_lyapunov.py"],
+    "command": ["tests/test_command_generator.py", "tests/test_defaults.py", "tests/test_fast_law.py",
+                "tests/test_lyapunov.py"],
+    "outputs": ["tests/test_model_layout.py", "tests/test_jacobians.py", "tests/test_fast_law.py",
+                "tests/test_lyapunov.py"],
+    "model": ["tests/test_model_layout.py", "tests/test_jacobians.py", "tests/test_fast_law.py",
+              "tests/test_lyapunov.py"],
     "law": ["tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py", "tests/test_jacobians.py"],
 }
+# flights of the law, seconds each with the JIT off: run after the quick tests
+SLOW = {"tests/test_lyapunov.py"}
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
     "core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)_.*",
@@ -41,7 +46,7 @@ EXCLUDED = [
 
 
 def config(modules: list[str]) -> str:
-    tests = sorted({t for m in modules for t in TESTS[m]})
+    tests = sorted({t for m in modules for t in TESTS[m]}, key=lambda t: (t in SLOW, t))   # -x: the quick ones first
     paths = ", ".join(f'"jsbadapt/{m}.py"' for m in modules)
     excluded = ",\n  ".join(f'"{e}"' for e in EXCLUDED)
     return (f'[cosmic-ray]\nmodule-path = [{paths}]\ntimeout = 300.0\nexcluded-modules = []\n'
@@ -54,7 +59,11 @@ def sample(db: Path, n: int | None, seed: int) -> int:
     """Mark all but ``n`` random mutants still to run as skipped; the number that will run."""
     with sqlite3.connect(db) as c:
         done = {r[0] for r in c.execute("select job_id from work_results")}
-        todo = sorted(r[0] for r in c.execute("select job_id from work_items") if r[0] not in done)
+        # ordered by what each mutant is, not by its job id (a fresh uuid4 at every `cosmic-ray init`),
+        # so that a seed draws the same mutants every time the sources are the same
+        rows = c.execute("select job_id, module_path, operator_name, occurrence, start_pos_row, start_pos_col "
+                         "from mutation_specs").fetchall()
+        todo = [r[0] for r in sorted(rows, key=lambda r: r[1:]) if r[0] not in done]
         if n is not None and n < len(todo):
             random.Random(seed).shuffle(todo)
             for job in todo[n:]:
