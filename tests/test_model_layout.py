@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from jsbadapt import model
-from jsbadapt.law import _mtv, _mv
+from jsbadapt.model import _mtv, _mv
 from jsbadapt.outputs import OUTPUT_SETS, output_set
 from jsbadapt.params import known
 
