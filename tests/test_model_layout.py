@@ -114,6 +114,8 @@ def test_both_output_sets_are_the_specs(name, rng):
         np.testing.assert_allclose(out.Phi0(x, K), Phi0, rtol=1e-13, atol=1e-15)
         # y = C x1, x1 = (alpha, beta, phi, theta)
         np.testing.assert_array_equal(out.C @ x[3:7], y)
+        # and the outputs' places in the full state x = (p, q, r, alpha, beta, phi, theta)
+        np.testing.assert_array_equal(x[list(out.x_index)], y)
 
 
 @pytest.mark.parametrize("name,second", [("phi-alpha-beta", ALPHA0), ("phi-theta-beta", THETA0)])
