@@ -32,7 +32,8 @@ TESTS = {
                 "tests/test_lyapunov.py"],
     "model": ["tests/test_model_layout.py", "tests/test_jacobians.py", "tests/test_fast_law.py",
               "tests/test_lyapunov.py"],
-    "law": ["tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py", "tests/test_jacobians.py"],
+    "law": ["tests/test_law_helpers.py", "tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py",
+            "tests/test_jacobians.py"],
 }
 # flights of the law, seconds each with the JIT off: run after the quick tests
 SLOW = {"tests/test_lyapunov.py"}
