@@ -131,7 +131,7 @@ def cmd_fly(args) -> int:
     case = case_from_args(args)
     p = prepare(case)       # every problem of the input, and of the output folder, before the flight
     out = files.check_output_dir(args.out or Path("runs") / f"{p.maneuver.name}-{case.plant}-{p.fc}")
-    result, summary = fly(case)
+    result, summary = fly(case, p)
     with files.written_whole(out, RUN_FILES + FIGURE_NAMES) as tmp:
         write_run(tmp, result, summary, args.record_hz)
         figures = [] if args.no_plots else figure_set(tmp)

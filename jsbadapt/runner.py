@@ -738,9 +738,10 @@ def prepare(case: Case) -> Prepared:
     return Prepared(case, maneuver, ac, fc, truth, xi0, cfg, extra)
 
 
-def fly(case: Case) -> tuple[RunResult, dict]:
-    """Fly a case: its recorded result and its ``summary.json``."""
-    p = prepare(case)
+def fly(case: Case, prepared: Prepared | None = None) -> tuple[RunResult, dict]:
+    """Fly a case: its recorded result and its ``summary.json`` (``prepared``: :func:`prepare`'s of
+    this case, when the caller has it already)."""
+    p = prepared or prepare(case)
     plant = make_plant(case, p.aircraft, p.fc, p.truth)
     result = simulate(plant, p.maneuver, RunOptions(xi0=p.xi0, law=p.law, rate_hz=case.rate_hz,
                                                     w_true=None if p.truth is None else p.truth.w,
