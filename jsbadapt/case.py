@@ -114,8 +114,11 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         # kappa 0.05 s: no estimate moves faster than 20 /s, so a gust's moment cannot pull the
         # aileron's estimate to its floor within a tenth of a second (measured: it did at 0.02 s,
         # moderate turbulence seed 19, f16-fig1 at 100 Hz, Dh singular at 0.85 s)
-        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05,
-                    **modular_gains(rate_hz, noise, power, ac.rate_limits().min(axis=0))}
+        rule = modular_gains(rate_hz, noise, power, ac.rate_limits().min(axis=0))
+        if values.get("c11") is not None and values.get("c11_large") is None and values.get("s_knee_deg") is None:
+            # a c11 of one's own is the linear output loop unless a knee is named with it
+            rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
+        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, **rule}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]

@@ -83,13 +83,17 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8),
+    ("ls_residual", F8), ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
 EXCITATION_HZ = (2.0, 1.4, 1.7)
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
+# the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
+# below which its output loop takes the high gain (modular_gains)
+SIDESLIP_RATE_LOOP = 15.0
+SIDESLIP_KNEE_DEG = 0.1
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -142,6 +146,10 @@ class LawConfig:
     is not learnt as a parameter error, and the integral of the error leaves out what the
     deflections' limits made (no wind-up). Its Lyapunov function (z1, z2 and the parameter errors)
     never rises on the design model, limits or not.
+
+    ``s_knee_deg`` (1 or 3, deg; 0: the paper's linear loop) makes the output loop's gain on ``s``
+    fall from ``c11`` at small errors to ``c11_large`` beyond the knee (:func:`_sigma`): high gain
+    where the tracking is fine, bounded demands where a disturbance makes a large error.
     """
 
     c11: float | np.ndarray = 12.726
@@ -178,6 +186,8 @@ class LawConfig:
     predict_s: float = 0.0
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
+    c11_large: float | np.ndarray | None = None
+    s_knee_deg: float | np.ndarray = 0.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -239,6 +249,14 @@ class LawConfig:
             raise InputError("the residual compensation (ls_residual) uses the least-squares identifier's filters")
         if np.any(exc > 0) and self.adaptation != "ls":
             raise InputError("the identification input (excitation_deg) serves the least-squares adaptation")
+        large = c1 if self.c11_large is None else np.broadcast_to(np.asarray(self.c11_large, float), (3,)).copy()
+        knee = np.broadcast_to(np.asarray(self.s_knee_deg, float), (3,)).copy()
+        if not (np.all(np.isfinite(large)) and np.all(large > 0) and np.all(large <= c1)
+                and np.all(np.isfinite(knee)) and np.all(knee >= 0)):
+            raise InputError("the output loop's large-error gain: 0 < c11_large <= c11, s_knee_deg >= 0 (1 or 3 "
+                             "values each)")
+        if np.any(knee > 0) and self.command_filter:
+            raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
@@ -254,7 +272,7 @@ class LawConfig:
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
-                            ("ls_residual", self.ls_residual),
+                            ("ls_residual", self.ls_residual), ("c11_large", large), ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -400,6 +418,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     y = y_t(output_set, x)
     e = (y[0] - command[0, 0], y[1] - command[0, 1], y[2] - command[0, 2])
     s = (e[0] + K0[0] * xi[0], e[1] + K0[1] * xi[1], e[2] + K0[2] * xi[2])
+    k1 = (_sigma(s[0], c1[0], g.c11_large[0], g.s_knee[0]), _sigma(s[1], c1[1], g.c11_large[1], g.s_knee[1]),
+          _sigma(s[2], c1[2], g.c11_large[2], g.s_knee[2]))
+    c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
         rows[row, OUT_E + i] = e[i]
         rows[row, OUT_S + i] = s[i]
@@ -411,9 +432,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(output_set, x, w1h, known)
     P0 = Phi0_t(output_set, x, known, trig)
-    a = (-c1[0] * s[0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
-         -c1[1] * s[1] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]),
-         -c1[2] * s[2] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]))
+    a = (-k1[0][0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
+         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]),
+         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]))
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g.command_filter:
         return _cfb_into(x, xi, e, s, B, od, output_set, known, g, rows, row)
@@ -423,7 +444,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
     JP, J0 = jac_Phi_t(output_set, x, w1h, known), jac_Phi0_t(output_set, x, known, trig)
     JB = jac_B_t(output_set, x, od, known, trig)
-    cK0, cK1, cK2 = c1[0] + K0[0], c1[1] + K0[1], c1[2] + K0[2]
+    cK0, cK1, cK2 = c1d[0] + K0[0], c1d[1] + K0[1], c1d[2] + K0[2]
     pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
          -(JP[3] + J0[3] + JB[3]),
@@ -450,9 +471,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
            G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
-    rhs = (gf0[0] + cK0 * command[1, 0] - c1[0] * K0[0] * e[0] - Pwd[0] + command[2, 0],
-           gf0[1] + cK1 * command[1, 1] - c1[1] * K0[1] * e[1] - Pwd[1] + command[2, 1],
-           gf0[2] + cK2 * command[1, 2] - c1[2] * K0[2] * e[2] - Pwd[2] + command[2, 2])
+    rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * e[0] - Pwd[0] + command[2, 0],
+           gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * e[1] - Pwd[1] + command[2, 1],
+           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * e[2] - Pwd[2] + command[2, 2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, known)
     psi_rows = model.psi_rows_t(x, known, trig)
@@ -507,6 +528,19 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
                 rows[row, xd + i] -= sigma * (xi[i] - g.sigma_reference[i - W1H.start])
         _project_rate(rows, row, xd + WUH.start, xi, g)
     return 0, 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _sigma(s, c11, c11_large, knee):
+    """The output loop's feedback on one channel's ``s`` and its slope: ``c11 s`` (the paper's) for
+    ``knee = 0``; else ``c11_large s + (c11 - c11_large) knee tanh(s / knee)``, slope ``c11`` at small
+    ``|s|`` and ``c11_large`` beyond ``knee`` (rad), so that a small error meets the high gain and a
+    crosswind's step of sideslip only the low one. ``s sigma(s) >= min(c11, c11_large) s^2``: the
+    Lyapunov function of ``s`` falls as with the smaller linear gain."""
+    if not knee > 0.0:
+        return c11 * s, c11
+    th = math.tanh(s / knee)
+    return c11_large * s + (c11 - c11_large) * knee * th, c11_large + (c11 - c11_large) * (1.0 - th * th)
 
 
 @njit(cache=True, error_model="numpy")
@@ -844,7 +878,15 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     (rad of surface per rad of error, 8 by default) with equal bandwidths in the two loops:
     ``c22_i = c11_i + K0_i = w_i = min(sqrt(gearing b_i), 0.15 rate_hz)``, split ``c11 : K0 = 1 : 4``.
     The cap keeps the fastest poles (rad/s) at a seventh of the sample rate (Hz) or less, where a
-    sampled and held law loses little phase. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
+    sampled and held law loses little phase. Sideslip, whose surface is the weakest (the F-16's
+    rudder: 3 per rad s^2, w 4.9 rad/s) and whose error a crosswind steps, takes a nonlinear output
+    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz)``, beyond the knee
+    (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b / c22, c22)`` (the same gearing, split 1 : 4),
+    below it ``c11 = c22``: calm-air sideslip tracks with the high gain (f16-fig1 at 100 Hz from 10 %:
+    beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's 1.8 deg step meets
+    the gearing. Roll and pitch keep the linear loop: the same knee there cost more under the
+    issue's sensor noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with
+    noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged). On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
     roll w 12.8, pitch 11.2, sideslip 4.9 rad/s; at 50 Hz roll and pitch 7.5. The 1.8 deg of
     sideslip a 30 ft/s crosswind makes at FC1 then asks for 15 deg of the 30 deg rudder, where the
     paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
@@ -866,7 +908,15 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     b = np.abs(np.asarray(control_power, float))
     if noise_deg <= 0:
         w = np.minimum(np.sqrt(gearing * b), 0.15 * rate_hz)
-        return {"c11": (w / 5.0).tolist(), "K0": (4.0 * w / 5.0).tolist(), "c22": w.tolist()}
+        c11, K0, c22 = w / 5.0, 4.0 * w / 5.0, w.copy()
+        # sideslip: the rate loop at SIDESLIP_RATE_LOOP, the output loop's large-error gain holding
+        # the gearing, its small-error gain the rate loop's, below the knee
+        c22[2] = min(SIDESLIP_RATE_LOOP, 0.15 * rate_hz)
+        total = min(gearing * b[2] / c22[2], c22[2])
+        large = c11.copy()
+        c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
+        return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
+                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG]}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

@@ -202,6 +202,9 @@ class LawFile(Table):
     c11: _per(LoopGain, 3) | None = Field(None, description="output loop gain on s, one or (phi, alpha or theta, beta)"
                                                              " (the paper's 12.726)")
     c22: _per(LoopGain, 3) | None = Field(None, description="rate loop gain on omega_t, one or (p, q, r) (5)")
+    c11_large: _per(LoopGain, 3) | None = Field(None, description="output loop gain beyond s_knee_deg (c11)")
+    s_knee_deg: _per(NonNegative, 3) | None = Field(None, description="where the output loop's gain falls from "
+                                                                      "c11 to c11_large, deg (0: linear)")
     K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
     L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
     L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")

@@ -8,36 +8,61 @@ import numpy as np
 import pytest
 
 from jsbadapt import command, maneuvers, model
-from jsbadapt.law import GEARING, LawConfig, _residual, initial_state, law, modular_gains
+from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _residual, _sigma,
+                          initial_state, law, modular_gains)
 from jsbadapt.outputs import output_set
 from jsbadapt.surrogate import SurrogatePlant
 
 
 def test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap(f16_sets):
-    """c22 (c11 + K0) / b is the gearing in every channel, c11 : K0 = 1 : 4, and at 50 Hz no pole
-    beyond 0.15 x the rate (the F-16's roll and pitch capped, its sideslip not)."""
+    """Beyond the knee c22 (c11_large + K0) / b is the gearing in every channel, c11_large : K0 = 1 : 4;
+    sideslip's rate loop at 15 rad/s with c11 = c22 below its knee, roll and pitch linear; at 50 Hz
+    no pole beyond 0.15 x the rate."""
     b = np.abs(f16_sets["FC1"].wu[[0, 3, 6]])
     g = modular_gains(100.0, control_power=b)
-    c11, K0, c22 = (np.asarray(g[n]) for n in ("c11", "K0", "c22"))
-    np.testing.assert_allclose(c22 * (c11 + K0) / b, GEARING, rtol=1e-12)
-    np.testing.assert_allclose(K0, 4 * c11, rtol=1e-12)
-    slow = np.asarray(modular_gains(50.0, control_power=b)["c22"])
-    np.testing.assert_allclose(slow, np.minimum(c22, 7.5), rtol=1e-12)
-    assert slow[2] == c22[2] and slow[0] < c22[0]
+    c11, large, K0, c22 = (np.asarray(g[n]) for n in ("c11", "c11_large", "K0", "c22"))
+    np.testing.assert_allclose(c22 * (large + K0) / b, GEARING, rtol=1e-12)
+    np.testing.assert_allclose(K0, 4 * large, rtol=1e-12)
+    np.testing.assert_array_equal(c11[:2], large[:2])
+    assert c22[2] == SIDESLIP_RATE_LOOP == c11[2] and g["s_knee_deg"] == [0.0, 0.0, SIDESLIP_KNEE_DEG]
+    slow = modular_gains(50.0, control_power=b)
+    np.testing.assert_allclose(slow["c22"], [7.5, 7.5, 7.5], rtol=1e-12)
+    assert max(slow["c11"]) == 7.5 and max(np.add(slow["c11_large"], slow["K0"])) <= 7.5
+
+
+def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
+    """sigma(s) = c11 s for no knee; with one its slope is c11 at s = 0 and tends to c11_large far
+    beyond, it stays between the two linear laws, and s sigma(s) >= c11_large s^2 (the ISS margin)."""
+    assert _sigma(0.3, 12.0, 1.0, 0.0) == (12.0 * 0.3, 12.0)
+    knee = np.radians(0.1)
+    assert _sigma(0.0, 15.0, 0.3, knee)[1] == 15.0
+    assert abs(_sigma(100 * knee, 15.0, 0.3, knee)[1] - 0.3) < 1e-12
+    for s in np.linspace(-20 * knee, 20 * knee, 81):
+        f, slope = _sigma(s, 15.0, 0.3, knee)
+        assert 0.3 * s * s - 1e-15 <= s * f <= 15.0 * s * s + 1e-15 and 0.3 <= slope <= 15.0
+        h = 1e-7 * knee        # the slope is the derivative the backstepping's omega_d_dot uses
+        assert abs((_sigma(s + h, 15.0, 0.3, knee)[0] - _sigma(s - h, 15.0, 0.3, knee)[0]) / (2 * h) - slope) < 1e-5
 
 
 def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16_sets):
     """With the identifier's residual d_hat subtracted from the rate loop's demand, the
     controller's Uc = (s's + w1t' L1 w1t + omega_t' omega_t) / 2 has
-    Uc_dot = -s' C11 s - omega_t' C22 omega_t + omega_t' (d - d_hat), d = psi1 w2t + Psi_u(x, u) wut:
+    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat), d = psi1 w2t + Psi_u(x, u) wut
+    (sigma: the output loop's feedback, nonlinear in sideslip beyond its knee, s sigma(s) >= c11_large s^2):
     the parameter error and the residual estimate enter as one bounded input. Integrated by RK4
     on the design model, Uc follows that balance; leaving d_hat out breaks it (so the check can tell)."""
     m = maneuvers.load("paper-fig3").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
-    cfg = LawConfig(adaptation="ls", ls_residual=1.0, **modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]))
-    c11, c22 = np.asarray(cfg.c11), np.asarray(cfg.c22)
+    # the sideslip knee at 0.005 deg: the design model's 1.5 s of paper-fig3 runs past it
+    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.005]}
+    cfg = LawConfig(adaptation="ls", ls_residual=1.0, **gains)
+    g = cfg.gains[0]
+    c22 = np.asarray(cfg.c22)
+
+    def s_sigma(s):
+        return sum(si * _sigma(si, g["c11"][i], g["c11_large"][i], g["s_knee"][i])[0] for i, si in enumerate(s))
     x = plant.reset()
     xi = initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0)
     z = command.at_rest(out.y(x))
@@ -55,12 +80,13 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
         rows.append((0.5 * (lo.s @ lo.s + cfg.L1 @ w1t ** 2 + lo.omega_t @ lo.omega_t),
-                     -c11 @ lo.s ** 2 - c22 @ lo.omega_t ** 2, lo.omega_t @ d, lo.omega_t @ dh))
+                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d, lo.omega_t @ dh))
         k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
         k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
         k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
         x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
-    Uc, own, dterm, dhterm = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm = np.array(rows).T
+    assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
 
     def integral(rate):
         return np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
@@ -90,7 +116,8 @@ def test_noise_and_delay_the_predictor_spans_the_sensors_delay_and_the_law_flies
                        "--sensor-noise", "0.1,0.1,0.1,0.05,0.05,0.05,0.05", "--sensor-delay", "0.01",
                        "--out", tmp_path, "--no-plots")
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert rc == 0 and not s["diverged"] and max(s["e_max_deg"]) < 0.5, (s["e_max_deg"], err)
+    # the issue's bound for this noise (with light turbulence besides): (1, 0.5, 0.5) deg
+    assert rc == 0 and not s["diverged"] and np.all(np.array(s["e_max_deg"]) < [1.0, 0.5, 0.5]), (s["e_max_deg"], err)
 
 
 @pytest.mark.parametrize("plant,command_filter,law", [("jsbsim", False, "ls"), ("surrogate", False, "lyapunov"),
