@@ -24,7 +24,7 @@ __all__ = ["fly", "case", "compare", "batch", "identify", "FlightResult", "Compa
 def _units(name: str) -> str:
     if name == "t":
         return "s"
-    for suffix, unit in (("_deg_s", "deg/s"), ("_deg", "deg"), ("_fps", "ft/s"), ("_ft", "ft"), ("_g", "g"),
+    for suffix, unit in (("_deg_s", "deg/s"), ("_deg", "deg"), ("_fps", "ft/s"), ("_ft", "ft"), ("_g", "g"), ("_norm", "normalised"),
                          ("_hat", "the parameter's")):
         if name.endswith(suffix):
             return unit

@@ -19,7 +19,7 @@ from . import params as params_mod
 from .aircraft import load_aircraft
 from .files import json_text
 from .case import Case, law_for
-from .record import ESTIMATE_NAMES, STATE_NAMES, RunResult, write_run
+from .record import ESTIMATE_NAMES, STATE_NAMES, RunResult, surface_columns, write_run
 from .runner import fly
 from .surrogate import SurrogatePlant
 
@@ -33,8 +33,8 @@ def _stats(t: np.ndarray, a: np.ndarray, b: np.ndarray, scale: float) -> dict:
 
 
 def differences(a: RunResult, b: RunResult) -> dict:
-    """Max and RMS difference (deg, deg/s, or the estimate's unit) and the time of the max, for
-    every state, output, control and estimate, over the time both runs cover."""
+    """Max and RMS difference (deg, deg/s, a normalised surface's units, or the estimate's unit) and
+    the time of the max, for every state, output, control and estimate, over the time both runs cover."""
     n = min(len(a.t), len(b.t))
     t = a.t[:n]
     deg = math.degrees(1.0)
@@ -43,8 +43,8 @@ def differences(a: RunResult, b: RunResult) -> dict:
         out["states"][name + ("_deg_s" if name in "pqr" else "_deg")] = _stats(t, a.x[:n, i], b.x[:n, i], deg)
     for i, name in enumerate(a.outputs.labels):
         out["outputs"][f"e_{name}_deg"] = _stats(t, a.e[:n, i], b.e[:n, i], deg)
-    for i, name in enumerate(("da", "dr", "de")):
-        out["controls"][f"{name}_deg"] = _stats(t, a.u[:n, i], b.u[:n, i], deg)
+    for i, (name, unit) in enumerate(zip(surface_columns(a.surface_units)[0], a.surface_units)):
+        out["controls"][name] = _stats(t, a.u[:n, i], b.u[:n, i], deg if unit == "rad" else 1.0)
     for i, name in enumerate(ESTIMATE_NAMES):
         out["estimates"][f"{name}_hat"] = _stats(t, a.xi[:n, 3 + i], b.xi[:n, 3 + i], 1.0)
     pa, pb = np.degrees(np.abs(a.x[:n, 0]).max()), np.degrees(np.abs(b.x[:n, 0]).max())

@@ -21,6 +21,7 @@ from . import params as params_mod  # noqa: E402
 from . import schemas  # noqa: E402
 from .errors import InputError  # noqa: E402
 from .params import W1_NAMES, WP_NAMES, WQ_NAMES, WR_NAMES, WU_NAMES  # noqa: E402
+from .record import surface_columns  # noqa: E402
 
 FIGSIZE = (9.0, 6.5)
 DPI = 100
@@ -45,7 +46,7 @@ class Run:
         if len(rows) < 2:
             raise InputError(f"{where} holds no samples")
         needed = ["t", "p_deg_s"] + [f"{c}_deg" for n in self.outputs for c in (n, f"{n}_c", f"e_{n}")] + \
-            [f"{u}_deg" for u, _ in SURFACES]
+            surface_columns(self.summary.get("surface_units") or ["rad"] * 3)[0]
         missing = [c for c in needed if c not in rows[0]]
         if missing:
             raise InputError(f"{where}: no column {missing[0]!r}")
@@ -143,13 +144,15 @@ def errors(runs: list[Run], path: Path) -> Path:
     return _three_panels(runs, path, [(f"e_{n}_deg", f"e_{n} (deg)") for n in runs[0].outputs], "Tracking errors")
 
 
-def surface_panels(run: Run) -> list[tuple[str, str, float]]:
-    """(column, y label, factor) of each surface: the time series holds degrees of the surface's
-    units, so a normalised surface (``surface_units`` "norm") is drawn back in its own."""
+def surface_panels(run: Run) -> list[tuple[str, str, str, float]]:
+    """(command column, position column, y label, factor) of each surface: the time series holds a
+    surface in radians in degrees and a normalised one (``surface_units`` "norm") in its own units;
+    ``factor`` takes the summary's trim and limits (degrees of the surface's units) to the column's."""
     units = run.summary.get("surface_units") or ["rad"] * 3
-    return [(f"{short}_deg", f"{long} {short} (deg)", 1.0) if unit == "rad"
-            else (f"{short}_deg", f"{long} {short} (normalised)", math.pi / 180.0)
-            for (short, long), unit in zip(SURFACES, units)]
+    commanded, positions = surface_columns(units)
+    return [(c, pos, f"{long} {short} (deg)" if unit == "rad" else f"{long} {short} (normalised)",
+             1.0 if unit == "rad" else math.pi / 180.0)
+            for (short, long), unit, c, pos in zip(SURFACES, units, commanded, positions)]
 
 
 def _flown_limits(ax, values: list[np.ndarray], margin: float = 0.08) -> None:
@@ -166,17 +169,17 @@ def controls(runs: list[Run], path: Path) -> Path:
     and limits, its commands may leave them.
     Runs written before the summary held the trim deflections show the commands from trim alone."""
     fig, axes = plt.subplots(3, 1, figsize=FIGSIZE, sharex=True)
-    for j, (ax, (short, long), (_, ylabel, scale)) in enumerate(zip(axes, SURFACES, surface_panels(runs[0]))):
+    for j, (ax, (command, position, ylabel, scale)) in enumerate(zip(axes, surface_panels(runs[0]))):
         flown = []
         for run in runs:
             trim = run.summary.get("trim_u_deg")
-            if trim is None or f"{short}_pos_deg" not in run.columns:
-                ax.plot(run.t, run[f"{short}_deg"] * scale, label=f"{run.label}: command from trim")
+            if trim is None or position not in run.columns:
+                ax.plot(run.t, run[command], label=f"{run.label}: command from trim")
             else:
-                line, = ax.plot(run.t, run[f"{short}_pos_deg"] * scale, label=f"{run.label}: position")
-                ax.plot(run.t, (run[f"{short}_deg"] + trim[j]) * scale, "--", color=line.get_color(), lw=1,
+                line, = ax.plot(run.t, run[position], label=f"{run.label}: position")
+                ax.plot(run.t, run[command] + trim[j] * scale, "--", color=line.get_color(), lw=1,
                         label=f"{run.label}: law's command")
-                flown.append(run[f"{short}_pos_deg"] * scale)
+                flown.append(run[position])
             _diverged_mark(ax, run)
         limit = runs[0].summary.get("surface_limit_deg")
         if limit is not None:
@@ -254,8 +257,8 @@ def difference(run_a: str | Path, run_b: str | Path, path: Path) -> Path:
     axes[0].plot(t, a["p_deg_s"][:n] - b["p_deg_s"][:n], label="p (deg/s)")
     for name in a.outputs:
         axes[1].plot(t, a[f"{name}_deg"][:n] - b[f"{name}_deg"][:n], label=f"{name} (deg)")
-    for short, long in SURFACES:
-        axes[2].plot(t, a[f"{short}_deg"][:n] - b[f"{short}_deg"][:n], label=f"{long} (deg)")
+    for command, _, ylabel, _ in surface_panels(a):
+        axes[2].plot(t, a[command][:n] - b[command][:n], label=ylabel.split(" ", 1)[1])
     for ax, what in zip(axes, ("roll rate", "outputs", "deflections")):
         ax.set_ylabel(f"{what}, difference")
         ax.grid(True, alpha=0.3)

@@ -37,6 +37,23 @@ RECORD_WIDTH = _start
 REC_T, REC_X, REC_YC, REC_E, REC_U, REC_SURFACES, REC_XI, REC_S, REC_OMEGA_T, REC_V, REC_U2 = (
     SLICES[n].start for n, _ in COLUMNS)
 RUN_FILES = ("summary.json", "timeseries.csv")      # what write_run writes
+SURFACE_NAMES = ("da", "dr", "de")
+
+
+def surface_columns(units=("rad", "rad", "rad")) -> tuple[list[str], list[str]]:
+    """The names of the law's u and of the surfaces' positions in the record by name: a surface in
+    radians is written in degrees (``da_deg``, ``da_pos_deg``), a normalised one in its own units
+    (``da_norm``, ``da_pos_norm``); ``units`` (3,): "rad" or "norm", aileron, rudder, elevator."""
+    label = ["deg" if u == "rad" else "norm" for u in units]
+    return ([f"{n}_{l}" for n, l in zip(SURFACE_NAMES, label)],
+            [f"{n}_pos_{l}" for n, l in zip(SURFACE_NAMES, label)])
+
+
+def in_surface_units(values: np.ndarray, units=("rad", "rad", "rad")) -> np.ndarray:
+    """(n, 3) surface values as the law holds them (rad, or normalised) to what :func:`surface_columns`
+    names them: degrees for a surface in radians, unchanged for a normalised one."""
+    scale = np.array([np.degrees(1.0) if u == "rad" else 1.0 for u in units])
+    return np.asarray(values) * scale
 
 
 @dataclass
@@ -50,8 +67,8 @@ class RunResult:
     x: np.ndarray          # (n, 7) rad, rad/s
     yc: np.ndarray         # (n, 3) rad
     e: np.ndarray          # (n, 3) rad
-    u: np.ndarray          # (n, 3) rad, the law's u
-    surfaces: np.ndarray   # (n, 3) rad, the deflections the plant applied
+    u: np.ndarray          # (n, 3) rad (normalised surfaces: their units), the law's u
+    surfaces: np.ndarray   # (n, 3) rad (or normalised), the deflections the plant applied
     xi: np.ndarray         # (n, 26) the paper's law state (xs, w1h, w2h, wuh)
     s: np.ndarray          # (n, 3) the law's surface variable s = e + K0 xs
     omega_t: np.ndarray    # (n, 3) rad/s, omega - omega_d
@@ -65,18 +82,21 @@ class RunResult:
     dt_s: float = 0.001
     plant_known: Known | None = None   # the law's constants at trim
     flight: dict | None = None         # JSBSim: its flight channels by name (jsbsim_plant.FLIGHT_CHANNELS), (n,) each
+    surface_units: tuple = ("rad", "rad", "rad")   # aileron, rudder, elevator: "rad" or "norm"
 
     def columns(self) -> dict:
-        """The record by name, units in the names (deg, deg_s, fps, ...): t, the state, V, commands,
-        errors, the law's u and the surfaces' positions, the estimates (``*_hat``), U2 when known,
-        and JSBSim's flight channels (position, heading, Mach, load factor); (n,) each."""
+        """The record by name, units in the names (deg, deg_s, fps, norm, ...): t, the state, V,
+        commands, errors, the law's u and the surfaces' positions (:func:`surface_columns`), the
+        estimates (``*_hat``), U2 when known, and JSBSim's flight channels (position, heading, Mach,
+        load factor); (n,) each."""
         labels = self.outputs.labels
+        commanded, positions = surface_columns(self.surface_units)
         header = (["t"] + [f"{n}_{u}" for n, u in zip(STATE_NAMES, STATE_UNITS)] + ["V_fps"]
-                  + [f"{n}_c_deg" for n in labels] + [f"e_{n}_deg" for n in labels]
-                  + ["da_deg", "dr_deg", "de_deg", "da_pos_deg", "dr_pos_deg", "de_pos_deg"]
+                  + [f"{n}_c_deg" for n in labels] + [f"e_{n}_deg" for n in labels] + commanded + positions
                   + [f"{n}_hat" for n in ESTIMATE_NAMES] + (["U2"] if self.U2 is not None else []))
         cols = [self.t[:, None], np.degrees(self.x), self.V_fps[:, None], np.degrees(self.yc),
-                np.degrees(self.e), np.degrees(self.u), np.degrees(self.surfaces), self.xi[:, 3:]]
+                np.degrees(self.e), in_surface_units(self.u, self.surface_units),
+                in_surface_units(self.surfaces, self.surface_units), self.xi[:, 3:]]
         if self.U2 is not None:
             cols.append(self.U2[:, None])
         if self.flight is not None:

@@ -37,7 +37,10 @@ def table_rows(runs: list[plots.Run]) -> tuple[list[str], list[list[str]]]:
         sat_txt = f"{max(sat['position']):.1%} pos / {max(sat['rate']):.1%} rate" if sat else "-"
         status = f"diverged at {s['diverged_at_s']:.2f} s: {s['reason']}" if s["diverged"] else "ok"
         rows.append([run.dir.name, s["plant"], s["fc"], est, f"{s.get('rate_hz', 0):g}"]
-                    + [_num(v, 4) for v in s["e_max_deg"]] + [_num(v, 2) for v in s["u_max_deg"]]
+                    + [_num(v, 4) for v in s["e_max_deg"]]
+                    # u_max_deg holds degrees of a surface's units: a normalised one's back to them
+                    + [_num(v, 2) if unit == "rad" or v is None else f"{_num(math.radians(v), 3)} norm"
+                       for v, unit in zip(s["u_max_deg"], s.get("surface_units") or ["rad"] * 3)]
                     + [_num(s["p_max_deg_s"], 1), sat_txt, status])
         if s.get("reference"):
             refs[s["maneuver"]] = s["reference"]

@@ -32,6 +32,7 @@ def start(case: Case, prepared: Prepared | None = None) -> tuple[Flight, Prepare
 def summary(case: Case, prepared: Prepared, flight: Flight) -> tuple[RunResult, dict]:
     """What a flight of ``case`` has flown so far and its ``summary.json``."""
     plant, result = flight.plant, flight.result()
+    result.surface_units = tuple(prepared.aircraft.units)
     extra = dict(prepared.extra, trim_u_deg=np.degrees(plant.trim_u).tolist())
     if case.plant == "jsbsim":
         result.flight = plant.flight_log(len(result.t))

@@ -500,11 +500,12 @@ class RunSummary(BaseModel):
     e_max_deg: Annotated[list[Finite | None], Field(min_length=3, max_length=3)]
     params: str | None = None
     trim_u_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
-        None, description="the trim deflections da, dr, de, deg (controls.png draws the commands from them)")
+        None, description="the trim deflections da, dr, de, deg (of a normalised surface: its units times "
+                          "180/pi; controls.png draws the commands from them)")
     surface_limit_deg: Annotated[list[Annotated[list[Finite], Field(min_length=2, max_length=2)]],
                                  Field(min_length=3, max_length=3)] | None = Field(
         None, description="each surface's lower and upper position limits, deg (of a normalised surface: its "
-                          "units times 180/pi, as the time series holds it)")
+                          "units times 180/pi; the time series holds that surface in its units, da_norm)")
 
 
 # ---- the door -------------------------------------------------------------------------------

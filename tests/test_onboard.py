@@ -130,15 +130,24 @@ def test_t38_flies_its_fig1_at_fc2_within_the_papers_e_m_under_the_papers_law(t3
     printed = re.search(r"u_max da \(norm\)\s+(\S+)", out)
     assert printed and float(printed.group(1)) == pytest.approx(math.radians(s["u_max_deg"][0]), abs=1e-4)
     run = Run(tmp_path / "r")
-    for column, label, factor in surface_panels(run):
-        assert label.endswith("(normalised)") and np.max(np.abs(run[column] * factor)) <= 2.0
+    # the time series holds a normalised surface in its own units, named so; the positions stay within
+    # the limits the summary gives in degrees of those units
+    for (command, position, label, factor), (lower, upper) in zip(surface_panels(run), s["surface_limit_deg"]):
+        assert command.endswith("_norm") and position.endswith("_pos_norm") and label.endswith("(normalised)")
+        assert factor == pytest.approx(math.pi / 180.0)
+        assert lower * factor - 1e-9 <= run[position].min() and run[position].max() <= upper * factor + 1e-9
+    assert not any(c in run.columns for c in ("da_deg", "da_pos_deg", "de_deg"))
+    # the column is the law's u in norm (sampled at 100 Hz: its peak within 5 % of the summary's)
+    assert np.max(np.abs(run["da_norm"])) == pytest.approx(math.radians(s["u_max_deg"][0]), rel=0.05)
 
 
 def test_a_rad_aircraft_is_drawn_in_degrees(cli, tmp_path):
     rc, out, err = cli("fly", "--plant", "surrogate", "--duration", "0.5", "--no-plots", "--out", tmp_path / "r")
     assert rc == 0, err
-    assert [(label, factor) for _, label, factor in surface_panels(Run(tmp_path / "r"))] == \
-        [("aileron da (deg)", 1.0), ("rudder dr (deg)", 1.0), ("elevator de (deg)", 1.0)]
+    assert [(command, position, label, factor) for command, position, label, factor
+            in surface_panels(Run(tmp_path / "r"))] == \
+        [("da_deg", "da_pos_deg", "aileron da (deg)", 1.0), ("dr_deg", "dr_pos_deg", "rudder dr (deg)", 1.0),
+         ("de_deg", "de_pos_deg", "elevator de (deg)", 1.0)]
 
 
 @pytest.fixture(scope="module")
