@@ -14,11 +14,12 @@ Modules, one responsibility each:
 - ``passthrough`` the JSBSim aircraft with its fly-by-wire replaced by direct surface actuators
 - ``surrogate``   the Eq. 28 model as a plant
 - ``jsbsim_plant`` the JSBSim aircraft as a plant
-- ``identify``    least-squares identification of Eq. 28 from JSBSim
+- ``identification`` least-squares identification of Eq. 28 from JSBSim
 - ``runner``      closed-loop simulation of a plant under the law
 - ``metrics``     e_max, u_max, p_max, saturation and the paper's figures
+- ``comparison``  JSBSim against the surrogate
 - ``margins``     loop-at-a-time margins of the law linearised about trim
-- ``batch``       campaigns; ``results_table`` their typed results table
+- ``campaign``    campaigns; ``results_table`` their typed results table
 - ``schemas``     one schema per file kind; ``files`` reading and writing them
 - ``options``     the options of the command and the API, checked one way for both
 - ``api``         the Python door: ``jsbadapt.fly``, ``compare``, ``batch``, ``identify``
@@ -33,10 +34,6 @@ from . import kernel_cache
 __version__ = "0.1.0"
 kernel_cache.ensure_consistent()
 
-# ``jsbadapt.batch``, ``.compare`` and ``.identify`` are the API's functions: their modules are
-# loaded first, so that a later import of them (``from jsbadapt.batch import ...``, which finds
-# them loaded) does not put the module back in the function's place
-from . import batch as _batch_module, compare as _compare_module, identify as _identify_module  # noqa: E402,F401
 from .api import batch, compare, fly, identify  # noqa: E402
 from .errors import InputError  # noqa: E402
 

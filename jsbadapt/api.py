@@ -217,11 +217,11 @@ class Comparison:
     @property
     def diverged(self) -> list[str]:
         """One phrase for each plant that diverged (empty: neither did)."""
-        from .compare import divergences
+        from .comparison import divergences
         return divergences(self.report)
 
     def headline(self) -> str:
-        from .compare import headline
+        from .comparison import headline
         return headline(self.report)
 
     def write(self, directory) -> Path:
@@ -243,7 +243,7 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
             plots: bool = True, out=True) -> Comparison:
     """Fly the same law on JSBSim and the surrogate, as ``jsbadapt compare`` does, into the folder
     ``out`` (``True``: ``runs/compare-<maneuver>-<aircraft>-<fc>``)."""
-    from .compare import OUTPUTS, compare as compare_case
+    from .comparison import OUTPUTS, compare as compare_case
     from .case import Case, law_for, prepare
     rate = options.positive(rate)
     # both plants under the law fly flies on JSBSim (unless told another)
@@ -286,7 +286,7 @@ class Campaign:
                 for name, kind, _ in COLUMNS}
 
     def report(self) -> str:
-        from .batch import report
+        from .campaign import report
         return report(self.summary)
 
     def write(self, directory) -> Path:
@@ -306,7 +306,7 @@ class Campaign:
 def batch(campaign, out, *, workers: int | None = None, scheduler: str | None = None,
           progress: bool = False) -> Campaign:
     """Fly a campaign file's cases in parallel into ``out``, resumable, as ``jsbadapt batch`` does."""
-    from .batch import run_campaign
+    from .campaign import run_campaign
     if workers is not None:
         options.at_least(workers, 1, "--workers")
     out = files.check_output_dir(out)
@@ -328,7 +328,7 @@ class Identification:
 
     def table(self) -> str:
         """The fit per equation and each parameter's value and excitation, as ``jsbadapt identify`` prints."""
-        from .identify import POORLY_EXCITED
+        from .identification import POORLY_EXCITED
         from .params import PLANT_ONLY_NAMES, W1_NAMES, W2_NAMES, WU_NAMES
         ps, q = self.params, self.params.identification
         lines = [f"{self.name} {self.fc}: trimmed at V {ps.fc.V_fps:.1f} ft/s, alpha0 {ps.fc.alpha0_deg:.3f} deg, "
@@ -357,7 +357,7 @@ class Identification:
 
     def plot(self, directory) -> list[Path]:
         """``identification.png`` (each parameter's relative standard error) into ``directory``."""
-        from .identify import POORLY_EXCITED
+        from .identification import POORLY_EXCITED
         from .plots import identification
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
@@ -378,7 +378,7 @@ def identify(*, aircraft: str = "f16", fc: str = "FC1", samples: int = 3000, see
     """Identify the Eq. 28 parameters of an aircraft from JSBSim, as ``jsbadapt identify`` does;
     ``out`` a parameter file to write (``True``: ``runs/<aircraft>-<fc>.toml``), checked first."""
     from .aircraft import load_aircraft
-    from .identify import JSBSimEvaluator, identify as identify_set
+    from .identification import JSBSimEvaluator, identify as identify_set
     options.at_least(samples, 100, "--samples")
     options.at_least(seed, 0, "--seed")
     ac = load_aircraft(aircraft)

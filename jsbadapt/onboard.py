@@ -32,7 +32,7 @@ from . import params as params_mod
 from .aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from .command import PAPER_POLES
 from .errors import InputError, TrimError
-from .identify import POORLY_EXCITED, JSBSimEvaluator, identify
+from .identification import POORLY_EXCITED, JSBSimEvaluator, identify
 
 AXES = ("roll", "yaw", "pitch")      # the law's u = (da, dr, de)
 AXIS_WORDS = {"roll": "aileron", "yaw": "rudder", "pitch": "elevator"}

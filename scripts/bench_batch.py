@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from jsbadapt.batch import run_campaign
+from jsbadapt.campaign import run_campaign
 
 CAMPAIGN = """name = "bench"
 [[grid]]

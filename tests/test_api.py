@@ -90,3 +90,9 @@ def test_a_flight_plots_only_once_written(tmp_path):
     run.write(tmp_path / "run", plots=False)
     from jsbadapt.plots import FIGURE_NAMES
     assert [p.name for p in run.plot(tmp_path / "figures")] == list(FIGURE_NAMES)
+
+
+def test_no_module_of_the_package_is_named_as_an_api_function():
+    import importlib.util
+    shadowed = [name for name in jsbadapt.__all__ if importlib.util.find_spec(f"jsbadapt.{name}") is not None]
+    assert shadowed == []

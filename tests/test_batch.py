@@ -9,7 +9,7 @@ import time
 
 import aircraft_copies
 import pytest
-from jsbadapt.batch import _group_key
+from jsbadapt.campaign import _group_key
 
 CAMPAIGN = """name = "test"
 [run]

@@ -11,7 +11,7 @@ import pytest
 
 from jsbadapt import params
 from jsbadapt.aircraft import load_aircraft
-from jsbadapt.identify import JSBSimEvaluator, identify
+from jsbadapt.identification import JSBSimEvaluator, identify
 from jsbadapt.jsbsim_plant import JSBSimPlant
 from jsbadapt.make_aircraft import make_aircraft
 

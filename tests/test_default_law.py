@@ -98,7 +98,7 @@ def test_noise_and_delay_the_predictor_spans_the_sensors_delay_and_the_law_flies
 def test_a_case_that_names_no_law_flies_the_same_one_from_every_door(cli, tmp_path, plant, command_filter, law):
     """The Python API (a Case without a law), a campaign's case and `jsbadapt fly` resolve the law
     alike: the least-squares law on JSBSim, the paper's on the surrogate and with the command filter."""
-    from jsbadapt.batch import make_case
+    from jsbadapt.campaign import make_case
     from jsbadapt.case import Case, prepare
     api = prepare(Case(plant=plant, maneuver="f16-fig1", rate_hz=1000.0, command_filter=command_filter)).law
     campaign = make_case({"plant": plant, "maneuver": "f16-fig1", "rate_hz": 1000.0,

@@ -3,7 +3,7 @@
 import numpy as np
 
 from jsbadapt import params
-from jsbadapt.identify import JSBSimEvaluator, SurrogateEvaluator, identify
+from jsbadapt.identification import JSBSimEvaluator, SurrogateEvaluator, identify
 
 
 def test_surrogate_round_trip_recovers_every_parameter(f16_sets):

@@ -272,7 +272,7 @@ def test_f4n_whose_fcs_lives_in_system_files_flies_through_the_pass_through(tmp_
 
 
 def test_an_aircraft_names_where_identification_samples(f16, tmp_path):
-    from jsbadapt.identify import JSBSimEvaluator, sample_states
+    from jsbadapt.identification import JSBSimEvaluator, sample_states
     d = tmp_path / "f16-slow"
     shutil.copytree(f16.directory, d)
     with open(d / "aircraft.toml", "a") as f:

@@ -14,7 +14,7 @@ import aircraft_copies
 import pytest
 
 from jsbadapt import results_table
-from jsbadapt.batch import load_campaign
+from jsbadapt.campaign import load_campaign
 from jsbadapt.errors import InputError
 from jsbadapt.schemas import GRID_AXES, SETTING_TYPES, CampaignFile, RunTable, validate
 from jsbadapt.outputs import OUTPUT_SETS

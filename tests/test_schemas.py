@@ -268,7 +268,7 @@ maneuver = ["paper-fig3"]
     ('timeseries = "no"', "", "run.timeseries must be true or false, got 'no'"),
 ])
 def test_bad_campaign_values_are_bad_input(tmp_path, run, bounds, message):
-    from jsbadapt.batch import load_campaign
+    from jsbadapt.campaign import load_campaign
     path = tmp_path / "c.toml"
     path.write_text(CAMPAIGN.format(run=run, bounds=bounds))
     with pytest.raises(InputError) as exc:
@@ -277,7 +277,7 @@ def test_bad_campaign_values_are_bad_input(tmp_path, run, bounds, message):
 
 
 def test_a_campaign_law_table_keeps_its_initial_estimates(tmp_path):
-    from jsbadapt.batch import load_campaign, make_case
+    from jsbadapt.campaign import load_campaign, make_case
     from jsbadapt.case import prepare
     path = tmp_path / "c.toml"
     path.write_text(CAMPAIGN.format(run="[run.law]\nc11 = 8.0\ninitial_wu_fraction = 0.3\n"
@@ -316,7 +316,7 @@ params_rel = 0.1
 @FUZZ
 @given(data=st.data())
 def test_fuzz_law_files_and_campaigns(tmp_path, data):
-    from jsbadapt.batch import check_cases, load_campaign
+    from jsbadapt.campaign import check_cases, load_campaign
     from jsbadapt.case import law_config, load_law_file
     law = tmp_path / "law.toml"
     campaign = tmp_path / "campaign.toml"
