@@ -55,12 +55,15 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # The least-squares identifier's own states after the paper's: per axis (roll, pitch, yaw) the
 # filtered measurement h (3), the filtered regressors phif (9 + 4 + 8) and the covariances
 # (row-major), the actuators' modelled deflections ua (3, rad from trim), the law's clock t (s: the
-# identification input's time), the high-pass filter's states of the measurement and regressors.
+# identification input's time), the high-pass filter's states of the measurement and regressors,
+# and the residual estimator's own filters of them (``ls_residual_wn``).
 LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
-                             ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21)])
+                             ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
+                             ("res_h", F8, 3), ("res_phif", F8, 21)])
 XI_LS_SIZE = XI_LS.itemsize // 8
-LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI = (_field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif"))
+LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
+    _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -83,7 +86,7 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
@@ -94,6 +97,8 @@ GEARING = 8.0
 # below which its output loop takes the high gain (modular_gains)
 SIDESLIP_RATE_LOOP = 15.0
 SIDESLIP_KNEE_DEG = 0.1
+# the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
+RESIDUAL_WN = 50.0
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -186,6 +191,7 @@ class LawConfig:
     predict_s: float = 0.0
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
+    ls_residual_wn: float = 0.0
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
 
@@ -245,6 +251,8 @@ class LawConfig:
             raise InputError("the state predictor (predict_s) serves the least-squares law, whose actuator model it uses")
         if not (math.isfinite(self.ls_residual) and 0.0 <= self.ls_residual <= 1.0):
             raise InputError(f"ls_residual must be between 0 and 1, got {self.ls_residual!r}")
+        if not (math.isfinite(self.ls_residual_wn) and self.ls_residual_wn >= 0):
+            raise InputError(f"ls_residual_wn must be a non-negative number of rad/s, got {self.ls_residual_wn!r}")
         if self.ls_residual > 0 and self.adaptation != "ls":
             raise InputError("the residual compensation (ls_residual) uses the least-squares identifier's filters")
         if np.any(exc > 0) and self.adaptation != "ls":
@@ -272,7 +280,8 @@ class LawConfig:
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
-                            ("ls_residual", self.ls_residual), ("c11_large", large), ("s_knee", np.radians(knee)),
+                            ("ls_residual", self.ls_residual),
+                            ("ls_residual_wn", self.ls_residual_wn), ("c11_large", large), ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -594,17 +603,21 @@ def _residual(x, xi, g):
     it cancels a moment the model lacks (JSBSim's aerodynamics beyond Eq. 28, a gust's) and the part
     of the control-effectiveness error the estimates have not yet removed, within the filter's
     bandwidth: an uncertainty and disturbance estimator (Zhong and Rees, 2004) on the identifier's
-    own states."""
+    own states, or with ``ls_residual_wn > 0`` on filters of its own at that bandwidth (the same
+    equations, ``lambda = ls_residual_wn``), so that it can be fast while the identifier's filter
+    stays slow (a fast filter shrinks the filtered regressors, so the identifier's information)."""
     return (_residual_axis(x, xi, g, 0, 0), _residual_axis(x, xi, g, 1, LS_SIZES[0]),
             _residual_axis(x, xi, g, 2, LS_SIZES[0] + LS_SIZES[1]))
 
 
 @njit(cache=True, error_model="numpy")
 def _residual_axis(x, xi, g, a, off):
-    r = x[a] - xi[LS_H + a]
+    own = g.ls_residual_wn > 0.0
+    h, phif = (LS_RH, LS_RPHI) if own else (LS_H, LS_PHI)
+    r = x[a] - xi[h + a]
     for i in range(LS_SIZES[a]):
-        r -= xi[LS_PHI + off + i] * xi[LS_THETA[off + i]]
-    return g.ls_filter * r
+        r -= xi[phif + off + i] * xi[LS_THETA[off + i]]
+    return (g.ls_residual_wn if own else g.ls_filter) * r
 
 
 @njit(cache=True, error_model="numpy")
@@ -660,6 +673,12 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
     for i in range(5):
         phi[13 + i] = pr[i]
     phi[18], phi[19], phi[20] = u[0], u[0] * dal, u[1]
+    lr = g.ls_residual_wn
+    if lr > 0.0:                # the residual estimator's own filters (else they stay at rest)
+        for a in range(3):
+            out[r, xd + LS_RH + a] = -lr * xi[LS_RH + a] + lr * x[a] + p0[a]
+        for i in range(21):
+            out[r, xd + LS_RPHI + i] = -lr * xi[LS_RPHI + i] + phi[i]
     pf = np.empty(9)
     mu = g.ls_highpass
     pg = np.empty(21)           # the regressors the identifier fits: filtered, then high-passed
@@ -886,7 +905,10 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's 1.8 deg step meets
     the gearing. Roll and pitch keep the linear loop: the same knee there cost more under the
     issue's sensor noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with
-    noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged). On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
+    noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
+    The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
+    the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
+    stays at 10 rad/s, which learns faster. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
     roll w 12.8, pitch 11.2, sideslip 4.9 rad/s; at 50 Hz roll and pitch 7.5. The 1.8 deg of
     sideslip a 30 ft/s crosswind makes at FC1 then asks for 15 deg of the 30 deg rudder, where the
     paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
@@ -916,7 +938,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         large = c11.copy()
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
-                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG]}
+                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz)}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

@@ -182,26 +182,31 @@ def test_sigma_modification_leaks_every_estimate_towards_its_reference(f16_sets,
         np.testing.assert_allclose(leaky.xi_dot[WUH], eq25 + leak[WUH.start - W1H.start:], rtol=1e-9, atol=1e-12)
 
 
-def test_the_residual_cancelled_is_each_axis_own(f16_sets, rng):
+@pytest.mark.parametrize("own_wn", [0.0, 40.0])
+def test_the_residual_cancelled_is_each_axis_own(f16_sets, rng, own_wn):
     # ls_residual: the rate loop's demand less lambda (omega_a - h_a - phif_a . theta_a), axis by
-    # axis, so Dh (u with it - u without it) = -residual
-    from jsbadapt.law import LS_H, LS_PHI, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig, law
-    from jsbadapt.model import D
+    # axis, so Dh (u with it - u without it) = -residual; with ls_residual_wn its own filters
+    # (res_h, res_phif) at that bandwidth, which follow h_dot = -lambda h + lambda omega_a + psi0_a
+    from jsbadapt.law import LS_H, LS_PHI, LS_RH, LS_RPHI, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig, law
+    from jsbadapt.model import D, psi0
     from jsbadapt.outputs import output_set
     ps, out = f16_sets["FC1"], output_set("phi-alpha-beta")
     for _ in range(5):
         x, xi, command = _a_state(ps, rng, XI_LS_SIZE)
-        xi[LS_H:LS_H + 3] = rng.normal(0, 0.01, 3)
-        xi[LS_PHI:LS_PHI + 21] = rng.normal(0, 0.01, 21)
-        without = law(x, xi, command, out, ps.known, LawConfig(adaptation="ls", ls_residual=0.0))
-        with_it = law(x, xi, command, out, ps.known, LawConfig(adaptation="ls", ls_residual=1.0))
+        for o, n in ((LS_H, 3), (LS_PHI, 21), (LS_RH, 3), (LS_RPHI, 21)):
+            xi[o:o + n] = rng.normal(0, 0.01, n)
+        without = law(x, xi, command, out, ps.known, LawConfig(adaptation="ls", ls_residual=0.0, ls_residual_wn=own_wn))
+        with_it = law(x, xi, command, out, ps.known, LawConfig(adaptation="ls", ls_residual=1.0, ls_residual_wn=own_wn))
         cfg = LawConfig(adaptation="ls")
+        lam, h, phif = (own_wn, LS_RH, LS_RPHI) if own_wn else (cfg.ls_filter, LS_H, LS_PHI)
         want, off = np.empty(3), 0
         for a, n in enumerate(LS_SIZES):
-            want[a] = cfg.ls_filter * (x[a] - xi[LS_H + a] - xi[LS_PHI + off:LS_PHI + off + n] @ xi[LS_THETA[off:off + n]])
+            want[a] = lam * (x[a] - xi[h + a] - xi[phif + off:phif + off + n] @ xi[LS_THETA[off:off + n]])
             off += n
         np.testing.assert_allclose(D(x, xi[WUH], ps.known) @ (with_it.u - without.u), -want, rtol=1e-9, atol=1e-12)
-
+        rh_dot = with_it.xi_dot[LS_RH:LS_RH + 3]
+        np.testing.assert_allclose(rh_dot, -own_wn * xi[LS_RH:LS_RH + 3] + own_wn * x[:3] + psi0(x, ps.known)
+                                   if own_wn else 0.0, rtol=1e-9, atol=1e-12)
 
 def test_the_predictor_horizon_is_bounded(f16_sets):
     from jsbadapt.errors import InputError
@@ -231,9 +236,10 @@ def test_law_options_out_of_their_range_are_refused(options, message):
 
 
 def test_the_identifiers_state_layout_and_start():
-    # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21)
+    # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
+    # the residual estimator's filters (3 + 21)
     from jsbadapt.law import LS_P_OFF, LS_SIZES, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)

@@ -184,7 +184,7 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     runs = {}
     for mu in (1.0, 0.0):
         law_ = law_for("f16", False, {"adaptation": "ls", "ls_highpass": mu, "c11": 5.0, "K0": 20.0, "c22": 15.0,
-                                      "ls_residual": 0.0, "ls_kappa": 0.02}, rate_hz=100.0)
+                                      "ls_residual": 0.0, "ls_kappa": 0.02, "ls_filter": 10.0}, rate_hz=100.0)
         runs[mu] = fly(Case(maneuver="f16-fig1", rate_hz=100.0, law=law_, initial_estimates=est))[1]
     assert not runs[1.0]["diverged"] and runs[0.0]["diverged"]
     paper = runs[1.0]["reference"]["e_max_deg"]
