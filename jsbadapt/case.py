@@ -99,7 +99,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     least-squares adaptation (``adaptation = "ls"``) :func:`jsbadapt.law.modular_gains` at the
     loop rate ``rate_hz``, for the sensors' ``design_noise_deg`` (0 by default), the aircraft's
     actuators and its reference condition's control power, with the identifier's residual cancelled
-    (``ls_residual`` 1) and its normalisation ``ls_kappa`` 0.05 s."""
+    (``ls_residual`` 1), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
@@ -118,7 +118,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         if values.get("c11") is not None and values.get("c11_large") is None and values.get("s_knee_deg") is None:
             # a c11 of one's own is the linear output loop unless a knee is named with it
             rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
-        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, **rule}
+        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, **rule}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]

@@ -56,14 +56,18 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # filtered measurement h (3), the filtered regressors phif (9 + 4 + 8) and the covariances
 # (row-major), the actuators' modelled deflections ua (3, rad from trim), the law's clock t (s: the
 # identification input's time), the high-pass filter's states of the measurement and regressors,
-# and the residual estimator's own filters of them (``ls_residual_wn``).
+# the residual estimator's own filters of them (``ls_residual_wn``), and the z_alpha identifier's
+# (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states.
 LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
-                             ("res_h", F8, 3), ("res_phif", F8, 21)])
+                             ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
+                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
+LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
+                                                                        "w1_hp_phif"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -86,7 +90,7 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("ls_residual_wn", F8), ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
@@ -192,6 +196,7 @@ class LawConfig:
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
     ls_residual_wn: float = 0.0
+    ls_w1: bool = False
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
 
@@ -253,6 +258,8 @@ class LawConfig:
             raise InputError(f"ls_residual must be between 0 and 1, got {self.ls_residual!r}")
         if not (math.isfinite(self.ls_residual_wn) and self.ls_residual_wn >= 0):
             raise InputError(f"ls_residual_wn must be a non-negative number of rad/s, got {self.ls_residual_wn!r}")
+        if self.ls_w1 and self.adaptation != "ls":
+            raise InputError("ls_w1 (w1 from the identifier) serves the least-squares adaptation")
         if self.ls_residual > 0 and self.adaptation != "ls":
             raise InputError("the residual compensation (ls_residual) uses the least-squares identifier's filters")
         if np.any(exc > 0) and self.adaptation != "ls":
@@ -281,7 +288,7 @@ class LawConfig:
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
                             ("ls_residual", self.ls_residual),
-                            ("ls_residual_wn", self.ls_residual_wn), ("c11_large", large), ("s_knee", np.radians(knee)),
+                            ("ls_residual_wn", self.ls_residual_wn), ("ls_w1", self.ls_w1), ("c11_large", large), ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -324,6 +331,7 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
+        xi[LS_W1P] = ls_p0
     return xi
 
 
@@ -419,7 +427,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     c1, c2, K0 = g.c11, g.c22, g.K0             # by channel
     adapt, tol, sigma, Li = g.adapt, g.singular_tol, g.sigma, g.L_inv
     n = len(xi)
-    xm = x                      # the measured state: the identifier's
+    xm, trig_m = x, trig        # the measured state: the identifier's
     predicting = g.least_squares and g.predict_s > 0.0
     if predicting:              # the controller acts on the state its command will meet
         x = _predicted(x, xi, known, g, trig)
@@ -472,6 +480,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         PTs = PhiT_t(output_set, x, s, known)
         w1d0 = (PTs[0] + psi1d[0] * ot[0] + psi1d[2] * ot[1] + psi1d[4] * ot[2]) * Li[0]   # Eq. 21
         w1d1 = (PTs[1] + psi1d[1] * ot[0] + psi1d[3] * ot[1] + psi1d[5] * ot[2]) * Li[1]
+        if g.least_squares and g.ls_w1:
+            w1d0 = _ls_w1_into(xm, xi, model.F0_t(xm, known, trig_m), xm[3] - known.alpha0, g, rows, row, OUT_XID)
         if sigma > 0.0:
             w1d0 -= sigma * (xi[3] - g.sigma_reference[0])
             w1d1 -= sigma * (xi[4] - g.sigma_reference[1])
@@ -618,6 +628,31 @@ def _residual_axis(x, xi, g, a, off):
     for i in range(LS_SIZES[a]):
         r -= xi[phif + off + i] * xi[LS_THETA[off + i]]
     return (g.ls_residual_wn if own else g.ls_filter) * r
+
+
+@njit(cache=True, error_model="numpy")
+def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
+    """z_alpha from the identifier (``ls_w1``): Eq. 28's angle of attack equation
+    ``alpha_dot = f0_alpha + z_alpha dalpha`` (f0 :func:`jsbadapt.model.F0_t`), filtered and
+    high-passed as :func:`_ls_into` does the moments and fitted by the same normalised least
+    squares. Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
+    ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
+    a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
+    near 0; 0.057 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
+    a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
+    with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3)."""
+    lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
+    h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
+    out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
+    out[r, xd + LS_W1PHI] = -lam * pf + dal
+    yf = x[3] - h
+    out[r, xd + LS_W1G] = -mu * xi[LS_W1G] + yf
+    out[r, xd + LS_W1GPHI] = -mu * xi[LS_W1GPHI] + pf
+    pg = pf - mu * xi[LS_W1GPHI]
+    eps = yf - mu * xi[LS_W1G] - pg * xi[W1H.start]
+    m2 = 1.0 + kap * P * pg * pg
+    out[r, xd + LS_W1P] = beta_f * (1.0 - P / pmax) * P - P * P * pg * pg / m2
+    return P * pg * eps / m2
 
 
 @njit(cache=True, error_model="numpy")

@@ -234,6 +234,8 @@ class LawFile(Table):
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
                                                                  "bandwidth, rad/s (0: the identifier's filter)")
+    ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
+                                                 "(true by default)")
     ls_residual: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
         None, description="least squares: share of the identifier's residual the rate loop cancels (1)")
     design_noise_deg: NonNegative | None = Field(None, description="least squares: design the gains for this "

@@ -10,7 +10,7 @@ import pytest
 from jsbadapt import command, maneuvers, model
 from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _residual, _sigma,
                           initial_state, law, modular_gains)
-from jsbadapt.outputs import output_set
+from jsbadapt.outputs import Phi_of, output_set
 from jsbadapt.surrogate import SurrogatePlant
 
 
@@ -45,19 +45,22 @@ def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
 
 
 def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16_sets):
-    """With the identifier's residual d_hat subtracted from the rate loop's demand, the
-    controller's Uc = (s's + w1t' L1 w1t + omega_t' omega_t) / 2 has
-    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat), d = psi1 w2t + Psi_u(x, u) wut
-    (sigma: the output loop's feedback, nonlinear in sideslip beyond its knee, s sigma(s) >= c11_large s^2):
-    the parameter error and the residual estimate enter as one bounded input. Integrated by RK4
-    on the design model, Uc follows that balance; leaving d_hat out breaks it (so the check can tell)."""
-    m = maneuvers.load("paper-fig3").with_duration(1.5)
+    """With the identifier's residual d_hat subtracted from the rate loop's demand and z_alpha
+    from the identifier (y_beta Eq. 21's), the controller's
+    Uc = (s's + L1_y y_beta_t^2 + omega_t' omega_t) / 2 has
+    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t),
+    d = psi1 w2t + Psi_u(x, u) wut (sigma: the output loop's feedback, nonlinear in sideslip beyond
+    its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d):
+    the parameter errors and the residual estimate enter as bounded inputs. Integrated by RK4 on
+    the design model, Uc follows that balance; leaving d_hat or z_alpha's input out breaks it (so
+    the check can tell)."""
+    m = maneuvers.load("paper-fig1").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
-    # the sideslip knee at 0.005 deg: the design model's 1.5 s of paper-fig3 runs past it
-    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.005]}
-    cfg = LawConfig(adaptation="ls", ls_residual=1.0, **gains)
+    # the sideslip knee at 0.002 deg: the design model's 1.5 s of paper-fig1 runs past it
+    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002]}
+    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, **gains)
     g = cfg.gains[0]
     c22 = np.asarray(cfg.c22)
 
@@ -79,13 +82,14 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         w1t = truth.w1 - xi[3:5]
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
-        rows.append((0.5 * (lo.s @ lo.s + cfg.L1 @ w1t ** 2 + lo.omega_t @ lo.omega_t),
-                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d, lo.omega_t @ dh))
+        za = w1t[0] * (Phi_of(out.id, x, k)[:, 0] @ lo.s + lo.psi1d[:, 0] @ lo.omega_t)
+        rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
+                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za))
         k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
         k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
         k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
         x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
-    Uc, own, s_beta, dterm, dhterm = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm, zaterm = np.array(rows).T
     assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
 
     def integral(rate):
@@ -94,6 +98,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
     assert np.abs(dhterm).sum() * h > 0.05 * scale             # the residual term is not negligible
     assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm)).max() < 2e-3 * scale
     assert np.abs(Uc - Uc[0] - integral(own + dterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm)).max() > 0.05 * scale
 
 
 @pytest.mark.parametrize("adaptation,diverges", [("ls", False), ("lyapunov", True)])
@@ -137,3 +142,30 @@ def test_a_case_that_names_no_law_flies_the_same_one_from_every_door(cli, tmp_pa
     assert rc == 0, err
     assert api.adaptation == campaign.adaptation == flown["adaptation"] == law
     np.testing.assert_array_equal(np.asarray(api.c22), np.asarray(campaign.c22))
+
+
+@pytest.mark.parametrize("maneuver", ["f16-fig1", "paper-fig3"])
+def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors(maneuver):
+    """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
+    errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
+    f16-fig1 0.031, 0.046, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
+    against 0.078, 0.048, 0.022)."""
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver=maneuver, rate_hz=100.0)
+    s = fly(case, prepare(case))[1]
+    assert not s["diverged"] and np.all(np.array(s["e_max_deg"]) <= 3 * np.array(s["reference"]["e_max_deg"])), \
+        s["e_max_deg"]
+
+
+def test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1(f16_sets):
+    """The identifier's z_alpha (ls_w1) from 0 to within 25 % of the identified FC1 value by 3 s
+    of f16-fig1 at 100 Hz (the alpha ramp excites it; Eq. 21 alone leaves it near 0). 25 %: the
+    flight's own data settle it 15 % from the identified set (measured: -1.21 at 3 s, -1.14 at
+    10 s, against -0.997), which the identification fitted over a wider envelope."""
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=3.0)
+    res = fly(case, prepare(case))[0]
+    z = res.columns()["z_alpha_hat"][-1]
+    assert abs(z - f16_sets["FC1"].w1[0]) < 0.25 * abs(f16_sets["FC1"].w1[0]), z

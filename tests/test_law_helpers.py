@@ -227,6 +227,11 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
     ({"filter_wn": -300.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
     ({"filter_wn": 0.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
     ({"adaptation": "ls", "command_filter": True}, "flies the law without the command filter"),
+    ({"ls_w1": True}, "ls_w1 .* serves the least-squares adaptation"),
+    ({"adaptation": "ls", "ls_residual_wn": -1.0}, "ls_residual_wn must be a non-negative number"),
+    ({"c11": 5.0, "c11_large": 6.0, "s_knee_deg": 0.1}, "0 < c11_large <= c11"),
+    ({"s_knee_deg": -0.1}, "s_knee_deg >= 0"),
+    ({"command_filter": True, "s_knee_deg": 0.1}, "takes the linear output loop"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError
@@ -237,15 +242,16 @@ def test_law_options_out_of_their_range_are_refused(options, message):
 
 def test_the_identifiers_state_layout_and_start():
     # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
-    # the residual estimator's filters (3 + 21)
-    from jsbadapt.law import LS_P_OFF, LS_SIZES, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21
+    # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states)
+    from jsbadapt.law import LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)
     for n, o in zip(LS_SIZES, LS_P_OFF):
         np.testing.assert_array_equal(xi[o:o + n * n].reshape(n, n), 1e8 * np.eye(n))
-    assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES)      # the filters at rest, only P's diagonals
+    assert xi[LS_W1P] == 1e8
+    assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES) + 1  # the filters at rest, only P's diagonals
 
 
 def test_the_identification_input_is_a_windowed_sine_per_surface():
