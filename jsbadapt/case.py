@@ -99,7 +99,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     least-squares adaptation (``adaptation = "ls"``) :func:`jsbadapt.law.modular_gains` at the
     loop rate ``rate_hz``, for the sensors' ``design_noise_deg`` (0 by default), the aircraft's
     actuators and its reference condition's control power, with the identifier's residual cancelled
-    (``ls_residual`` 1), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)."""
+    (``ls_residual`` 1), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
+    within 0.05 to 5 times the reference condition's (``z_alpha_range``)."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
@@ -109,8 +110,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not (math.isfinite(noise) and noise >= 0):
         raise InputError(f"design_noise_deg must be a non-negative number, got {noise!r}")
     if values.get("adaptation") == "ls":
-        wu = params_mod.load(ac.params_path(ac.reference_fc)).wu
-        power = [wu[WU_NAMES.index(n)] for n in ("l_delta_a", "m_delta_e", "n_delta_r")]
+        ref = params_mod.load(ac.params_path(ac.reference_fc))
+        power = [ref.wu[WU_NAMES.index(n)] for n in ("l_delta_a", "m_delta_e", "n_delta_r")]
         # kappa 0.05 s: no estimate moves faster than 20 /s, so a gust's moment cannot pull the
         # aileron's estimate to its floor within a tenth of a second (measured: it did at 0.02 s,
         # moderate turbulence seed 19, f16-fig1 at 100 Hz, Dh singular at 0.85 s)
@@ -118,7 +119,10 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         if values.get("c11") is not None and values.get("c11_large") is None and values.get("s_knee_deg") is None:
             # a c11 of one's own is the linear output loop unless a knee is named with it
             rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
-        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, **rule}
+        z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
+        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True,
+                    "z_alpha_range": tuple(sorted((0.05 * z_alpha, 5.0 * z_alpha))) if z_alpha else (-math.inf, math.inf),
+                    **rule}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]

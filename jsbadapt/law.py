@@ -90,7 +90,7 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2), ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
@@ -197,6 +197,7 @@ class LawConfig:
     ls_highpass: float = 1.0
     ls_residual_wn: float = 0.0
     ls_w1: bool = False
+    z_alpha_range: tuple = (-np.inf, np.inf)
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
 
@@ -258,6 +259,9 @@ class LawConfig:
             raise InputError(f"ls_residual must be between 0 and 1, got {self.ls_residual!r}")
         if not (math.isfinite(self.ls_residual_wn) and self.ls_residual_wn >= 0):
             raise InputError(f"ls_residual_wn must be a non-negative number of rad/s, got {self.ls_residual_wn!r}")
+        za_lo, za_hi = (float(v) for v in self.z_alpha_range)
+        if not za_lo < za_hi:       # (false for a NaN bound too)
+            raise InputError(f"z_alpha_range: a lower and a higher bound, got {self.z_alpha_range!r}")
         if self.ls_w1 and self.adaptation != "ls":
             raise InputError("ls_w1 (w1 from the identifier) serves the least-squares adaptation")
         if self.ls_residual > 0 and self.adaptation != "ls":
@@ -288,7 +292,8 @@ class LawConfig:
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
                             ("ls_residual", self.ls_residual),
-                            ("ls_residual_wn", self.ls_residual_wn), ("ls_w1", self.ls_w1), ("c11_large", large), ("s_knee", np.radians(knee)),
+                            ("ls_residual_wn", self.ls_residual_wn), ("ls_w1", self.ls_w1),
+                            ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large), ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -640,7 +645,10 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
     near 0; 0.057 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
     a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
-    with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3)."""
+    with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3). ``z_alpha_range`` (the rule's:
+    0.05 to 5 times the reference condition's z_alpha) keeps its sign: in f16-fig1's moderate
+    turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
+    slope) in the first half second and the pitch loop departed at 6.3 s."""
     lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
     h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
     out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
@@ -652,7 +660,11 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     eps = yf - mu * xi[LS_W1G] - pg * xi[W1H.start]
     m2 = 1.0 + kap * P * pg * pg
     out[r, xd + LS_W1P] = beta_f * (1.0 - P / pmax) * P - P * P * pg * pg / m2
-    return P * pg * eps / m2
+    rate = P * pg * eps / m2
+    lo, hi = g.z_alpha_range[0], g.z_alpha_range[1]
+    if (xi[W1H.start] >= hi and rate > 0.0) or (xi[W1H.start] <= lo and rate < 0.0):
+        return 0.0              # held within z_alpha_range (its known sign): a gust read as lift cannot flip it
+    return rate
 
 
 @njit(cache=True, error_model="numpy")

@@ -236,6 +236,8 @@ class LawFile(Table):
                                                                  "bandwidth, rad/s (0: the identifier's filter)")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
+    z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="least squares: the bounds z_alpha's estimate is held within (ls_w1)")
     ls_residual: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
         None, description="least squares: share of the identifier's residual the rate loop cancels (1)")
     design_noise_deg: NonNegative | None = Field(None, description="least squares: design the gains for this "

@@ -148,7 +148,7 @@ def test_a_case_that_names_no_law_flies_the_same_one_from_every_door(cli, tmp_pa
 def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors(maneuver):
     """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
     errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
-    f16-fig1 0.031, 0.046, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
+    f16-fig1 0.031, 0.051, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
     against 0.078, 0.048, 0.022)."""
     from jsbadapt.case import Case, prepare
     from jsbadapt.runner import fly
@@ -169,3 +169,18 @@ def test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1(f16_sets):
     res = fly(case, prepare(case))[0]
     z = res.columns()["z_alpha_hat"][-1]
     assert abs(z - f16_sets["FC1"].w1[0]) < 0.25 * abs(f16_sets["FC1"].w1[0]), z
+
+
+@pytest.mark.parametrize("bounded", [True, False])
+def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
+    """f16-fig1 at 100 Hz in moderate turbulence (seed 8): unbounded, a vertical gust drives
+    z_alpha's estimate to +8 (an unstable lift slope) in the first half second and the pitch loop
+    departs at 6.3 s; held within z_alpha_range (the rule's) it flies."""
+    import math
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.runner import fly
+    values = {} if bounded else {"z_alpha_range": (-math.inf, math.inf)}
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=7.0, turbulence="moderate", turbulence_seed=8,
+                law=law_for("f16", False, values, rate_hz=100.0))
+    s = fly(case, prepare(case))[1]
+    assert s["diverged"] != bounded, (s["diverged_at_s"], s["reason"])

@@ -232,6 +232,7 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
     ({"c11": 5.0, "c11_large": 6.0, "s_knee_deg": 0.1}, "0 < c11_large <= c11"),
     ({"s_knee_deg": -0.1}, "s_knee_deg >= 0"),
     ({"command_filter": True, "s_knee_deg": 0.1}, "takes the linear output loop"),
+    ({"adaptation": "ls", "z_alpha_range": (-1.0, -2.0)}, "z_alpha_range: a lower and a higher bound"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError
