@@ -100,7 +100,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     loop rate ``rate_hz``, for the sensors' ``design_noise_deg`` (0 by default), the aircraft's
     actuators and its reference condition's control power, with the identifier's residual cancelled
     (``ls_residual`` 1), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
-    within 0.05 to 5 times the reference condition's (``z_alpha_range``)."""
+    within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
+    times its FC1's)."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
@@ -121,7 +122,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
             rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
         z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True,
-                    "z_alpha_range": tuple(sorted((0.05 * z_alpha, 5.0 * z_alpha))) if z_alpha else (-math.inf, math.inf),
+                    "z_alpha_range": tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf),
                     **rule}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")

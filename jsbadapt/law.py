@@ -646,9 +646,10 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     near 0; 0.057 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
     a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
     with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3). ``z_alpha_range`` (the rule's:
-    0.05 to 5 times the reference condition's z_alpha) keeps its sign: in f16-fig1's moderate
+    0.5 to 2 times the reference condition's z_alpha) keeps it physical: in f16-fig1's moderate
     turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
-    slope) in the first half second and the pitch loop departed at 6.3 s."""
+    slope) in the first half second and the pitch loop departed at 6.3 s; with 0.05 to 5 times, one
+    of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s)."""
     lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
     h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
     out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
