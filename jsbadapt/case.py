@@ -121,9 +121,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
             # a c11 of one's own is the linear output loop unless a knee is named with it
             rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
         z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
-        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True,
-                    "z_alpha_range": tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf),
-                    **rule}
+        z_range = tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf)
+        defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range, **rule}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]

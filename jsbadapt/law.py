@@ -90,7 +90,8 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2), ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
+    ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
@@ -291,9 +292,9 @@ class LawConfig:
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
-                            ("ls_residual", self.ls_residual),
-                            ("ls_residual_wn", self.ls_residual_wn), ("ls_w1", self.ls_w1),
-                            ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large), ("s_knee", np.radians(knee)),
+                            ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
+                            ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
+                            ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -643,7 +644,7 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     squares. Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
     ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
     a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
-    near 0; 0.057 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
+    near 0; 0.051 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
     a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
     with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3). ``z_alpha_range`` (the rule's:
     0.5 to 2 times the reference condition's z_alpha) keeps it physical: in f16-fig1's moderate
@@ -957,9 +958,10 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
     the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
     stays at 10 rad/s, which learns faster. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
-    roll w 12.8, pitch 11.2, sideslip 4.9 rad/s; at 50 Hz roll and pitch 7.5. The 1.8 deg of
-    sideslip a 30 ft/s crosswind makes at FC1 then asks for 15 deg of the 30 deg rudder, where the
-    paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
+    roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
+    beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
+    the 1.8 deg of sideslip a 30 ft/s crosswind makes at FC1 asks for about 15 deg of the 30 deg
+    rudder, where the paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
     every channel, diverged in that crosswind, in light turbulence and under 0.05 deg of noise;
     frozen at the identified estimates too, so the limit was the gain against the actuators). The
     precision the lower gains give up is the learned model's to supply (``ls_residual``).
