@@ -551,7 +551,10 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         if sigma > 0.0:
             for i in range(W2H.start, WUH.stop):
                 rows[row, xd + i] -= sigma * (xi[i] - g.sigma_reference[i - W1H.start])
-        _project_rate(rows, row, xd + WUH.start, xi, g)
+        if g.least_squares:
+            _project_ls_rate(rows, row, xd, xi, g)
+        else:
+            _project_rate(rows, row, xd + WUH.start, xi, g)
     return 0, 1.0
 
 
@@ -917,6 +920,54 @@ def _project_rate(d, r, o, xi, g):
         if slack <= 0.0 and push < 0.0 and norm > 0.0:
             for i in range(7):
                 d[r, o + i] -= push * rows[j, i] / L3[i] / norm
+
+
+# where each of wuh's 7 entries sits in the identifier's parameters: its axis (roll, pitch, yaw) and
+# its place in that axis's theta (LS_THETA's order)
+WU_AXIS = (0, 0, 0, 1, 2, 2, 2)
+WU_PLACE = (6, 7, 8, 3, 5, 6, 7)
+LS_OFFSETS = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])
+
+
+@njit(cache=True, error_model="numpy")
+def _project_ls_rate(d, r, xd, xi, g):
+    """Remark 1 for the least-squares identifier: on an active constraint, remove the outward part
+    of the update of the constraint's axis (all of its theta, w2h's entries with wuh's) in the
+    metric of that axis's covariance P (Ioannou and Sun, Robust Adaptive Control, 4.10: projection
+    of least squares). The gradient law's projection (:func:`_project_rate`) stops only the wuh
+    entries, which for least squares leaves the coupled w2h entries moving as if the bounded one
+    still did: measured on the T-38 (paper-fig3-like fig3 at FC2), l_p_hat ran from 2 to 1e7 within
+    0.4 s of l_delta_r_hat reaching its ceiling. Rows ``rows[j, 0:7]`` of ``g.constraints`` touch one
+    axis each (those :func:`control_constraints` writes); ``d[r, xd + i]`` is xi_dot[i]."""
+    rows = g.constraints
+    for j in range(g.n_constraints):
+        slack = -rows[j, 7]
+        axis = -1
+        for i in range(7):
+            slack += rows[j, i] * xi[WUH.start + i]
+            if axis < 0 and rows[j, i] != 0.0:
+                axis = WU_AXIS[i]
+        if slack > 0.0 or axis < 0:
+            continue
+        n, off, po = LS_SIZES[axis], LS_OFFSETS[axis], LS_P_OFF[axis]
+        c = np.zeros(n)
+        for i in range(7):
+            if WU_AXIS[i] == axis:
+                c[WU_PLACE[i]] = rows[j, i]
+        push = 0.0
+        for k in range(n):
+            push += c[k] * d[r, xd + LS_THETA[off + k]]
+        if not push < 0.0:
+            continue
+        Pc = np.zeros(n)
+        cPc = 0.0
+        for k in range(n):
+            for m in range(n):
+                Pc[k] += xi[po + k * n + m] * c[m]
+            cPc += c[k] * Pc[k]
+        if cPc > 0.0:
+            for k in range(n):
+                d[r, xd + LS_THETA[off + k]] -= push * Pc[k] / cPc
 
 
 @njit(cache=True, error_model="numpy")

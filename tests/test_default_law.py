@@ -174,13 +174,16 @@ def test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1(f16_sets):
 @pytest.mark.parametrize("bounded", [True, False])
 def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
     """f16-fig1 at 100 Hz in moderate turbulence (seed 8): unbounded, a vertical gust drives
-    z_alpha's estimate to +8 (an unstable lift slope) in the first half second and the pitch loop
-    departs at 6.3 s; held within z_alpha_range (the rule's) it flies."""
+    z_alpha's estimate to +8 (an unstable lift slope) in the first half second (the pitch loop
+    departed at 6.3 s while Remark 1's projection stopped only wuh's updates; with the identifier's
+    own projection it flies, alpha e_max 1.76 deg against 0.77 bounded); held within z_alpha_range
+    (the rule's) it keeps its sign and flies."""
     import math
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.runner import fly
     values = {} if bounded else {"z_alpha_range": (-math.inf, math.inf)}
     case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=7.0, turbulence="moderate", turbulence_seed=8,
                 law=law_for("f16", False, values, rate_hz=100.0))
-    s = fly(case, prepare(case))[1]
-    assert s["diverged"] != bounded, (s["diverged_at_s"], s["reason"])
+    res, s = fly(case, prepare(case))
+    assert (res.columns()["z_alpha_hat"].max() > 0.0) != bounded
+    assert not (bounded and s["diverged"]), (s["diverged_at_s"], s["reason"])

@@ -88,6 +88,38 @@ def test_remark_1_removes_only_the_outward_part_of_an_update_on_an_active_constr
         np.testing.assert_array_equal(kept, raw)
 
 
+@pytest.mark.parametrize("axis, coefs", [(0, {2: 1.0}), (0, {0: 1.0, 1: -0.2}), (1, {3: -1.0}), (2, {4: 1.0, 5: 0.3})])
+def test_remark_1_for_least_squares_projects_the_whole_axis_in_its_covariances_metric(rng, axis, coefs):
+    # a . wuh >= b active under the identifier: the projected update has a . wuh_dot = 0 and differs
+    # from the raw one along P c over the axis's theta (c: a in that axis's coordinates), so the
+    # w2h entries P couples to the bounded one stop with it; the other axes' updates are left
+    from jsbadapt.law import LS_P_OFF, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig, _project_ls_rate
+    off = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])[axis]
+    n = LS_SIZES[axis]
+    theta = LS_THETA[off:off + n]
+    a = np.zeros(7)
+    for i, v in coefs.items():
+        a[i] = v
+    for _ in range(10):
+        b = rng.normal()
+        cfg = LawConfig(adaptation="ls", constraints=np.append(a, b)[None, :])
+        xi = initial_state(rng.normal(size=7), ls_p0=1.0)
+        M = rng.normal(size=(n, n))
+        P = M @ M.T + 0.1 * np.eye(n)               # a covariance with every entry coupled
+        xi[LS_P_OFF[axis]:LS_P_OFF[axis] + n * n] = P.ravel()
+        xi[WUH] += a * (b - 1e-12 - a @ xi[WUH]) / (a @ a)   # onto the boundary (a rounding outside)
+        d = rng.normal(size=(1, XI_LS_SIZE))
+        d[0, WUH] -= a * (abs(a @ d[0, WUH]) + 1.0) / (a @ a)  # outward
+        raw = d.copy()
+        _project_ls_rate(d, 0, 0, xi, cfg.gains[0])
+        c = np.array([a[i - WUH.start] if WUH.start <= i < WUH.stop else 0.0 for i in theta])
+        step = d[0, theta] - raw[0, theta]
+        assert abs(a @ d[0, WUH]) < 1e-9 * np.abs(raw[0, WUH]).sum()
+        np.testing.assert_allclose(step / np.linalg.norm(step), P @ c / np.linalg.norm(P @ c), atol=1e-9)
+        others = np.setdiff1d(np.arange(XI_LS_SIZE), theta)
+        np.testing.assert_array_equal(d[0, others], raw[0, others])
+
+
 def test_estimates_outside_the_set_are_brought_onto_its_boundary_and_inside_ones_left(rng):
     from jsbadapt.law import project_estimates
     for _ in range(20):

@@ -174,8 +174,9 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     """f16-fig1 on JSBSim at 100 Hz from the identified estimates, under the high gains the
     identifier first flew with (c11 5, K0 20, c22 15, kappa 0.02 s, no residual compensation): without the
     identifier's high-pass its pitch estimates fall (m_delta_e from -16 to -1.2 per rad near 6 s,
-    fitting what Eq. 28 does not model) and the run diverges; with it the run flies within the
-    paper's e_m."""
+    fitting what Eq. 28 does not model) and the run diverged while Remark 1's projection stopped only
+    wuh's updates; with the identifier's own projection it flies, but outside the paper's e_m (alpha
+    e_max 0.134 deg against 0.11); with the high-pass the run flies within it (0.048 deg)."""
     from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
     from jsbadapt.case import Case, law_for
     from jsbadapt.runner import fly
@@ -186,9 +187,9 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
         law_ = law_for("f16", False, {"adaptation": "ls", "ls_highpass": mu, "c11": 5.0, "K0": 20.0, "c22": 15.0,
                                       "ls_residual": 0.0, "ls_kappa": 0.02, "ls_filter": 10.0}, rate_hz=100.0)
         runs[mu] = fly(Case(maneuver="f16-fig1", rate_hz=100.0, law=law_, initial_estimates=est))[1]
-    assert not runs[1.0]["diverged"] and runs[0.0]["diverged"]
     paper = runs[1.0]["reference"]["e_max_deg"]
-    assert all(e <= p for e, p in zip(runs[1.0]["e_max_deg"], paper)), runs[1.0]["e_max_deg"]
+    within = {mu: not r["diverged"] and all(e <= p for e, p in zip(r["e_max_deg"], paper)) for mu, r in runs.items()}
+    assert within == {1.0: True, 0.0: False}, {mu: r["e_max_deg"] for mu, r in runs.items()}
 
 
 def test_gains_designed_for_the_sensor_noise_keep_its_commands_within_half_a_samples_travel():
