@@ -121,7 +121,8 @@ class Aircraft:
         if not self.control_signs:
             return None
         cs = self.control_signs
-        wrong = [n for n in CONTROL_SIGN_NAMES if np.sign(wu_reference[WU_NAMES.index(n)]) != cs[n]]
+        wrong = [n for n in CONTROL_SIGN_NAMES
+                 if cs.get(n) is not None and np.sign(wu_reference[WU_NAMES.index(n)]) != cs[n]]
         if wrong:
             raise InputError(f"aircraft {self.name!r}: [control_signs] {wrong[0]} = {cs[wrong[0]]:+d} but the "
                              f"identified {wrong[0]} is {wu_reference[WU_NAMES.index(wrong[0])]:+.4g}")

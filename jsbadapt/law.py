@@ -1058,16 +1058,20 @@ def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu
     control estimate stays within ``ceiling`` times its reference magnitude, which bounds the
     conditioning of ``Dh`` as well as its determinant.
     ``det Dh = -m_delta_e (l_a n_delta_r - l_delta_r n_a)``: the signs must make the two products
-    of the bracket of opposite sign, or the set would hold a singular Dh.
+    of the bracket of opposite sign, or the set would hold a singular Dh. A cross derivative
+    (``l_delta_r``, ``n_delta_a``) whose sign is not known is left out of ``signs`` (or None): its
+    sign rows are, so Dh's invertibility is then by construction in pitch only, the roll-yaw
+    bracket's cross product bounded by the ceilings (the F-15's n_delta_a, poorly identified: its
+    m_delta_e estimate, unheld, crossed zero along f15's fig1 at FC2).
     """
-    need = ("l_delta_a", "l_delta_r", "m_delta_e", "n_delta_a", "n_delta_r")
-    missing = [n for n in need if n not in signs]
+    need = ("l_delta_a", "m_delta_e", "n_delta_r")
+    missing = [n for n in need if signs.get(n) is None]
     if missing:
         raise InputError(f"control signs: missing {missing[0]!r}")
-    sg = {n: int(signs[n]) for n in need}
+    sg = {n: int(signs[n]) for n in need + ("l_delta_r", "n_delta_a") if signs.get(n) is not None}
     if any(v not in (1, -1) for v in sg.values()):
         raise InputError("control signs are +1 or -1")
-    if sg["l_delta_a"] * sg["n_delta_r"] != -sg["l_delta_r"] * sg["n_delta_a"]:
+    if len(sg) == 5 and sg["l_delta_a"] * sg["n_delta_r"] != -sg["l_delta_r"] * sg["n_delta_a"]:
         raise InputError("control signs: l_delta_a n_delta_r and l_delta_r n_delta_a have the same sign, "
                          "so the constrained set holds a singular Dh")
     idx = {n: i for i, n in enumerate(WU_NAMES)}
@@ -1082,9 +1086,10 @@ def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu
         rows.append(r)
 
     for name, alpha_term, strict in (("l_delta_a", "l_alpha_delta_a", True), ("n_delta_a", "n_alpha_delta_a", False)):
-        for dal in alpha_envelope_rad:
+        for dal in alpha_envelope_rad if name in sg else ():
             row({name: sg[name], alpha_term: sg[name] * dal}, margin * ref[idx[name]] if strict else 0.0)
-    row({"l_delta_r": sg["l_delta_r"]}, 0.0)
+    if "l_delta_r" in sg:
+        row({"l_delta_r": sg["l_delta_r"]}, 0.0)
     for name in ("m_delta_e", "n_delta_r"):
         row({name: sg[name]}, margin * ref[idx[name]])
     for name in WU_NAMES:      # |estimate| <= ceiling x |reference|

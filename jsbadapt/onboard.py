@@ -416,6 +416,8 @@ def _surface_table(s: FoundSurface) -> dict:
     return t
 
 
+# the control derivatives of a surface on another axis: [control_signs] may do without their signs
+CROSS_DERIVATIVES = ("l_delta_r", "n_delta_a")
 # each surface's own control derivative, and what its positive sign means
 OWN_DERIVATIVE = {"roll": ("da", "l_delta_a", "rolling moment (right wing down)"),
                   "yaw": ("dr", "n_delta_r", "yawing moment (nose right)"),
@@ -469,7 +471,11 @@ def aircraft_text(r: ModelReading, name: str, conditions: dict, command: str,
                       f"terrain_elevation_ft = {min(0.0, alt - 2000.0)!r}"]
     if control_signs:
         lines += ["", "# The paper's Remark 1: the signs of the control derivatives, as every identified set here has "
-                      "them.", "[control_signs]", _toml(control_signs)]
+                      "them."]
+        unknown = [n for n in CONTROL_SIGN_NAMES if n not in control_signs]
+        if unknown:
+            lines.append(f"# Left out, their signs not settled by the sets: {', '.join(unknown)}.")
+        lines += ["[control_signs]", _toml(control_signs)]
     return "\n".join(lines) + "\n"
 
 
@@ -486,17 +492,26 @@ def parse_condition(text: str) -> tuple[str, float, float]:
 
 
 def control_signs(sets: dict) -> tuple[dict | None, str]:
-    """``[control_signs]`` from the identified sets, or None and why not."""
-    signs = {}
+    """``[control_signs]`` from the identified sets, or None and why not. A cross derivative
+    (l_delta_r, n_delta_a) whose sign the sets do not settle (poorly identified, or they disagree) is
+    left out, the rest kept (the projection bounds it by the ceiling only); the reason is returned
+    with the signs. A surface's own derivative unsettled refuses them all."""
+    signs, left_out = {}, []
     for n in CONTROL_SIGN_NAMES:
         seen = {fc: ps.value(n) for fc, ps in sets.items()}
         poor = [fc for fc, ps in sets.items() if ps.identification["rel_std_error"][n] > POORLY_EXCITED]
+        why = ""
         if poor:
-            return None, f"{n} poorly identified at {poor[0]} (relative standard error " \
-                         f"{sets[poor[0]].identification['rel_std_error'][n]:.2f})"
-        if len({np.sign(v) for v in seen.values()}) != 1:
-            return None, f"the sets disagree on the sign of {n} (" + ", ".join(f"{fc} {v:+.3g}" for fc, v in seen.items()) + ")"
-        signs[n] = int(np.sign(next(iter(seen.values()))))
+            why = f"{n} poorly identified at {poor[0]} (relative standard error " \
+                  f"{sets[poor[0]].identification['rel_std_error'][n]:.2f})"
+        elif len({np.sign(v) for v in seen.values()}) != 1:
+            why = f"the sets disagree on the sign of {n} (" + ", ".join(f"{fc} {v:+.3g}" for fc, v in seen.items()) + ")"
+        if why and n in CROSS_DERIVATIVES:
+            left_out.append(why)
+        elif why:
+            return None, why
+        else:
+            signs[n] = int(np.sign(next(iter(seen.values()))))
     from .law import control_constraints
     from .schemas import ControlSigns
     lo, hi = ControlSigns.model_fields["alpha_envelope_deg"].default
@@ -504,7 +519,7 @@ def control_signs(sets: dict) -> tuple[dict | None, str]:
         control_constraints(signs, (math.radians(lo), math.radians(hi)), next(iter(sets.values())).wu)
     except InputError as exc:
         return None, str(exc)
-    return signs, ""
+    return signs, "; ".join(left_out)
 
 
 def _room(ps, ac, i: int, positive_effect: bool, wu_name: str) -> float:
@@ -642,6 +657,8 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     signs, why = control_signs(sets)
     if signs is None:
         say(f"  no [control_signs]: {why}")
+    elif why:
+        say(f"  [control_signs] without a cross derivative's sign: {why}")
     (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
     ac = load_aircraft(str(out))
     (out / "maneuvers").mkdir(exist_ok=True)

@@ -434,12 +434,15 @@ class AircraftFlightCondition(Table):
 
 
 class ControlSigns(Table):
-    """Remark 1: the known signs of the control effectiveness, and the envelope the projection holds them over."""
+    """Remark 1: the known signs of the control effectiveness, and the envelope the projection holds them over.
+    Each surface's own derivative (l_delta_a, m_delta_e, n_delta_r) is required; a cross derivative
+    (l_delta_r, n_delta_a) may be left out where its sign is not known: the projection then bounds it
+    by the ceiling only."""
 
     l_delta_a: Literal[-1, 1]
-    l_delta_r: Literal[-1, 1]
+    l_delta_r: Literal[-1, 1] | None = None
     m_delta_e: Literal[-1, 1]
-    n_delta_a: Literal[-1, 1]
+    n_delta_a: Literal[-1, 1] | None = None
     n_delta_r: Literal[-1, 1]
     alpha_envelope_deg: Annotated[list[Finite], Field(min_length=2, max_length=2)] = [-6.0, 20.0]
     margin: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.05

@@ -10,7 +10,7 @@ import argparse
 import math
 
 from jsbadapt import params
-from jsbadapt.aircraft import load_aircraft
+from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from jsbadapt.case import law_for
 from jsbadapt.onboard import authority
 from jsbadapt.runner import Case, fly
@@ -20,8 +20,9 @@ def main(names, adaptation: str) -> None:
     for name in names:
         ac = load_aircraft(name)
         law = law_for(name, False, {"adaptation": adaptation})
-        print(f"\n**{ac.name}** ({', '.join(ac.units)} surfaces; [control_signs] "
-              f"{'derived' if ac.control_signs else 'refused'})\n")
+        unknown = [n for n in CONTROL_SIGN_NAMES if ac.control_signs and ac.control_signs.get(n) is None]
+        signs = "refused" if not ac.control_signs else "derived" + (f" without {', '.join(unknown)}" if unknown else "")
+        print(f"\n**{ac.name}** ({', '.join(ac.units)} surfaces; [control_signs] {signs})\n")
         print("| condition | trim | fit R^2 (min) | authority | maneuver | e_max (deg) | u_max | law |")
         print("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for fc in ac.flight_conditions:

@@ -191,6 +191,14 @@ def test_signs_the_sets_disagree_on_are_refused(f16_sets):
     assert signs is None and "disagree on the sign of n_delta_r" in why
 
 
+def test_a_cross_derivatives_sign_the_sets_disagree_on_is_left_out_and_the_rest_kept(f16_sets, f16):
+    flipped = f16_sets["FC2"].wu.copy()
+    flipped[4] = -flipped[4]            # n_delta_a
+    signs, why = control_signs({"FC1": f16_sets["FC1"], "FC2": replace(f16_sets["FC2"], wu=flipped)})
+    assert signs == {k: f16.control_signs[k] for k in CONTROL_SIGN_NAMES if k != "n_delta_a"}
+    assert "disagree on the sign of n_delta_a" in why
+
+
 def test_signs_of_the_sets_are_kept(f16_sets, f16):
     signs, why = control_signs(f16_sets)
     assert why == "" and signs == {k: f16.control_signs[k] for k in CONTROL_SIGN_NAMES}

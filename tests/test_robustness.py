@@ -44,6 +44,31 @@ def test_sign_pattern_that_admits_a_singular_Dh_is_refused(f16_sets):
         control_constraints(dict(SIGNS, l_delta_r=-1), ENVELOPE, f16_sets["FC1"].wu)
 
 
+def test_signs_without_a_cross_derivatives_hold_the_pitch_factor_and_leave_that_one_free(f16_sets, rng):
+    # n_delta_a's sign unknown (the F-15's, poorly identified): no sign row on it, but m_delta_e is
+    # still held from zero, so that factor of det Dh cannot vanish; every estimate under its ceiling
+    ref = f16_sets["FC1"].wu
+    partial = {n: v for n, v in SIGNS.items() if n != "n_delta_a"}
+    C = control_constraints(partial, ENVELOPE, ref)
+    inside = lambda wu: np.all(C[:, :7] @ wu >= C[:, 7] - 1e-12)
+    for sign in (1.0, -1.0):            # either sign of n_delta_a and its alpha term, within the ceiling
+        wu = ref.copy()
+        wu[4:6] = sign * 2.0 * np.abs(ref[4:6])
+        assert inside(wu)
+    wu = ref.copy()
+    wu[3] = -0.01 * ref[3]              # m_delta_e past zero: outside, brought back to its margin
+    assert not inside(wu)
+    xi = initial_state(wu, 1.0)
+    for _ in range(10):
+        project_estimates(xi, LawConfig(constraints=C).gains)
+    assert np.sign(xi[19 + 3]) == np.sign(ref[3]) and abs(xi[19 + 3]) >= 0.05 * abs(ref[3]) - 1e-9
+
+
+def test_signs_without_a_surfaces_own_derivative_are_refused(f16_sets):
+    with pytest.raises(InputError, match="missing 'm_delta_e'"):
+        control_constraints({n: v for n, v in SIGNS.items() if n != "m_delta_e"}, ENVELOPE, f16_sets["FC1"].wu)
+
+
 def test_projection_keeps_U2_from_rising_and_the_estimates_in_the_set(f16_sets):
     """A margin the paper's 10 % estimates violate: they start on the boundary, and the projection
     acts through the run; on the design model U2 must still never rise."""
