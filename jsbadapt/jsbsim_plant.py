@@ -33,6 +33,8 @@ FDM_RATE_HZ = 1000.0
 # JSBSim's 1-cosine gust (FGWinds), its frame 3: the direction is in local north, east, down axes
 COSINE_GUST = "atmosphere/cosine-gust/"
 GUST_FRAME_LOCAL = 3
+# check()'s reason when the centre of gravity or any contact point (gear, nose, wing tip) meets the terrain
+GROUND_CONTACT = "ground contact"
 
 
 def fdm_rate_for(rate_hz: float, fdm_rate_hz: float | None = None) -> float:
@@ -199,6 +201,9 @@ class JSBSimPlant:
         self._set_throttles = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(engines)]
         self._get_V = node("velocities/vt-fps").get_double_value
         self._get_agl = node("position/h-agl-ft").get_double_value
+        # the ground's reaction on any contact point: a long aircraft's nose or wing tip touches with
+        # its centre of gravity still far above the terrain (the Concorde's, inverted and nose down)
+        self._get_contact = [node(f"forces/fb{a}-gear-lbs").get_double_value for a in "xyz"]
         self._run = fdm.run
         self._x, self._surfaces = np.empty(7), np.empty(3)
         self._channels = [node(p).get_double_value for _, p in FLIGHT_CHANNELS]
@@ -278,6 +283,7 @@ class JSBSimPlant:
         return s
 
     def check(self) -> str | None:
-        if self._get_agl() <= 0.0:
-            return "ground contact"
+        c = self._get_contact
+        if self._get_agl() <= 0.0 or c[0]() != 0.0 or c[1]() != 0.0 or c[2]() != 0.0:
+            return GROUND_CONTACT
         return None

@@ -12,6 +12,7 @@ import math
 from jsbadapt import params
 from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from jsbadapt.case import law_for
+from jsbadapt.jsbsim_plant import GROUND_CONTACT
 from jsbadapt.onboard import authority
 from jsbadapt.runner import Case, fly
 
@@ -33,7 +34,10 @@ def main(names, adaptation: str) -> None:
                 path = ac.directory / "maneuvers" / f"{kind}-{fc}.toml"
                 _, s = fly(Case(aircraft=str(ac.directory), fc=fc, maneuver=str(path), law=law))
                 e = ", ".join(f"{v:.3g}" for v in s["e_max_deg"])
-                if s["diverged"]:
+                if s["diverged"] and s["reason"] == GROUND_CONTACT:
+                    # the maneuver's path, not the law's tracking: its errors up to the contact say how the law did
+                    e = f"ground contact at {s['diverged_at_s']:.1f} s (the maneuver's path; e_max {e} until then)"
+                elif s["diverged"]:
                     e = f"diverged at {s['diverged_at_s']:.1f} s ({s['reason']})"
                 # summary.json's u_max_deg is degrees of the surface's units: a normalised one's back to them
                 u = ", ".join(f"{v:.3g} deg" if unit == "rad" else f"{math.radians(v):.3g} norm"

@@ -107,7 +107,8 @@ def test_guard_Dh_singular(cli, tmp_path):
     assert rc == 1 and "Dh is singular (Hadamard ratio" in err
 
 
-def test_guard_ground_contact(cli, tmp_path, f16):
+def _dive_into_the_ground(cli, tmp_path, f16):
+    """The F-16 from 60 ft above the terrain commanded 20 deg nose down: (rc, stderr)."""
     ac = tmp_path / "f16-low"
     shutil.copytree(f16.directory, ac)
     with open(ac / "aircraft.toml", "a") as f:
@@ -117,7 +118,21 @@ def test_guard_ground_contact(cli, tmp_path, f16):
                  '[[segment]]\nstart_s = 0.0\ntarget_deg = [0.0, -20.0, 0.0]\n')
     rc, out, err = cli("fly", "--adaptation", "lyapunov", "--aircraft", ac, "--fc", "LOW", "--maneuver", m, "--no-plots",
                        "--out", tmp_path / "r")
+    return rc, err
+
+
+def test_guard_ground_contact(cli, tmp_path, f16):
+    rc, err = _dive_into_the_ground(cli, tmp_path, f16)
     assert rc == 1 and "ground contact" in err
+
+
+def test_ground_contact_is_a_contact_points_not_only_the_centre_of_gravitys(cli, tmp_path, f16):
+    # nose down, the ventral fins and radome meet the terrain first: measured, the contact at the
+    # centre of gravity's 6.4 ft above it (at 0.006 ft when only the centre of gravity was checked)
+    _dive_into_the_ground(cli, tmp_path, f16)
+    with open(tmp_path / "r" / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert float(rows[-1]["h_ft"]) > 2.0
 
 
 def test_guard_non_finite_state(f16_sets):
