@@ -25,6 +25,7 @@ from .aircraft import Aircraft
 from .errors import InputError
 from .params import Known, known
 from .passthrough import new_fdm, trim_level
+from .record import READ_SURFACES, READ_V, READ_WIDTH, READ_X
 
 # MIL-F-8785C turbulence as JSBSim models it (atmosphere/turb-type 3, Dryden): wind at 20 ft
 # (below 1,000 ft) and the probability-of-exceedance index of the intensity (above 2,000 ft)
@@ -99,6 +100,25 @@ def flightgear_directive(host: str, port: int, rate_hz: float, folder: Path) -> 
 
 STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec",
                     "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
+
+
+def reader(getters, phi0: float):
+    """A function of no arguments that reads the plant once: the reading (:mod:`jsbadapt.record`'s
+    READ_ layout, then :data:`FLIGHT_CHANNELS`) from ``getters`` (18 property nodes' getters: the
+    state's, the surfaces' positions, the true airspeed, the height above ground, the flight
+    channels), phi unwrapped from
+    ``phi0`` (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole). A closure over the
+    getters: the loop reads the plant every step, and one call with the getters in its cells costs
+    a third of reading them as the plant's attributes."""
+    p, q, r, alpha, beta, phi_wrapped, theta, da, dr, de, V, agl, lat, lon, h, psi, mach, nz = getters
+    phi, remainder, turn = phi0, math.remainder, 2.0 * math.pi
+
+    def read() -> tuple:
+        nonlocal phi
+        phi += remainder(phi_wrapped() - phi, turn)
+        return (p(), q(), r(), alpha(), beta(), phi, theta(), da(), dr(), de(), V(), agl(), lat(), lon(), h(), psi(),
+                mach(), nz())
+    return read
 
 
 class Autothrottle:
@@ -178,6 +198,8 @@ class JSBSimPlant:
         if self.gust is not None:
             self.gust.arm(fdm)
         self._steps = 0
+        # a law's step of one FDM step, no gust and no pacing: the loop's usual step, run() alone
+        self._one_run = self.fdm_steps == 1 and self.gust is None and not self.realtime
         self._gust_step = None if self.gust is None else int(round(self.gust.start_s * self.fdm_rate_hz))
         self.trim_u = np.array(self.trim["u0_rad"])
         self._u0 = tuple(float(v) for v in self.trim_u)
@@ -188,96 +210,88 @@ class JSBSimPlant:
         self._throttle_every = max(1, int(round(self.rate_hz / Autothrottle.RATE_HZ)))
         self._throttle_in = 0
         self._known = known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
-        self._phi = fdm["attitude/phi-rad"]
         # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
         node = fdm.get_property_manager().get_node
-        self._getters = [node(p).get_double_value for p in STATE_PROPERTIES]
-        self._positions = [node(p).get_double_value for p in self.pos_props]
+        self._read = reader([node(p).get_double_value for p in (*STATE_PROPERTIES, *self.pos_props, "velocities/vt-fps",
+                                                                "position/h-agl-ft", *(p for _, p in FLIGHT_CHANNELS))],
+                            fdm["attitude/phi-rad"])
         self._set_da, self._set_dr, self._set_de = (node(p).set_double_value for p in self.cmd_props)
         # every engine: one left at its trim throttle would push the aircraft off its speed asymmetrically
         engines = fdm.get_propulsion().get_num_engines()
         self._set_throttles = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(engines)]
-        self._get_V = node("velocities/vt-fps").get_double_value
-        self._get_agl = node("position/h-agl-ft").get_double_value
         self._run = fdm.run
-        self._x, self._surfaces = np.empty(7), np.empty(3)
-        self._channels = [node(p).get_double_value for _, p in FLIGHT_CHANNELS]
-        self._log: list = []
-        self._log_now()
-        return self.state().copy()
-
-    def _log_now(self) -> None:
-        g = self._channels       # six calls written out: a generator costs twice as much, every step
-        self._log.append((g[0](), g[1](), g[2](), g[3](), g[4](), g[5]()))
+        # the readings of the trim and of every step since: the flight log is their last columns
+        self._reading = self._read()
+        self._log: list = [self._reading]
+        return self.state()
 
     def flight_log(self, n: int | None = None) -> dict:
         """The logged channels (:data:`FLIGHT_CHANNELS`, by name with their units) of the trim and
         every step since, the first ``n`` of them: one a row of the run's record."""
-        log = np.array(self._log[:n], float).reshape(-1, len(FLIGHT_CHANNELS))
-        return {name: log[:, i] for i, (name, _) in enumerate(FLIGHT_CHANNELS)}
+        log = np.array(self._log[:n], float).reshape(-1, READ_WIDTH + len(FLIGHT_CHANNELS))[:, READ_WIDTH:]
+        return {name: log[:, i].copy() for i, (name, _) in enumerate(FLIGHT_CHANNELS)}
+
+    def reading(self) -> tuple:
+        """The plant read at the trim or after the last step (``record.READ_*`` then
+        :data:`FLIGHT_CHANNELS`); phi is unwrapped."""
+        return self._reading
 
     def state(self) -> np.ndarray:
-        """``x`` (7,); phi is unwrapped (JSBSim reports it in [-pi, pi], a 360 deg roll needs it
-        whole). The array is the plant's own, refilled by the next call: copy it to keep it."""
-        x = self._x
-        g = self._getters
-        x[0], x[1], x[2], x[3], x[4], x[5], x[6] = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6]()
-        self._phi += math.remainder(x[5] - self._phi, 2.0 * math.pi)
-        x[5] = self._phi
-        return x
+        """``x`` (7,) from :meth:`reading`, a new array."""
+        return np.array(self._reading[READ_X:READ_X + 7])
 
     def V_fps(self) -> float:
-        return self._get_V()
+        return self._reading[READ_V]
 
     def known(self) -> Known:
         """The law's constants at trim (the runner takes g0/V from the measured speed)."""
         return self._known
 
     def apply(self, u: np.ndarray) -> None:
+        """Command the deflections ``u`` (3,) array from trim."""
         u0 = self._u0
-        self._set_da(u0[0] + u[0])
-        self._set_dr(u0[1] + u[1])
-        self._set_de(u0[2] + u[2])
+        da, dr, de = u.tolist()       # floats: numpy scalars would cost twice as much to add and to set
+        self._set_da(u0[0] + da)
+        self._set_dr(u0[1] + dr)
+        self._set_de(u0[2] + de)
 
-    def advance(self, dt: float) -> None:
+    def advance(self, dt: float) -> tuple:
+        """Advance the law's step ``dt`` (s) with the command held; the plant's :meth:`reading` after it."""
         if dt != self._dt and abs(dt * self.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
         if self.autothrottle is not None:
             self._throttle_in -= 1
             if self._throttle_in <= 0:
                 self._throttle_in = self._throttle_every
-                throttle = self.autothrottle(self._get_V(), dt * self._throttle_every)
+                throttle = self.autothrottle(self._reading[READ_V], dt * self._throttle_every)
                 for set_throttle in self._set_throttles:
                     set_throttle(throttle)
-        n, run = self.fdm_steps, self._run      # the command written by apply() holds over the law's step
-        first = self._steps
+        # the command written by apply() holds over the law's step
+        if self._one_run:
+            self._run()
+        else:
+            self._run_steps()
+        reading = self._reading = self._read()
+        self._log.append(reading)
+        return reading
+
+    def _run_steps(self) -> None:
+        """The law's step in JSBSim's steps, the gust fired on its step, paced to the wall clock."""
+        n, run, first = self.fdm_steps, self._run, self._steps
         if first == 0:
             self._wall0 = time.perf_counter()       # realtime: the flight's clock starts with its first step
         self._steps = first + n
         gust = self._gust_step
-        if gust is not None and first <= gust < first + n:
-            for i in range(n):
-                if first + i == gust:
-                    Gust.fire(self.fdm)
-                run()
-        elif n == 1:
+        for i in range(n):
+            if first + i == gust:
+                Gust.fire(self.fdm)
             run()
-        else:
-            for _ in range(n):
-                run()
-        self._log_now()
         if self.realtime:
             ahead = self._steps / self.fdm_rate_hz - (time.perf_counter() - self._wall0)
             if ahead > 0:
                 time.sleep(ahead)
 
     def surface_positions(self) -> np.ndarray:
-        """The surfaces' positions (absolute, in their units); refilled by the next call."""
-        s, g = self._surfaces, self._positions
-        s[0], s[1], s[2] = g[0](), g[1](), g[2]()
-        return s
+        """The surfaces' positions (absolute, in their units) from :meth:`reading`, a new array."""
+        return np.array(self._reading[READ_SURFACES:READ_SURFACES + 3])
 
-    def check(self) -> str | None:
-        if self._get_agl() <= 0.0:
-            return "ground contact"
-        return None

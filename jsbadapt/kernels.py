@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -20,13 +21,15 @@ from .command import derivative_into as command_rate_into
 from .law import OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, XI_SIZE, law_into, project_estimates
 from .outputs import y_t
 from .params import Known
-from .record import REC_E, REC_S, REC_T, REC_U, REC_U2, REC_X, REC_XI, REC_OMEGA_T, REC_YC
+from .record import (READ_AGL, READ_SURFACES, READ_V, READ_X, REC_E, REC_S, REC_SURFACES, REC_T, REC_U, REC_U2, REC_V, REC_X,
+                     REC_XI, REC_OMEGA_T, REC_YC)
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
 DEPARTURE_REASONS = {
     1: "singular: B is singular", 2: "singular: Dh is singular", 3: "non-finite state or control",
     4: f"departure: |alpha| > {ALPHA_DEPARTURE_DEG:g} deg", 5: f"departure: |beta| > {BETA_DEPARTURE_DEG:g} deg",
+    6: "ground contact",
 }
 _ALPHA_LIM = math.radians(ALPHA_DEPARTURE_DEG)
 _BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
@@ -65,6 +68,33 @@ def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: flo
     if code == 5:
         return f"departure: |beta| = {math.degrees(abs(x[4])):.1f} deg > {BETA_DEPARTURE_DEG:g} deg"
     return DEPARTURE_REASONS[code]
+
+
+def entry(kernel, *args):
+    """``kernel``'s compiled entry for the types of ``args``: called with arguments of those types it
+    skips the dispatcher's type resolution (about half a microsecond a call of a dozen arguments);
+    the kernel itself when the JIT is off."""
+    compile_for = getattr(kernel, "compile", None)
+    if compile_for is None:
+        return kernel
+    return compile_for(tuple(numba.typeof(a) for a in args))
+
+
+# a sampled flight's constants for :func:`read_step`, one record: the law's Known (9, its fields in
+# order), g0 (ft/s^2), the loop step dt (s), the command generator's [Ad | Bd] (3, 4), the output
+# set's id, and the true parameters (23) whose U2 is recorded where use_U2
+FLIGHT = np.dtype([("known", np.float64, 9), ("g0", np.float64), ("dt", np.float64), ("command_map", np.float64, (3, 4)),
+                   ("output_set", np.int64), ("w_true", np.float64, 23), ("use_U2", np.bool_)])
+
+
+def flight_constants(known: Known, g0: float, dt: float, command_map: np.ndarray, output_set: int,
+                     w_true: np.ndarray | None) -> np.ndarray:
+    """The record (1,) of :data:`FLIGHT` for these constants (``w_true`` None: no U2)."""
+    f = np.zeros(1, FLIGHT)
+    f["known"], f["g0"], f["dt"], f["command_map"], f["output_set"] = np.array(known, float), g0, dt, command_map, output_set
+    if w_true is not None:
+        f["w_true"], f["use_U2"] = w_true, True
+    return f
 
 
 def workspace(n_xi: int) -> tuple:
@@ -226,3 +256,25 @@ def sampled_step(record, step, dt, x, x_measured, xi, command, u, target, comman
         xi[i] += dt * rows[0, OUT_XID + i]
     project_estimates(xi, gains)
     return 0, ratio
+
+
+@njit(cache=True, error_model="numpy")
+def read_step(record, step, reading, x, x_measured, xi, command, u, target, flight, gains, rows):
+    """:func:`sampled_step` from a plant's ``reading`` (a tuple, :mod:`jsbadapt.record`'s READ_
+    layout: x, the surfaces, V, the height above ground), the flight's constants one record
+    ``flight`` (:data:`FLIGHT`): ``x`` (7,) is set from the reading, the law sees ``x_measured``
+    (``x`` itself without a sensor), and the record's row ``step`` also takes the surfaces and V.
+    Returns ``(status, ratio)``, status 6 at or below the ground."""
+    f = flight[0]
+    for i in range(7):
+        x[i] = reading[READ_X + i]
+    if reading[READ_AGL] <= 0.0:
+        return 6, math.nan
+    V = reading[READ_V]
+    status, ratio = sampled_step(record, step, f.dt, x, x_measured, xi, command, u, target, f.command_map,
+                                 f.output_set, f.known, f.g0 / V, gains, f.w_true[:23 if f.use_U2 else 0], rows)
+    if status == 0:
+        for i in range(3):
+            record[step, REC_SURFACES + i] = reading[READ_SURFACES + i]
+        record[step, REC_V] = V
+    return status, ratio

@@ -3,9 +3,11 @@
 
 The plant protocol: ``reset() -> x0`` (trimmed state), ``state() -> x``, ``known() -> Known``
 (the law's constants, g0/V from the measured speed), ``V_fps()``, ``apply(u)`` (the law's u, rad,
-deflection from trim), ``advance(dt)``, ``surface_positions()`` (rad, absolute), ``trim_u`` (rad,
-the trim deflections), ``check()``
-(a reason to stop, or None). A continuous plant (``continuous = True``) also has
+deflection from trim), ``advance(dt)`` (it returns the plant's reading after the step),
+``reading()`` (the tuple of :mod:`jsbadapt.record`'s READ_ layout: x, the surfaces' positions, V,
+the height above ground, then the plant's own channels; the sampled loop's one read of the plant
+a step), ``surface_positions()`` (rad, absolute), ``trim_u`` (rad, the trim deflections). A
+continuous plant (``continuous = True``) also has
 ``xdot(x, u)``: plant, law and command generator are then integrated together by classical RK4
 at the loop step (1 ms by default). Otherwise (or with ``sampled=True``) the law runs as a
 sampled controller: each step it reads ``x``, writes ``u`` (held over the step), advances the
@@ -23,11 +25,11 @@ import numpy as np
 
 from . import command
 from .errors import InputError
-from .kernels import continuous_step, departure_reason, sampled_step, step_targets, workspace
+from .kernels import continuous_step, departure_reason, entry, flight_constants, read_step, step_targets, workspace
 from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
 from .outputs import output_set
-from .record import RECORD_WIDTH, REC_SURFACES, REC_V, RunResult
+from .record import READ_V, READ_X, RECORD_WIDTH, REC_SURFACES, REC_V, RunResult
 
 
 @dataclass(frozen=True)
@@ -56,9 +58,8 @@ class Flight:
 
     A step computes the law at the current state, applies its deflections (on the sampled loop,
     plus a ``residual``, or ``deflections`` in their place, rad), records the step and advances the
-    plant a loop step. The arrays
-    ``x`` (7,), ``xi``, ``command`` (3, 3: yc, ycdot, ycddot) and ``u`` (3,) are the flight's own,
-    updated in place; ``record`` holds every step flown (:mod:`jsbadapt.record`'s columns).
+    plant a loop step. ``x`` (7,) is the state now; the arrays ``xi``, ``command`` (3, 3: yc, ycdot,
+    ycddot) and ``u`` (3,) are the flight's own, updated in place; ``record`` holds every step flown (:mod:`jsbadapt.record`'s columns).
     ``steps`` is how many the maneuver has; ``stopped`` is true once the maneuver ended or the run
     diverged (then ``reason`` and ``diverged_at_s`` say why and when).
     """
@@ -95,6 +96,11 @@ class Flight:
             self.stopped = True
         return not self.stopped
 
+    @property
+    def x(self) -> np.ndarray:
+        """The state now (7,): on the sampled loop the plant's, which the next step's kernel reads in."""
+        return self._x if self.continuous else self.plant.state()
+
     def run(self) -> RunResult:
         """Fly to the end (or the divergence) and return the result."""
         send = self._run.send
@@ -122,7 +128,7 @@ class Flight:
         pay no attribute lookup)."""
         plant, options, R, dt, n_steps = self.plant, self.options, self.record, self.dt, self.steps
         cfg, gains = options.law, options.law.gains
-        x = self.x = plant.reset()
+        x = self._x = plant.reset()
         k = self.known = plant.known()
         kv = np.array(k, float)         # the kernels take it as an array: cheaper to pass
         starts, targets = self.maneuver.schedule(self.outputs.trim_y(k))
@@ -139,20 +145,27 @@ class Flight:
                                      maxlen=options.sensor_delay_steps + 1)
         ws = workspace(len(xi))
         rows = ws[0]
+        ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
+        out_id = self.outputs.id
+        # the kernel's compiled entry: its arguments' types are the same every step
         if self.continuous:
             pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
             u = rows[0, OUT_U:OUT_U + 3]
+            step = entry(continuous_step, R, 0, 0.0, x, xi, zc, ystars[0], poles, out_id, kv, gains, *pw, dt, w_true,
+                         use_U2, *ws)
         else:
+            reading = plant.reading()
             AB = np.column_stack(command.discretised(poles, dt))
-            g0 = k.g0_V * plant.V_fps()
-            w_sampled = w_true if use_U2 else np.zeros(0)
+            flight = flight_constants(k, k.g0_V * reading[READ_V], dt, AB, out_id, w_true if use_U2 else None)
             u = np.zeros(3)
+            step = entry(read_step, R, 0, reading, x, x, xi, zc, u, ystars[0], flight, gains, rows)
         self.u = u
-        ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
         # methods looked up once
-        apply, surfaces, V_fps, out_id = plant.apply, plant.surface_positions, plant.V_fps, self.outputs.id
-        advance, state, check = plant.advance, plant.state, plant.check
+        apply, surfaces, V_fps, advance = plant.apply, plant.surface_positions, plant.V_fps, plant.advance
         continuous, sensed = self.continuous, self.sensed
+        # a plant whose surfaces follow the command at once (the continuous surrogate flown sampled)
+        # has them recorded after apply(); the others' are in the reading
+        instant = getattr(plant, "continuous", False)
         S0 = REC_SURFACES
         self.step_index = 0
         sent = yield
@@ -160,8 +173,8 @@ class Flight:
         try:
             for n in range(n_steps + 1):
                 if continuous:
-                    status, ratio = continuous_step(R, n, n * dt, x, xi, zc, ystars[segment[n]], poles, out_id, kv,
-                                                    gains, *pw, dt, w_true, use_U2, *ws)
+                    status, ratio = step(R, n, n * dt, x, xi, zc, ystars[segment[n]], poles, out_id, kv, gains, *pw, dt,
+                                         w_true, use_U2, *ws)
                     if status:
                         self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                         return
@@ -171,14 +184,13 @@ class Flight:
                     self.step_index = n + 1
                     sent = yield
                     continue
-                V = V_fps()
                 if sensed:
+                    x[:] = reading[READ_X:READ_X + 7]
                     past.append(x.copy())
                     xm = past[0] + noise * rng.standard_normal(7)
                 else:
                     xm = x
-                status, ratio = sampled_step(R, n, dt, x, xm, xi, zc, u, ystars[segment[n]], AB, out_id, kv, g0 / V,
-                                             gains, w_sampled, rows)
+                status, ratio = step(R, n, reading, x, xm, xi, zc, u, ystars[segment[n]], flight, gains, rows)
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                     return
@@ -187,16 +199,12 @@ class Flight:
                 else:
                     added, instead = sent
                     apply(instead if instead is not None else u + added)
-                s = surfaces()
-                R[n, S0], R[n, S0 + 1], R[n, S0 + 2], R[n, REC_V] = s[0], s[1], s[2], V
+                if instant:
+                    s = surfaces()
+                    R[n, S0], R[n, S0 + 1], R[n, S0 + 2] = s[0], s[1], s[2]
                 if n == n_steps:
                     return
-                advance(dt)
-                x = self.x = state()
-                why = check()
-                if why:
-                    self._stop(why, n + 1, n + 1)
-                    return
+                reading = advance(dt)
                 self.step_index = n + 1
                 sent = yield
         finally:

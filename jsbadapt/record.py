@@ -37,6 +37,11 @@ RECORD_WIDTH = _start
 REC_T, REC_X, REC_YC, REC_E, REC_U, REC_SURFACES, REC_XI, REC_S, REC_OMEGA_T, REC_V, REC_U2 = (
     SLICES[n].start for n, _ in COLUMNS)
 RUN_FILES = ("summary.json", "timeseries.csv")      # what write_run writes
+# a sampled plant's reading (a tuple of floats, one read of the plant a step): the record's measured
+# columns, the state x (7), the surfaces' positions (3) and V (ft/s), the height above the ground
+# (ft; inf where the plant has no ground), then the plant's own channels
+READ_X, READ_SURFACES, READ_V, READ_AGL = 0, 7, 10, 11
+READ_WIDTH = 12
 
 
 @dataclass

@@ -1,6 +1,6 @@
 """The Eq. 28 model as a plant: the law's exact design model, and the reference for JSBSim.
 
-It implements the plant protocol of :mod:`jsbadapt.runner` (``reset``, ``state``, ``apply``,
+It implements the plant protocol of :mod:`jsbadapt.loop` (``reset``, ``state``, ``reading``, ``apply``,
 ``advance``) and, being continuous, also ``xdot`` so that the runner can integrate plant and
 law together in continuous time, as the paper does.
 """
@@ -76,14 +76,19 @@ class SurrogatePlant:
             cmd = np.clip(cmd, *self.limits_rad)
         self.u = cmd - self.trim_u
 
-    def advance(self, dt: float) -> None:
+    def advance(self, dt: float) -> tuple:
         """``dt`` s with the surfaces held: RK4 in substeps of at most ``max_step_s``. With
         actuators, in JSBSim's frame order (its Propagate runs first): the state moves under the
         surfaces of the last step, then the surfaces move towards the command, whose force acts
-        from the next step."""
+        from the next step. Returns :meth:`reading`."""
         self._integrate(dt)
         if not self.continuous:
             self._actuate(dt)
+        return self.reading()
+
+    def reading(self) -> tuple:
+        """x, the surfaces' positions, V and no ground (``record.READ_*``), as a tuple of floats."""
+        return (*self.x.tolist(), *self.surface_positions().tolist(), float(self.V_fps()), math.inf)
 
     def _integrate(self, dt: float) -> None:
         n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
@@ -106,9 +111,6 @@ class SurrogatePlant:
     def surface_positions(self) -> np.ndarray:
         """Deflections (rad, absolute): trim plus the applied ``u``."""
         return self.trim_u + self.u
-
-    def check(self) -> str | None:
-        return None
 
     def xdot(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         return model.xdot(x, u, self.params, self.k)
