@@ -82,26 +82,50 @@ def entry(kernel, *args):
 
 # a sampled flight's constants for :func:`read_step`, one record: the law's Known (9, its fields in
 # order), g0 (ft/s^2), the loop step dt (s), the command generator's [Ad | Bd] (3, 4), the output
-# set's id, and the true parameters (23) whose U2 is recorded where use_U2
+# set's id, the true parameters (23) whose U2 is recorded where use_U2, the size of the law's
+# state, and whether the law sees a sensor's measurement in place of the state
 FLIGHT = np.dtype([("known", np.float64, 9), ("g0", np.float64), ("dt", np.float64), ("command_map", np.float64, (3, 4)),
-                   ("output_set", np.int64), ("w_true", np.float64, 23), ("use_U2", np.bool_)])
+                   ("output_set", np.int64), ("w_true", np.float64, 23), ("use_U2", np.bool_), ("n_xi", np.int64),
+                   ("sensed", np.bool_)])
+# where a sampled flight's arrays are in its one buffer (:func:`sampled_arrays`): the state x, the
+# measured state, the law's u, the command generator's state (3, 3), then the law's state xi, the
+# law's rows and the maneuver's targets
+_FX, _FXM, _FU, _FZ, _FXI = 0, 7, 14, 17, 26
 
 
 def flight_constants(known: Known, g0: float, dt: float, command_map: np.ndarray, output_set: int,
-                     w_true: np.ndarray | None) -> np.ndarray:
+                     w_true: np.ndarray | None, n_xi: int, sensed: bool) -> np.ndarray:
     """The record (1,) of :data:`FLIGHT` for these constants (``w_true`` None: no U2)."""
     f = np.zeros(1, FLIGHT)
     f["known"], f["g0"], f["dt"], f["command_map"], f["output_set"] = np.array(known, float), g0, dt, command_map, output_set
+    f["n_xi"], f["sensed"] = n_xi, sensed
     if w_true is not None:
         f["w_true"], f["use_U2"] = w_true, True
     return f
+
+
+def _row_width(n_xi: int) -> int:
+    """The width of a row of the law's outputs (law.OUT, then xi_dot) and the plant's and the
+    command generator's rates (7 and 9)."""
+    return OUT_XID + n_xi + 16
 
 
 def workspace(n_xi: int) -> tuple:
     """Scratch of the compiled steps for a law state of ``n_xi``: ``(rows, stage_x, stage_xi,
     stage_command)``, per RK4 stage a row of the law's outputs then the plant's dx/dt (7) and the
     command generator's dz/dt (9); and one stage's state, law state and generator state."""
-    return np.zeros((4, OUT_XID + n_xi + 16)), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
+    return np.zeros((4, _row_width(n_xi))), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
+
+
+def sampled_arrays(n_xi: int, targets: np.ndarray) -> tuple:
+    """A sampled flight's arrays, views of one buffer (:func:`read_step` takes the buffer: an array
+    costs a tenth of a microsecond to pass): ``(buffer, x (7,), x_measured (7,), u (3,), command
+    (3, 3), xi (n_xi,))``; then the law's rows (4, width) and the maneuver's ``targets`` (segments, 3)."""
+    rows_end = _FXI + n_xi + 4 * _row_width(n_xi)
+    buffer = np.zeros(rows_end + targets.size)
+    buffer[rows_end:] = targets.ravel()
+    return (buffer, buffer[_FX:_FX + 7], buffer[_FXM:_FXM + 7], buffer[_FU:_FU + 3], buffer[_FZ:_FZ + 9].reshape(3, 3),
+            buffer[_FXI:_FXI + n_xi])
 
 
 def step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
@@ -259,13 +283,20 @@ def sampled_step(record, step, dt, x, x_measured, xi, command, u, target, comman
 
 
 @njit(cache=True, error_model="numpy")
-def read_step(record, step, reading, x, x_measured, xi, command, u, target, flight, gains, rows):
+def read_step(record, step, reading, arrays, segment, flight, gains):
     """:func:`sampled_step` from a plant's ``reading`` (a tuple, :mod:`jsbadapt.record`'s READ_
-    layout: x, the surfaces, V, the height above ground), the flight's constants one record
-    ``flight`` (:data:`FLIGHT`): ``x`` (7,) is set from the reading, the law sees ``x_measured``
-    (``x`` itself without a sensor), and the record's row ``step`` also takes the surfaces and V.
-    Returns ``(status, ratio)``, status 6 at or below the ground."""
+    layout: x, the surfaces, V, the height above ground), the flight's arrays one buffer ``arrays``
+    (:func:`sampled_arrays`; the target the one of maneuver segment ``segment``) and its constants
+    one record ``flight`` (:data:`FLIGHT`): x is set from the reading, the law sees the measured
+    state where ``flight`` says sensed (x itself otherwise), and the record's row ``step`` also
+    takes the surfaces and V. Returns ``(status, ratio)``, status 6 at or below the ground."""
     f = flight[0]
+    n_xi = f.n_xi
+    x, u, command = arrays[_FX:_FX + 7], arrays[_FU:_FU + 3], arrays[_FZ:_FZ + 9].reshape((3, 3))
+    rows_end = _FXI + n_xi + 4 * (OUT_XID + n_xi + 16)
+    xi, rows = arrays[_FXI:_FXI + n_xi], arrays[_FXI + n_xi:rows_end].reshape((4, OUT_XID + n_xi + 16))
+    target = arrays[rows_end + 3 * segment:rows_end + 3 * segment + 3]
+    x_measured = arrays[_FXM:_FXM + 7] if f.sensed else x
     for i in range(7):
         x[i] = reading[READ_X + i]
     if reading[READ_AGL] <= 0.0:

@@ -25,7 +25,8 @@ import numpy as np
 
 from . import command
 from .errors import InputError
-from .kernels import continuous_step, departure_reason, entry, flight_constants, read_step, step_targets, workspace
+from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays, step_targets,
+                      workspace)
 from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
 from .outputs import output_set
@@ -143,22 +144,26 @@ class Flight:
             rng = np.random.default_rng(options.sensor_seed)
             past = collections.deque([x.copy()] * (options.sensor_delay_steps + 1),
                                      maxlen=options.sensor_delay_steps + 1)
-        ws = workspace(len(xi))
-        rows = ws[0]
-        ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
         out_id = self.outputs.id
         # the kernel's compiled entry: its arguments' types are the same every step
         if self.continuous:
+            ystars = [np.ascontiguousarray(row) for row in targets]     # rows once, not a view a step
+            ws = workspace(len(xi))
             pw = (plant.params.w1, plant.params.w2, plant.params.wu, plant.params.plant_only)
-            u = rows[0, OUT_U:OUT_U + 3]
+            u = ws[0][0, OUT_U:OUT_U + 3]
             step = entry(continuous_step, R, 0, 0.0, x, xi, zc, ystars[0], poles, out_id, kv, gains, *pw, dt, w_true,
                          use_U2, *ws)
         else:
+            # the flight's arrays become views of the kernel's one buffer
+            arrays, x, xm, u, zc_view, xi_view = sampled_arrays(len(xi), np.asarray(targets, float))
+            x[:], zc_view[:], xi_view[:] = self._x, zc, xi
+            self._x, zc, xi = x, zc_view, xi_view
+            self.command, self.xi = zc, xi
             reading = plant.reading()
             AB = np.column_stack(command.discretised(poles, dt))
-            flight = flight_constants(k, k.g0_V * reading[READ_V], dt, AB, out_id, w_true if use_U2 else None)
-            u = np.zeros(3)
-            step = entry(read_step, R, 0, reading, x, x, xi, zc, u, ystars[0], flight, gains, rows)
+            flight = flight_constants(k, k.g0_V * reading[READ_V], dt, AB, out_id, w_true if use_U2 else None,
+                                      len(xi), self.sensed)
+            step = entry(read_step, R, 0, reading, arrays, 0, flight, gains)
         self.u = u
         # methods looked up once
         apply, surfaces, V_fps, advance = plant.apply, plant.surface_positions, plant.V_fps, plant.advance
@@ -187,10 +192,8 @@ class Flight:
                 if sensed:
                     x[:] = reading[READ_X:READ_X + 7]
                     past.append(x.copy())
-                    xm = past[0] + noise * rng.standard_normal(7)
-                else:
-                    xm = x
-                status, ratio = step(R, n, reading, x, xm, xi, zc, u, ystars[segment[n]], flight, gains, rows)
+                    xm[:] = past[0] + noise * rng.standard_normal(7)
+                status, ratio = step(R, n, reading, arrays, segment[n], flight, gains)
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                     return

@@ -109,3 +109,20 @@ def test_runs_are_deterministic(cli, tmp_path):
         figures.append(s)
     assert figures[0] == figures[1]
     assert (tmp_path / "a" / "timeseries.csv").read_text() == (tmp_path / "b" / "timeseries.csv").read_text()
+
+
+def test_the_reading_is_the_fdm_s_state_surfaces_speed_height_and_flight_channels(f16):
+    from jsbadapt.jsbsim_plant import FLIGHT_CHANNELS, STATE_PROPERTIES
+    from jsbadapt.record import READ_AGL, READ_SURFACES, READ_V, READ_WIDTH, READ_X
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    plant.apply(np.radians([3.0, -2.0, 1.0]))
+    for _ in range(50):
+        reading = plant.advance(0.001)
+    fdm = plant.fdm
+    assert reading[READ_X:READ_X + 7] == tuple(fdm[p] for p in STATE_PROPERTIES)
+    assert reading[READ_SURFACES:READ_SURFACES + 3] == tuple(fdm[s.position_property] for s in f16.surfaces)
+    assert (reading[READ_V], reading[READ_AGL]) == (fdm["velocities/vt-fps"], fdm["position/h-agl-ft"])
+    assert reading[READ_WIDTH:] == tuple(fdm[p] for _, p in FLIGHT_CHANNELS)
+    assert reading == plant.reading() and np.array_equal(plant.state(), reading[READ_X:READ_X + 7])
+    assert [plant.flight_log()[name][-1] for name, _ in FLIGHT_CHANNELS] == list(reading[READ_WIDTH:])
