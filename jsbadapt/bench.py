@@ -59,32 +59,37 @@ def initial_state_like(cfg, run) -> np.ndarray:
 def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
     """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held), under the law,
     under the constraint-aware law and under the least-squares law (f16-fig1; the latter two from
-    the paper's 10 %, which they fly)."""
+    the paper's 10 %, which they fly); and the closed- over open-loop ratio in CPU time too (the
+    wall clock's counts the other jobs of a shared machine)."""
     from .aircraft import load_aircraft
     from .jsbsim_plant import JSBSimPlant
     from .case import Case, law_for
-    from .runner import fly
+    from .runner import fly, start
     n = int(sim_s * 1000)
     paper_law = law_for("f16", False, {"adaptation": "lyapunov"}, rate_hz=1000.0)
     ls_law = law_for("f16", False, {"adaptation": "ls"}, rate_hz=1000.0)
-    open_rates, closed_rates, cf_rates, ls_rates = [], [], [], []
+    open_rates, closed_rates, cf_rates, ls_rates, cpu_ratios = [], [], [], [], []
     for _ in range(repeats):
         plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
         plant.reset()
         run = plant.fdm.run
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(n):
             run()
         open_rates.append(n / (time.perf_counter() - t0))
-        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, law=paper_law))
-        closed_rates.append(len(result.t) / result.loop_wall_s)
+        open_cpu = (time.process_time() - c0) / n
+        flight, _ = start(Case(maneuver="f16-fig1", duration_s=sim_s, law=paper_law))
+        c0 = time.process_time()
+        flight.run()
+        cpu_ratios.append((time.process_time() - c0) / (flight.steps + 1) / open_cpu)
+        closed_rates.append((flight.steps + 1) / flight.loop_s)
         result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, command_filter=True, initial_wu_fraction=0.1))
         cf_rates.append(len(result.t) / result.loop_wall_s)
         result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, law=ls_law))
         ls_rates.append(len(result.t) / result.loop_wall_s)
     o, c, f = statistics.median(open_rates), statistics.median(closed_rates), statistics.median(cf_rates)
-    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cf_steps_s": f,
-            "ls_steps_s": statistics.median(ls_rates)}
+    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cpu_ratio": statistics.median(cpu_ratios),
+            "cf_steps_s": f, "ls_steps_s": statistics.median(ls_rates)}
 
 
 def surrogate_rtf(repeats: int = 3) -> float:
@@ -159,7 +164,8 @@ def main() -> int:
     j = jsbsim_rates()
     print(f"  JSBSim F-16 at 1 kHz, 16 s: open loop {j['open_steps_s']:9.0f} steps/s "
           f"({1e6 / j['open_steps_s']:.1f} us/step), under the law {j['closed_steps_s']:9.0f} steps/s "
-          f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f} (target <= {TARGET_CLOSED_OVER_OPEN:g})")
+          f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f} (target <= {TARGET_CLOSED_OVER_OPEN:g}; "
+          f"{j['cpu_ratio']:.2f} in CPU time)")
     print(f"  ... under the constraint-aware law {j['cf_steps_s']:9.0f} steps/s ({1e6 / j['cf_steps_s']:.1f} us/step), "
           f"{j['closed_steps_s'] / j['cf_steps_s']:.2f} x the paper's law's step")
     print(f"  ... under the least-squares law {j['ls_steps_s']:9.0f} steps/s ({1e6 / j['ls_steps_s']:.1f} us/step), "

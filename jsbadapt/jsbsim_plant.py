@@ -102,22 +102,23 @@ STATE_PROPERTIES = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/
                     "aero/alpha-rad", "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
 
 
-def reader(getters, phi0: float):
+def reader(getters, phi0: float, terrain_ft: float):
     """A function of no arguments that reads the plant once: the reading (:mod:`jsbadapt.record`'s
-    READ_ layout, then :data:`FLIGHT_CHANNELS`) from ``getters`` (18 property nodes' getters: the
-    state's, the surfaces' positions, the true airspeed, the height above ground, the flight
-    channels), phi unwrapped from
-    ``phi0`` (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole). A closure over the
-    getters: the loop reads the plant every step, and one call with the getters in its cells costs
-    a third of reading them as the plant's attributes."""
-    p, q, r, alpha, beta, phi_wrapped, theta, da, dr, de, V, agl, lat, lon, h, psi, mach, nz = getters
+    READ_ layout, then :data:`FLIGHT_CHANNELS`) from ``getters`` (17 property nodes' getters: the
+    state's, the surfaces' positions, the true airspeed, the flight channels), phi unwrapped from
+    ``phi0`` (JSBSim reports it in [-pi, pi], a 360 deg roll needs it whole), the height above the
+    ground the altitude less ``terrain_ft``, the terrain's elevation (JSBSim's own h-agl-ft agrees
+    to 1e-7 ft and costs five times as much to read: its ground callback runs at each read). The
+    loop reads the plant every step: the getters are the closure's cells, no attribute lookups."""
+    p, q, r, alpha, beta, phi_wrapped, theta, da, dr, de, V, lat, lon, h, psi, mach, nz = getters
     phi, remainder, turn = phi0, math.remainder, 2.0 * math.pi
 
     def read() -> tuple:
         nonlocal phi
         phi += remainder(phi_wrapped() - phi, turn)
-        return (p(), q(), r(), alpha(), beta(), phi, theta(), da(), dr(), de(), V(), agl(), lat(), lon(), h(), psi(),
-                mach(), nz())
+        h_ft = h()
+        return (p(), q(), r(), alpha(), beta(), phi, theta(), da(), dr(), de(), V(), h_ft - terrain_ft, lat(), lon(),
+                h_ft, psi(), mach(), nz())
     return read
 
 
@@ -213,8 +214,8 @@ class JSBSimPlant:
         # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
         node = fdm.get_property_manager().get_node
         self._read = reader([node(p).get_double_value for p in (*STATE_PROPERTIES, *self.pos_props, "velocities/vt-fps",
-                                                                "position/h-agl-ft", *(p for _, p in FLIGHT_CHANNELS))],
-                            fdm["attitude/phi-rad"])
+                                                                *(p for _, p in FLIGHT_CHANNELS))],
+                            fdm["attitude/phi-rad"], fdm["position/terrain-elevation-asl-ft"])
         self._set_da, self._set_dr, self._set_de = (node(p).set_double_value for p in self.cmd_props)
         # every engine: one left at its trim throttle would push the aircraft off its speed asymmetrically
         engines = fdm.get_propulsion().get_num_engines()

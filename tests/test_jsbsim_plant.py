@@ -122,7 +122,8 @@ def test_the_reading_is_the_fdm_s_state_surfaces_speed_height_and_flight_channel
     fdm = plant.fdm
     assert reading[READ_X:READ_X + 7] == tuple(fdm[p] for p in STATE_PROPERTIES)
     assert reading[READ_SURFACES:READ_SURFACES + 3] == tuple(fdm[s.position_property] for s in f16.surfaces)
-    assert (reading[READ_V], reading[READ_AGL]) == (fdm["velocities/vt-fps"], fdm["position/h-agl-ft"])
+    assert reading[READ_V] == fdm["velocities/vt-fps"]
+    assert reading[READ_AGL] == pytest.approx(fdm["position/h-agl-ft"], abs=1e-6)
     assert reading[READ_WIDTH:] == tuple(fdm[p] for _, p in FLIGHT_CHANNELS)
     assert reading == plant.reading() and np.array_equal(plant.state(), reading[READ_X:READ_X + 7])
     assert [plant.flight_log()[name][-1] for name, _ in FLIGHT_CHANNELS] == list(reading[READ_WIDTH:])

@@ -1,0 +1,89 @@
+"""Where a step of the JSBSim closed loop goes: CPU time (``time.process_time``) per step of its parts.
+
+    python scripts/profile_loop.py
+
+The F-16 at FC1 under the paper's law (f16-fig1) at 1 kHz. Closed and open loop run in
+interleaved chunks of 500 steps (the ratio is the median of the chunks' ratios: the machine is
+shared); the parts are timed on their own over 10,000 calls, mid-flight (3 s into the maneuver);
+the kernel's is its compiled entry's call, the law included.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+
+from jsbadapt.aircraft import load_aircraft
+from jsbadapt.case import Case, law_for
+from jsbadapt.jsbsim_plant import JSBSimPlant
+from jsbadapt.runner import start
+
+CHUNK, CHUNKS, CALLS = 500, 32, 10000
+clock = time.process_time
+
+
+def per_call_us(f, n: int = CALLS) -> float:
+    t0 = clock()
+    for _ in range(n):
+        f()
+    return (clock() - t0) / n * 1e6
+
+
+def flight(duration_s: float = 16.0):
+    law = law_for("f16", False, {"adaptation": "lyapunov"}, rate_hz=1000.0)
+    return start(Case(maneuver="f16-fig1", duration_s=duration_s, law=law))[0]
+
+
+def main() -> int:
+    open_plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
+    open_plant.reset()
+    run = open_plant.fdm.run
+    ratios, open_us, closed_us = [], [], []
+    send = flight()._run.send
+    for _ in range(CHUNKS):
+        c0 = clock()
+        for _ in range(CHUNK):
+            run()
+        o = clock() - c0
+        c0 = clock()
+        for _ in range(CHUNK):
+            send(None)
+        c = clock() - c0
+        ratios.append(c / o)
+        open_us.append(o / CHUNK * 1e6)
+        closed_us.append(c / CHUNK * 1e6)
+    print("JSBSim F-16, f16-fig1 at 1 kHz, CPU time per step (medians)")
+    print(f"  open loop, run() alone                  {statistics.median(open_us):6.2f} us")
+    print(f"  closed loop                             {statistics.median(closed_us):6.2f} us   "
+          f"ratio {statistics.median(ratios):.2f} (chunks' quartiles "
+          f"{' - '.join(f'{q:.2f}' for q in statistics.quantiles(ratios, n=4)[::2])})")
+    f = flight()
+    for _ in range(3000):
+        f.step()
+    plant = f.plant
+    loop = f._run.gi_frame.f_locals          # the loop's locals: its kernel and the kernel's arguments
+    arrays, saved = loop["arrays"], loop["arrays"].copy()
+    args = (loop["R"], 3000, loop["reading"], arrays, loop["segment"][3000], loop["flight"], loop["gains"])
+    kernel = loop["step"]
+
+    def law_step():
+        kernel(*args)
+        arrays[:] = saved
+    restore = per_call_us(lambda: arrays.__setitem__(slice(None), saved))
+    print(f"  the kernel (the law's step, recorded)   {per_call_us(law_step) - restore:6.2f} us")
+    real_run = plant._run
+    plant._run = lambda: None
+    u = np.array(f.u)
+    print(f"  plant.advance() less run()              {per_call_us(lambda: plant.advance(f.dt)):6.2f} us   "
+          "(its reading and log included)")
+    print(f"  the plant's reading (17 property reads) {per_call_us(plant._read):6.2f} us")
+    print(f"  plant.apply(u) (3 property writes)      {per_call_us(lambda: plant.apply(u)):6.2f} us")
+    plant._run = real_run
+    print(f"  run() mid-flight                        {per_call_us(real_run):6.2f} us")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
