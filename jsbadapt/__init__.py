@@ -18,11 +18,12 @@ Modules, one responsibility each:
 - ``runner``      closed-loop simulation of a plant under the law
 - ``metrics``     e_max, u_max, p_max, saturation and the paper's figures
 - ``comparison``  JSBSim against the surrogate
+- ``onboarding``  an aircraft folder for a stock JSBSim model (``jsbadapt onboard``)
 - ``margins``     loop-at-a-time margins of the law linearised about trim
 - ``campaign``    campaigns; ``results_table`` their typed results table
 - ``schemas``     one schema per file kind; ``files`` reading and writing them
 - ``options``     the options of the command and the API, checked one way for both
-- ``api``         the Python door: ``jsbadapt.fly``, ``compare``, ``batch``, ``identify``
+- ``api``         the Python door: ``jsbadapt.fly``, ``compare``, ``batch``, ``identify``, ``onboard``
 - ``cli``         the ``jsbadapt`` command, a thin layer over ``api``
 - ``acmi``        runs as Tacview flight recordings
 - ``envs``        Gymnasium environments (the optional extra ``gym``)
@@ -34,7 +35,7 @@ from . import kernel_cache
 __version__ = "0.1.0"
 kernel_cache.ensure_consistent()
 
-from .api import batch, compare, fly, identify  # noqa: E402
+from .api import batch, compare, fly, identify, onboard  # noqa: E402
 from .errors import InputError  # noqa: E402
 
-__all__ = ["fly", "compare", "batch", "identify", "InputError", "__version__"]
+__all__ = ["fly", "compare", "batch", "identify", "onboard", "InputError", "__version__"]

@@ -23,6 +23,7 @@ from .errors import InputError
 
 REFERENCE_TIME = "2000-01-01T00:00:00Z"     # fixed: the same run writes the same file
 AIRCRAFT_ID = "1"
+RUN_FILE = "flight.acmi"       # the recording compare and campaigns write into a run's folder
 FT_M = 0.3048
 # WGS-84 at the equator, where the tracks start: the radii of curvature north (meridian) and east
 WGS84_A_FT = 20_925_646.3
@@ -97,6 +98,14 @@ def write(path: str | Path, result, summary: dict, limits, every: int = 1, h0_ft
     tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
     os.replace(tmp, path)
     return path
+
+
+def write_run(path: str | Path, result, summary: dict, aircraft, fc: str, record_hz: float = 100.0) -> Path:
+    """:func:`write` for a run of ``aircraft`` (a :class:`jsbadapt.aircraft.Aircraft`) at flight
+    condition ``fc``: its surfaces' limits, a frame every ``record_hz`` sample of the record, the
+    surrogate's track from the flight condition's altitude."""
+    return write(path, result, summary, aircraft.limits(), max(1, int(round(1.0 / (result.dt_s * record_hz)))),
+                 aircraft.flight_condition(fc).altitude_ft)
 
 
 def check_path(path: str | Path) -> Path:

@@ -1,4 +1,4 @@
-"""The Python door: ``jsbadapt.fly``, ``compare``, ``batch`` and ``identify``.
+"""The Python door: ``jsbadapt.fly``, ``compare``, ``batch``, ``identify`` and ``onboard``.
 
 Keyword arguments mirror the command's options (``--initial-wu-fraction`` is
 ``initial_wu_fraction``; a ``--no-X`` switch is ``X=False``) and are checked as the command checks
@@ -19,7 +19,8 @@ import numpy as np
 from . import files, options
 from .errors import InputError
 
-__all__ = ["fly", "case", "compare", "batch", "identify", "FlightResult", "Comparison", "Campaign", "Identification"]
+__all__ = ["fly", "case", "compare", "batch", "identify", "onboard", "FlightResult", "Comparison", "Campaign",
+           "Identification", "Onboarding"]
 
 def _units(name: str) -> str:
     if name == "t":
@@ -93,9 +94,7 @@ class FlightResult:
         """The run as a Tacview ACMI file (:mod:`jsbadapt.acmi`), a frame at ``record_hz``."""
         from . import acmi
         record_hz, p = options.positive(record_hz), self.prepared
-        return acmi.write(acmi.check_path(path), self.result, self.summary, p.aircraft.limits(),
-                          max(1, int(round(1.0 / (self.result.dt_s * record_hz)))),
-                          p.aircraft.flight_condition(p.fc).altitude_ft)
+        return acmi.write_run(acmi.check_path(path), self.result, self.summary, p.aircraft, p.fc, record_hz)
 
     def plot(self, directory=None) -> list[Path]:
         """Draw the figure set (PNG files) into ``directory``, by default the folder the run was
@@ -240,9 +239,10 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
             turbulence_seed: int = 0, wind=(0.0, 0.0, 0.0), gust: float = 0.0, gust_direction=(0.0, 1.0, 0.0),
             gust_start: float = 1.0, gust_durations=(0.5, 0.0, 0.5), fdm_rate: float | None = None,
             sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int = 0, open_loop: bool = False,
-            plots: bool = True, out=True) -> Comparison:
+            plots: bool = True, acmi: bool = False, out=True) -> Comparison:
     """Fly the same law on JSBSim and the surrogate, as ``jsbadapt compare`` does, into the folder
-    ``out`` (``True``: ``runs/compare-<maneuver>-<aircraft>-<fc>``)."""
+    ``out`` (``True``: ``runs/compare-<maneuver>-<aircraft>-<fc>``); ``acmi``: each plant's run
+    folder also gets its Tacview recording, ``flight.acmi``."""
     from .comparison import OUTPUTS, compare as compare_case
     from .case import Case, law_for, prepare
     rate = options.positive(rate)
@@ -259,7 +259,7 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
     out = files.check_output_dir(out)
     prepare(case)          # the input's problems before either flight
     with files.written_whole(out, OUTPUTS) as tmp:
-        report = compare_case(case, tmp, open_loop=open_loop, plots=plots)
+        report = compare_case(case, tmp, open_loop=open_loop, plots=plots, acmi=acmi)
     return Comparison(report, out)
 
 
@@ -390,3 +390,76 @@ def identify(*, aircraft: str = "f16", fc: str = "FC1", samples: int = 3000, see
     if out is not None:
         result.write(out)
     return result
+
+
+@dataclass
+class Onboarding:
+    """An aircraft folder written for a JSBSim model (``dir``, the aircraft ``name``): the Eq. 28 sets
+    identified at each flight condition it trims at (``sets``, :class:`jsbadapt.params.ParameterSet`
+    by name), its ``[control_signs]`` (None where the sets do not agree on them) and each maneuver
+    it sized (``maneuvers``: ``{(kind, fc): (pole scale, the sizing flight's summary)}``)."""
+
+    dir: Path
+    name: str
+    sets: dict
+    signs: dict | None
+    maneuvers: dict
+
+    @property
+    def aircraft(self):
+        """The aircraft (:class:`jsbadapt.aircraft.Aircraft`) as ``fly(aircraft=...)`` loads it."""
+        from .aircraft import load_aircraft
+        return load_aircraft(str(self.dir))
+
+    def table(self) -> str:
+        """Each sized maneuver: its poles' scale and how its sizing flight ended."""
+        lines = [f"{self.name}: " + ", ".join(f"{fc} (M {ps.fc.mach:g}, {ps.fc.altitude_ft:g} ft)"
+                                             for fc, ps in self.sets.items())]
+        for (kind, fc), (scale, flown) in self.maneuvers.items():
+            end = (f"diverged at {flown['diverged_at_s']:.1f} s" if flown["diverged"] else
+                   "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg")
+            lines.append(f"  {kind}-{fc}: poles x {scale:.3g}: {end}")
+        return "\n".join(lines)
+
+    def write(self, directory) -> Path:
+        """A copy of the aircraft folder in ``directory``."""
+        return _copy_folder(self.dir, directory)
+
+    def plot(self, directory=None) -> list[Path]:
+        """``identification-<fc>.png`` (each parameter's relative standard error) for each set, into
+        ``directory``, by default the aircraft's folder."""
+        from .identification import POORLY_EXCITED
+        from .plots import identification
+        out = Path(directory or self.dir)
+        out.mkdir(parents=True, exist_ok=True)
+        return [identification(ps, out / f"identification-{fc}.png", f"{self.name} {fc}: identified set",
+                               POORLY_EXCITED) for fc, ps in self.sets.items()]
+
+
+def onboard(model: str, *, out=None, name: str | None = None, fc=None, samples: int = 3000, rate_limits=None,
+            progress: bool = False) -> Onboarding:
+    """Write an aircraft folder for a JSBSim ``model`` (a stock model's name or a model folder), as
+    ``jsbadapt onboard`` does: ``out`` the folder (default ``aircraft/<name>``), ``name`` the
+    aircraft's (default the folder's), ``fc`` flight conditions as ``"NAME=MACH@ALT_FT"`` strings
+    (default the paper's FC1 and FC2), ``samples`` states per identification, ``rate_limits`` the
+    roll, yaw and pitch surfaces' rate limits (3,: deg/s, or 1/s for a normalised surface) where the
+    model's are not the aircraft's; ``progress`` prints what it finds and flies, as the command does."""
+    from .onboarding import model_file, onboard as onboard_model, parse_condition
+    conditions = [parse_condition(t) for t in fc] if fc else None
+    if conditions and len({c[0] for c in conditions}) != len(conditions):
+        raise InputError("--fc: each condition needs its own name")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
+        raise InputError(f"--samples must be at least 100, got {samples}")
+    rates = None if rate_limits is None else options.gain_list(rate_limits)
+    if rates is not None and (not isinstance(rates, list) or len(rates) != 3):
+        raise InputError(f"--rate-limits: three rates (the roll, yaw and pitch surfaces'), got {rates!r}")
+    name = name or (Path(out).name if out else model_file(model)[1])
+    out = files.check_output_dir(Path(out) if out else Path("aircraft") / name)
+    command = "jsbadapt onboard " + " ".join([model] + [f"--fc {t}" for t in fc or []]
+                                             + ([f"--rate-limits {','.join(f'{v:g}' for v in rates)}"] if rates else [])
+                                             + ([f"--samples {samples}"] if samples != 3000 else []))
+    with files.written_whole(out) as tmp:
+        report = onboard_model(model, tmp, conditions, samples, 0, rates, name, command,
+                               say=print if progress else (lambda *_: None), shown=out)
+    maneuvers = {key: (report["scales"][key], report["flights"][key]) for key in report["flights"]}
+    return Onboarding(out, name, report["sets"], report["signs"], maneuvers)

@@ -6,6 +6,7 @@ A campaign file (TOML)::
     [run]                                # options of every case (those of `jsbadapt fly`)
     duration_s = 4.0                     # optional: override the maneuvers' durations
     timeseries = false                   # also keep each case's timeseries.csv
+    acmi = false                         # also write each JSBSim case's Tacview recording, flight.acmi
     [run.law]                            # gains, as in a --law file
     c11 = 12.726
     [bounds]                             # pass bounds of every case
@@ -101,7 +102,7 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
             base.setdefault("plant", "jsbsim")
             base.setdefault("aircraft", "f16")
             for d in range(draws):
-                settings = dict(base, **{k: v for k, v in run.items() if k != "timeseries"})
+                settings = dict(base, **{k: v for k, v in run.items() if k not in ("timeseries", "acmi")})
                 if mc:
                     settings.update(draw=d, seed=seed, **{k: v for k, v in rels.items() if v})
                 key = json.dumps(settings, sort_keys=True)
@@ -119,7 +120,7 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                 seen.add(cid)
                 cases.append(CaseSpec(cid, settings, {**bounds, **gb}))
     meta = {"name": campaign.name or path.stem, "timeseries": campaign.run.timeseries,
-            "record_hz": campaign.run.record_hz, "n_cases": len(cases)}
+            "record_hz": campaign.run.record_hz, "acmi": campaign.run.acmi, "n_cases": len(cases)}
     return meta, cases
 
 
@@ -224,24 +225,34 @@ def _finish_case(spec: CaseSpec, out_dir: str, summary: dict, wall_s: float) -> 
     return summary
 
 
-def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> dict:
-    """Fly one case and write its summary; a case that raises is recorded as failed."""
+def run_case(spec: CaseSpec, out_dir: str, timeseries: bool = False, record_hz: float = 100.0,
+             acmi: bool = False) -> dict:
+    """Fly one case and write its summary (and its time series, and a JSBSim case's Tacview
+    recording where asked); a case that raises is recorded as failed."""
     from .runner import fly
     t0 = time.perf_counter()
     try:
-        result, summary = fly(make_case(spec.settings))
-        if timeseries:
-            case_dir = Path(out_dir) / "cases" / spec.id
+        case = make_case(spec.settings)
+        result, summary = fly(case)
+        case_dir = Path(out_dir) / "cases" / spec.id
+        if timeseries or acmi:
             case_dir.mkdir(parents=True, exist_ok=True)
+        if timeseries:
             tmp = case_dir / ".timeseries.csv.tmp"
             result.write_timeseries(tmp, every=max(1, int(round(1.0 / (result.dt_s * record_hz)))))
             os.replace(tmp, case_dir / "timeseries.csv")
+        if acmi and case.plant == "jsbsim":
+            from . import acmi as acmi_mod
+            from .aircraft import load_aircraft
+            acmi_mod.write_run(case_dir / acmi_mod.RUN_FILE, result, summary, load_aircraft(case.aircraft),
+                               summary["fc"], record_hz)
     except Exception as exc:    # recorded, and the campaign goes on
         summary = {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=5)}
     return _finish_case(spec, out_dir, summary, time.perf_counter() - t0)
 
 
-def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, record_hz: float = 100.0) -> list:
+def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, record_hz: float = 100.0,
+                        acmi: bool = False) -> list:
     """Surrogate cases flown together in one compiled program (the same summaries as one by one);
     if any of them cannot be prepared, each is flown alone so that only it fails."""
     from .runner import fly_surrogate_batch
@@ -249,7 +260,7 @@ def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, rec
     try:
         summaries = fly_surrogate_batch([make_case(s.settings) for s in specs])
     except Exception:
-        return [run_case(s, out_dir, timeseries, record_hz) for s in specs]
+        return [run_case(s, out_dir, timeseries, record_hz, acmi) for s in specs]
     wall = (time.perf_counter() - t0) / len(specs)
     return [_finish_case(s, out_dir, summary, wall) for s, summary in zip(specs, summaries)]
 
@@ -312,7 +323,7 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
             bar.set_postfix(failed=failed, refresh=False)
             bar.update(1)
 
-    args = (str(out), meta["timeseries"], meta["record_hz"])
+    args = (str(out), meta["timeseries"], meta["record_hz"], meta["acmi"])
     tasks = _tasks(todo, meta["timeseries"])
     if scheduler:
         _run_dask(tasks, args, scheduler, finished)

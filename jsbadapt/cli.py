@@ -143,7 +143,7 @@ def cmd_compare(args) -> int:
                              rate=args.rate, initial_wu_fraction=args.initial_wu_fraction, duration=args.duration,
                              autothrottle=not args.no_autothrottle, command_filter=args.command_filter,
                              surface_limits=args.surface_limits, adaptation=args.adaptation,
-                             open_loop=args.open_loop, plots=not args.no_plots,
+                             open_loop=args.open_loop, plots=not args.no_plots, acmi=args.acmi,
                              out=args.out or True, **_disturbances(args))
     print(comparison.headline())
     print(f"wrote {comparison.dir}/compare.json")
@@ -164,22 +164,8 @@ def cmd_make_aircraft(args) -> int:
 
 
 def cmd_onboard(args) -> int:
-    from .onboard import model_file, onboard, parse_condition
-    conditions = [parse_condition(t) for t in args.fc] if args.fc else None
-    if conditions and len({c[0] for c in conditions}) != len(conditions):
-        raise InputError("--fc: each condition needs its own name")
-    if args.samples < 100:
-        raise InputError(f"--samples must be at least 100, got {args.samples}")
-    rates = args.rate_limits
-    if rates is not None and (not isinstance(rates, list) or len(rates) != 3):
-        raise InputError(f"--rate-limits: three rates (the roll, yaw and pitch surfaces'), got {rates!r}")
-    name = args.name or (Path(args.out).name if args.out else model_file(args.model)[1])
-    out = files.check_output_dir(Path(args.out) if args.out else Path("aircraft") / name)
-    command = "jsbadapt onboard " + " ".join([args.model] + [f"--fc {t}" for t in args.fc or []]
-                                             + ([f"--rate-limits {','.join(f'{v:g}' for v in rates)}"] if rates else [])
-                                             + ([f"--samples {args.samples}"] if args.samples != 3000 else []))
-    with files.written_whole(out) as tmp:
-        onboard(args.model, tmp, conditions, args.samples, 0, rates, name, command, shown=out)
+    api.onboard(args.model, out=args.out, name=args.name, fc=args.fc, samples=args.samples,
+                rate_limits=args.rate_limits, progress=True)
     return 0
 
 
@@ -354,6 +340,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--open-loop", action="store_true",
                       help="replay JSBSim's recorded deflections through the surrogate instead")
     cmp_.add_argument("--no-plots", action="store_true", help="write no figures")
+    cmp_.add_argument("--acmi", action="store_true",
+                      help="also write each plant's run as a Tacview recording, flight.acmi in its folder")
     cmp_.add_argument("--out", help="output directory (default runs/compare-<maneuver>-<aircraft>-<fc>)")
     cmp_.set_defaults(func=cmd_compare)
 

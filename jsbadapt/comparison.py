@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import params as params_mod
+from . import acmi as acmi_mod, params as params_mod
 from .aircraft import load_aircraft
 from .files import json_text
 from .case import Case, law_for
@@ -77,19 +77,23 @@ def divergences(report: dict) -> list[str]:
             for plant in ("jsbsim", "surrogate") if report.get(plant, {}).get("diverged")]
 
 
-def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: bool = True) -> dict:
-    """Fly ``case`` on both plants (or replay it), write both runs and ``compare.json``; return it."""
+def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: bool = True, acmi: bool = False) -> dict:
+    """Fly ``case`` on both plants (or replay it), write both runs and ``compare.json``; return it.
+    ``acmi``: each run flown under the law also as a Tacview file, ``flight.acmi`` in its folder (one
+    file a plant: the surrogate's track is dead-reckoned from 0 N 0 E, JSBSim's is where JSBSim flew)."""
     out = Path(out_dir)
     if case.law is None:        # both plants fly the law JSBSim flies by default
         case = replace(case, law=law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz, plant="jsbsim"))
     js_result, js_summary = fly(replace(case, plant="jsbsim"))
     write_run(out / "jsbsim", js_result, js_summary)
+    ac = load_aircraft(case.aircraft)
+    if acmi:
+        acmi_mod.write_run(out / "jsbsim" / acmi_mod.RUN_FILE, js_result, js_summary, ac, js_summary["fc"])
     report = {"aircraft": js_summary["aircraft"], "fc": js_summary["fc"], "maneuver": js_summary["maneuver"],
               "rate_hz": case.rate_hz, "initial_wu_fraction": js_summary["initial_wu_fraction"],
               "mode": "open-loop" if open_loop else "closed-loop",
               "jsbsim": {k: js_summary.get(k) for k in PLANT_FIGURES}}
     if open_loop:
-        ac = load_aircraft(case.aircraft)
         truth = params_mod.load(case.params or ac.params_path(js_summary["fc"]))
         xs = replay(js_result, truth)
         t = js_result.t
@@ -111,6 +115,8 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
                                             wind_ned_fps=(0.0, 0.0, 0.0), gust_fps=0.0, fdm_rate_hz=None,
                                             initial_wu_fraction=js_summary["initial_wu_fraction"]))
         write_run(out / "surrogate", sg_result, sg_summary)
+        if acmi:
+            acmi_mod.write_run(out / "surrogate" / acmi_mod.RUN_FILE, sg_result, sg_summary, ac, sg_summary["fc"])
         report["surrogate"] = {k: sg_summary.get(k) for k in PLANT_FIGURES}
         report.update(differences(js_result, sg_result))
         if plots:

@@ -12,7 +12,7 @@ import math
 from jsbadapt import params
 from jsbadapt.aircraft import load_aircraft
 from jsbadapt.case import law_for
-from jsbadapt.onboard import authority
+from jsbadapt.onboarding import authority
 from jsbadapt.runner import Case, fly
 
 

@@ -1,3 +1,7 @@
+import os
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -14,6 +18,34 @@ def f16():
 @pytest.fixture(scope="session")
 def f16_sets(f16):
     return {fc: params.load(f16.params_path(fc)) for fc in ("FC1", "FC2")}
+
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+ONBOARD_CALL = "jsbadapt.onboard("
+
+
+def readme_api_examples() -> list[str]:
+    """The Python blocks of the README's "Python API" section, in order."""
+    text = README.read_text()
+    section = text[text.index("## Python API"):]
+    section = section[:section.index("\n## ", 1)]
+    return re.findall(r"```python\n(.*?)```", section, re.S)
+
+
+@pytest.fixture(scope="session")
+def readme_onboarding(tmp_path_factory):
+    """The README's onboarding example run once, in a folder of its own (the F-16 onboarded at FC1,
+    which tests/test_onboard.py checks): its names after the run, and the folder."""
+    import jsbadapt
+    (code,) = [c for c in readme_api_examples() if ONBOARD_CALL in c]
+    here, folder = os.getcwd(), tmp_path_factory.mktemp("readme-onboard")
+    namespace = {"jsbadapt": jsbadapt}
+    os.chdir(folder)
+    try:
+        exec(compile(code, str(README), "exec"), namespace)
+    finally:
+        os.chdir(here)
+    return namespace, folder
 
 
 @pytest.fixture

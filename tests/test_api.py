@@ -2,26 +2,20 @@
 its results are the command's."""
 
 import json
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import jsbadapt
+from conftest import ONBOARD_CALL, readme_api_examples
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
-def readme_examples():
-    text = README.read_text()
-    section = text[text.index("## Python API"):]
-    section = section[:section.index("\n## ", 1)]
-    return re.findall(r"```python\n(.*?)```", section, re.S)
-
-
 def test_every_readme_example_of_the_api_runs(tmp_path, monkeypatch, capsys):
-    examples = readme_examples()
+    # the onboarding example runs once for the session (readme_onboarding): its aircraft is test_onboard's
+    examples = [code for code in readme_api_examples() if ONBOARD_CALL not in code]
     assert len(examples) >= 3
     monkeypatch.chdir(tmp_path)
     namespace = {}
@@ -96,3 +90,23 @@ def test_no_module_of_the_package_is_named_as_an_api_function():
     import importlib.util
     shadowed = [name for name in jsbadapt.__all__ if importlib.util.find_spec(f"jsbadapt.{name}") is not None]
     assert shadowed == []
+
+
+def test_the_readme_onboarding_returns_the_aircraft_it_wrote(readme_onboarding):
+    namespace, folder = readme_onboarding
+    onboarded = namespace["f16"]
+    assert onboarded.dir == Path("aircraft/f16-onboarded") and (folder / onboarded.dir / "aircraft.toml").is_file()
+    assert list(onboarded.sets) == ["FC1"] and set(onboarded.maneuvers) == {("fig1", "FC1"), ("fig3", "FC1")}
+    assert (folder / onboarded.dir / "identification-FC1.png").is_file()
+    assert all(f"{kind}-FC1: poles x" in onboarded.table() for kind in ("fig1", "fig3"))
+
+
+@pytest.mark.parametrize("kwargs, argv", [
+    ({"fc": ["FC1=fast"]}, ["--fc", "FC1=fast"]), ({"rate_limits": (80, 120)}, ["--rate-limits", "80,120"]),
+    ({"samples": 50}, ["--samples", "50"]), ({"fc": ["A=0.5@0", "A=0.6@0"]}, ["--fc", "A=0.5@0", "--fc", "A=0.6@0"])])
+def test_onboard_checks_its_input_as_the_command_does(cli, tmp_path, kwargs, argv):
+    with pytest.raises(jsbadapt.InputError) as raised:
+        jsbadapt.onboard("f16", out=tmp_path / "api", **kwargs)
+    rc, _, err = cli("onboard", "f16", *argv, "--out", tmp_path / "cli")
+    assert rc == 2 and str(raised.value) in err
+    assert not (tmp_path / "api").exists() and not (tmp_path / "cli").exists()

@@ -15,7 +15,7 @@ from jsbadapt import params
 from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from jsbadapt.errors import InputError
 from jsbadapt.jsbsim_plant import JSBSimPlant
-from jsbadapt.onboard import aircraft_text, control_signs, read_model
+from jsbadapt.onboarding import aircraft_text, control_signs, read_model
 from jsbadapt.plots import Run, surface_panels
 from jsbadapt.runner import Case, fly, prepare
 
@@ -27,13 +27,11 @@ def _surface(ac, name):
 
 
 @pytest.fixture(scope="module")
-def f16_onboarded(tmp_path_factory):
+def f16_onboarded(readme_onboarding):
     """The F-16 onboarded at FC1 with the rate limits its hand-written file takes from the literature
-    (the stock model has none on the aileron's path)."""
-    from jsbadapt.cli import main
-    out = tmp_path_factory.mktemp("onboard") / "f16"
-    assert main(["onboard", "f16", "--fc", "FC1=0.9@20000", "--rate-limits", "80,120,60", "--out", str(out)]) == 0
-    return load_aircraft(str(out))
+    (the stock model has none on the aileron's path): the README's example of ``jsbadapt.onboard``."""
+    namespace, folder = readme_onboarding
+    return load_aircraft(str(folder / namespace["f16"].dir))
 
 
 def test_onboard_f16_finds_the_hand_written_surfaces(f16, f16_onboarded):

@@ -206,7 +206,7 @@ def test_every_setting_and_output_has_a_column():
     assert len(names) == len(results_table.COLUMNS)
     settings = set(GRID_AXES) | set(RunTable.model_fields) | {"draw", "seed", "params_rel", "estimates_rel", "fc_rel"}
     # not settings of a case; the gains; three or seven columns
-    settings -= {"timeseries", "law", "sensor_noise_deg"} | set(results_table.TRIPLES)
+    settings -= {"timeseries", "acmi", "law", "sensor_noise_deg"} | set(results_table.TRIPLES)
     assert settings <= names, settings - names
     assert {c for columns in results_table.TRIPLES.values() for c in columns} <= names
     labels = {n for labels, _, _ in OUTPUT_SETS.values() for n in labels}

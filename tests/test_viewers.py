@@ -116,6 +116,31 @@ def test_a_surrogate_run_writes_its_acmi_file_too(cli, tmp_path):
     assert T[-1, 1] > T[0, 1] and "Mach" not in frames[0][1]     # heading north; no Mach without JSBSim
 
 
+def test_compare_records_each_plant_in_its_run_folder(cli, tmp_path):
+    rc, _, err = cli("compare", "--duration", "0.5", "--no-plots", "--acmi", "--out", tmp_path / "c")
+    assert rc == 0, err
+    for plant in ("jsbsim", "surrogate"):
+        header, frames = read_acmi(tmp_path / "c" / plant / "flight.acmi")
+        ts = read_csv(tmp_path / "c" / plant / "timeseries.csv")
+        assert f"on {plant} " in header["Title"] and len(frames) == len(ts["t"])
+        np.testing.assert_allclose([float(p["AOA"]) for _, p in frames], ts["alpha_deg"], atol=1e-4)
+    assert "Mach" in read_acmi(tmp_path / "c" / "jsbsim" / "flight.acmi")[1][0][1]
+
+
+def test_a_campaign_records_each_jsbsim_case_beside_its_summary(tmp_path):
+    import jsbadapt
+    campaign = tmp_path / "c.toml"
+    campaign.write_text('name = "rec"\n[run]\nduration_s = 0.5\nacmi = true\nrecord_hz = 50.0\n'
+                        '[[grid]]\nplant = ["jsbsim", "surrogate"]\nmaneuver = ["f16-fig1"]\n')
+    assert jsbadapt.batch(campaign, tmp_path / "out", workers=1).passed
+    cases = {("-jsbsim-" in d.name): d for d in (tmp_path / "out" / "cases").iterdir()}
+    assert len(cases) == 2 and not (cases[False] / "flight.acmi").exists()      # the surrogate case: none
+    case = cases[True]
+    header, frames = read_acmi(case / "flight.acmi")
+    assert len(frames) == 26 and frames[-1][0] == pytest.approx(0.5)         # 0.5 s at 50 Hz, both ends
+    assert header["Title"].startswith("f16-fig1 on jsbsim")
+
+
 def test_an_acmi_path_that_cannot_be_written_is_bad_input(cli, tmp_path):
     rc, _, err = cli("fly", "--plant", "surrogate", "--duration", "0.1", "--acmi", tmp_path / "no" / "x.acmi",
                      "--out", tmp_path / "run")
