@@ -2,10 +2,11 @@
 
 :func:`continuous_step` integrates a continuous plant (Eq. 28), the law and the command
 generator together by classical RK4; :func:`sampled_step` runs the law as a sampled controller
-(its state by forward Euler, the command generator exactly) for a plant that advances itself.
-Both record the step (:mod:`jsbadapt.record`'s columns) and report why a run must stop
+(its state by forward Euler, the command generator exactly) for a plant that advances itself,
+and :func:`read_step` is it over a plant's one reading a step and the flight's one buffer of
+arrays (:func:`sampled_arrays`), as the loop calls it. They record the step (:mod:`jsbadapt.record`'s columns) and report why a run must stop
 (:data:`DEPARTURE_REASONS`). They are allocation-free: every scratch array comes from
-:func:`workspace`.
+:func:`workspace` (or the flight's buffer).
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from .command import derivative_into as command_rate_into
 from .law import OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, XI_SIZE, law_into, project_estimates
 from .outputs import y_t
 from .params import Known
-from .record import (READ_AGL, READ_SURFACES, READ_V, READ_X, REC_E, REC_S, REC_SURFACES, REC_T, REC_U, REC_U2, REC_V, REC_X,
-                     REC_XI, REC_OMEGA_T, REC_YC)
+from .record import (READ_AGL, READ_SURFACES, READ_V, READ_X, REC_E, REC_S, REC_SURFACES, REC_T, REC_U, REC_U2,
+                     REC_V, REC_X, REC_XI, REC_OMEGA_T, REC_YC)
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
@@ -72,8 +73,8 @@ def departure_reason(code: int, x: np.ndarray, ratio: float = math.nan, tol: flo
 
 def entry(kernel, *args):
     """``kernel``'s compiled entry for the types of ``args``: called with arguments of those types it
-    skips the dispatcher's type resolution (about half a microsecond a call of a dozen arguments);
-    the kernel itself when the JIT is off."""
+    skips the dispatcher's type resolution (about a microsecond a call of a dozen arguments, half
+    of such a call); the kernel itself when the JIT is off."""
     compile_for = getattr(kernel, "compile", None)
     if compile_for is None:
         return kernel
@@ -84,9 +85,9 @@ def entry(kernel, *args):
 # order), g0 (ft/s^2), the loop step dt (s), the command generator's [Ad | Bd] (3, 4), the output
 # set's id, the true parameters (23) whose U2 is recorded where use_U2, the size of the law's
 # state, and whether the law sees a sensor's measurement in place of the state
-FLIGHT = np.dtype([("known", np.float64, 9), ("g0", np.float64), ("dt", np.float64), ("command_map", np.float64, (3, 4)),
-                   ("output_set", np.int64), ("w_true", np.float64, 23), ("use_U2", np.bool_), ("n_xi", np.int64),
-                   ("sensed", np.bool_)])
+FLIGHT = np.dtype([("known", np.float64, 9), ("g0", np.float64), ("dt", np.float64),
+                   ("command_map", np.float64, (3, 4)), ("output_set", np.int64), ("w_true", np.float64, 23),
+                   ("use_U2", np.bool_), ("n_xi", np.int64), ("sensed", np.bool_)])
 # where a sampled flight's arrays are in its one buffer (:func:`sampled_arrays`): the state x, the
 # measured state, the law's u, the command generator's state (3, 3), then the law's state xi, the
 # law's rows and the maneuver's targets
@@ -97,14 +98,15 @@ def flight_constants(known: Known, g0: float, dt: float, command_map: np.ndarray
                      w_true: np.ndarray | None, n_xi: int, sensed: bool) -> np.ndarray:
     """The record (1,) of :data:`FLIGHT` for these constants (``w_true`` None: no U2)."""
     f = np.zeros(1, FLIGHT)
-    f["known"], f["g0"], f["dt"], f["command_map"], f["output_set"] = np.array(known, float), g0, dt, command_map, output_set
-    f["n_xi"], f["sensed"] = n_xi, sensed
+    f["known"], f["g0"], f["dt"], f["command_map"] = np.array(known, float), g0, dt, command_map
+    f["output_set"], f["n_xi"], f["sensed"] = output_set, n_xi, sensed
     if w_true is not None:
         f["w_true"], f["use_U2"] = w_true, True
     return f
 
 
-def _row_width(n_xi: int) -> int:
+@njit(cache=True)
+def _row_width(n_xi):
     """The width of a row of the law's outputs (law.OUT, then xi_dot) and the plant's and the
     command generator's rates (7 and 9)."""
     return OUT_XID + n_xi + 16
@@ -293,8 +295,9 @@ def read_step(record, step, reading, arrays, segment, flight, gains):
     f = flight[0]
     n_xi = f.n_xi
     x, u, command = arrays[_FX:_FX + 7], arrays[_FU:_FU + 3], arrays[_FZ:_FZ + 9].reshape((3, 3))
-    rows_end = _FXI + n_xi + 4 * (OUT_XID + n_xi + 16)
-    xi, rows = arrays[_FXI:_FXI + n_xi], arrays[_FXI + n_xi:rows_end].reshape((4, OUT_XID + n_xi + 16))
+    width = _row_width(n_xi)
+    rows_end = _FXI + n_xi + 4 * width
+    xi, rows = arrays[_FXI:_FXI + n_xi], arrays[_FXI + n_xi:rows_end].reshape((4, width))
     target = arrays[rows_end + 3 * segment:rows_end + 3 * segment + 3]
     x_measured = arrays[_FXM:_FXM + 7] if f.sensed else x
     for i in range(7):

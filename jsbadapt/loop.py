@@ -25,8 +25,8 @@ import numpy as np
 
 from . import command
 from .errors import InputError
-from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays, step_targets,
-                      workspace)
+from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays,
+                      step_targets, workspace)
 from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
 from .outputs import output_set
@@ -60,7 +60,8 @@ class Flight:
     A step computes the law at the current state, applies its deflections (on the sampled loop,
     plus a ``residual``, or ``deflections`` in their place, rad), records the step and advances the
     plant a loop step. ``x`` (7,) is the state now; the arrays ``xi``, ``command`` (3, 3: yc, ycdot,
-    ycddot) and ``u`` (3,) are the flight's own, updated in place; ``record`` holds every step flown (:mod:`jsbadapt.record`'s columns).
+    ycddot) and ``u`` (3,) are the flight's own, updated in place; ``record`` holds every step flown
+    (:mod:`jsbadapt.record`'s columns).
     ``steps`` is how many the maneuver has; ``stopped`` is true once the maneuver ended or the run
     diverged (then ``reason`` and ``diverged_at_s`` say why and when).
     """
@@ -104,12 +105,8 @@ class Flight:
 
     def run(self) -> RunResult:
         """Fly to the end (or the divergence) and return the result."""
-        send = self._run.send
-        try:
-            while True:
-                send(None)
-        except StopIteration:
-            self.stopped = True
+        collections.deque(self._run, maxlen=0)      # the loop's steps driven from C, not a Python loop
+        self.stopped = True
         return self.result()
 
     def result(self) -> RunResult:

@@ -291,7 +291,8 @@ RunTable = create_model(
     "RunTable", __base__=Table, __doc__="``[run]``: options of every case (those of `jsbadapt fly`).",
     timeseries=(bool, Field(False, description="also keep each case's timeseries.csv")),
     record_hz=(Positive, Field(100.0, description="the timeseries' (and the ACMI files') rate, Hz")),
-    acmi=(bool, Field(False, description="also write each JSBSim case's Tacview recording, flight.acmi, beside its summary")),
+    acmi=(bool, Field(False, description="also write each JSBSim case's Tacview recording, flight.acmi, "
+                                          "beside its summary")),
     law=(LawFile | None, Field(None, description="gains, as in a --law file")),
     **{n: (SETTING_TYPES[n][0] | None, Field(None, description=SETTING_TYPES[n][1])) for n in RUN_SETTINGS})
 
