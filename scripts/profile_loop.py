@@ -4,12 +4,13 @@
 
 The F-16 at FC1 under the paper's law (f16-fig1) at 1 kHz. Closed and open loop run in
 interleaved chunks of 500 steps (the ratio is the median of the chunks' ratios: the machine is
-shared); the parts are timed on their own over 10,000 calls, mid-flight (3 s into the maneuver);
+shared); the parts are timed on their own, the least of 5 x 2,000 calls, mid-flight (3 s into the maneuver);
 the kernel's is its compiled entry's call, the law included.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 
@@ -24,11 +25,15 @@ CHUNK, CHUNKS, CALLS = 500, 32, 10000
 clock = time.process_time
 
 
-def per_call_us(f, n: int = CALLS) -> float:
-    t0 = clock()
-    for _ in range(n):
-        f()
-    return (clock() - t0) / n * 1e6
+def per_call_us(f, n: int = CALLS, repeats: int = 5) -> float:
+    """The least of ``repeats`` runs of ``n / repeats`` calls (the least is the one others disturbed least)."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = clock()
+        for _ in range(n // repeats):
+            f()
+        best = min(best, clock() - t0)
+    return best / (n // repeats) * 1e6
 
 
 def flight(duration_s: float = 16.0):
@@ -40,7 +45,12 @@ def main() -> int:
     open_plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
     open_plant.reset()
     run = open_plant.fdm.run
-    ratios, open_us, closed_us = [], [], []
+    # a second open loop whose three surfaces move (JSBSim's own work grows with them)
+    moving = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
+    moving.reset()
+    run_moving, apply_moving = moving.fdm.run, moving.apply
+    sines = [np.array([0.05, 0.015, 0.025]) * np.sin(k * 0.02) for k in range(CHUNK)]     # rad, 3.2 Hz
+    ratios, open_us, closed_us, moving_us = [], [], [], []
     send = flight()._run.send
     for _ in range(CHUNKS):
         c0 = clock()
@@ -51,11 +61,18 @@ def main() -> int:
         for _ in range(CHUNK):
             send(None)
         c = clock() - c0
+        c0 = clock()
+        for u in sines:
+            apply_moving(u)
+            run_moving()
+        moving_us.append((clock() - c0) / CHUNK * 1e6)
         ratios.append(c / o)
         open_us.append(o / CHUNK * 1e6)
         closed_us.append(c / CHUNK * 1e6)
     print("JSBSim F-16, f16-fig1 at 1 kHz, CPU time per step (medians)")
     print(f"  open loop, run() alone                  {statistics.median(open_us):6.2f} us")
+    print(f"  open loop, three surfaces moving        {statistics.median(moving_us):6.2f} us   "
+          "(apply() included)")
     print(f"  closed loop                             {statistics.median(closed_us):6.2f} us   "
           f"ratio {statistics.median(ratios):.2f} (chunks' quartiles "
           f"{' - '.join(f'{q:.2f}' for q in statistics.quantiles(ratios, n=4)[::2])})")
