@@ -102,6 +102,8 @@ def flight_constants(known: Known, g0: float, dt: float, command_map: np.ndarray
     f["output_set"], f["n_xi"], f["sensed"] = output_set, n_xi, sensed
     if w_true is not None:
         f["w_true"], f["use_U2"] = w_true, True
+    if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
+        f = f.view(np.recarray)
     return f
 
 
