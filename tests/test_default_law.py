@@ -8,36 +8,64 @@ import numpy as np
 import pytest
 
 from jsbadapt import command, maneuvers, model
-from jsbadapt.law import GEARING, LawConfig, _residual, initial_state, law, modular_gains
-from jsbadapt.outputs import output_set
+from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _residual, _sigma,
+                          initial_state, law, modular_gains)
+from jsbadapt.outputs import Phi_of, output_set
 from jsbadapt.surrogate import SurrogatePlant
 
 
 def test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap(f16_sets):
-    """c22 (c11 + K0) / b is the gearing in every channel, c11 : K0 = 1 : 4, and at 50 Hz no pole
-    beyond 0.15 x the rate (the F-16's roll and pitch capped, its sideslip not)."""
+    """Beyond the knee c22 (c11_large + K0) / b is the gearing in every channel, c11_large : K0 = 1 : 4;
+    sideslip's rate loop at 15 rad/s with c11 = c22 below its knee, roll and pitch linear; at 50 Hz
+    no pole beyond 0.15 x the rate."""
     b = np.abs(f16_sets["FC1"].wu[[0, 3, 6]])
     g = modular_gains(100.0, control_power=b)
-    c11, K0, c22 = (np.asarray(g[n]) for n in ("c11", "K0", "c22"))
-    np.testing.assert_allclose(c22 * (c11 + K0) / b, GEARING, rtol=1e-12)
-    np.testing.assert_allclose(K0, 4 * c11, rtol=1e-12)
-    slow = np.asarray(modular_gains(50.0, control_power=b)["c22"])
-    np.testing.assert_allclose(slow, np.minimum(c22, 7.5), rtol=1e-12)
-    assert slow[2] == c22[2] and slow[0] < c22[0]
+    c11, large, K0, c22 = (np.asarray(g[n]) for n in ("c11", "c11_large", "K0", "c22"))
+    np.testing.assert_allclose(c22 * (large + K0) / b, GEARING, rtol=1e-12)
+    np.testing.assert_allclose(K0, 4 * large, rtol=1e-12)
+    np.testing.assert_array_equal(c11[:2], large[:2])
+    assert c22[2] == SIDESLIP_RATE_LOOP == c11[2] and g["s_knee_deg"] == [0.0, 0.0, SIDESLIP_KNEE_DEG]
+    slow = modular_gains(50.0, control_power=b)
+    np.testing.assert_allclose(slow["c22"], [7.5, 7.5, 7.5], rtol=1e-12)
+    assert max(slow["c11"]) == 7.5 and max(np.add(slow["c11_large"], slow["K0"])) <= 7.5
+
+
+def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
+    """sigma(s) = c11 s for no knee; with one its slope is c11 at s = 0 and tends to c11_large far
+    beyond, it stays between the two linear laws, and s sigma(s) >= c11_large s^2 (the ISS margin)."""
+    assert _sigma(0.3, 12.0, 1.0, 0.0) == (12.0 * 0.3, 12.0)
+    knee = np.radians(0.1)
+    assert _sigma(0.0, 15.0, 0.3, knee)[1] == 15.0
+    assert abs(_sigma(100 * knee, 15.0, 0.3, knee)[1] - 0.3) < 1e-12
+    for s in np.linspace(-20 * knee, 20 * knee, 81):
+        f, slope = _sigma(s, 15.0, 0.3, knee)
+        assert 0.3 * s * s - 1e-15 <= s * f <= 15.0 * s * s + 1e-15 and 0.3 <= slope <= 15.0
+        h = 1e-7 * knee        # the slope is the derivative the backstepping's omega_d_dot uses
+        assert abs((_sigma(s + h, 15.0, 0.3, knee)[0] - _sigma(s - h, 15.0, 0.3, knee)[0]) / (2 * h) - slope) < 1e-5
 
 
 def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16_sets):
-    """With the identifier's residual d_hat subtracted from the rate loop's demand, the
-    controller's Uc = (s's + w1t' L1 w1t + omega_t' omega_t) / 2 has
-    Uc_dot = -s' C11 s - omega_t' C22 omega_t + omega_t' (d - d_hat), d = psi1 w2t + Psi_u(x, u) wut:
-    the parameter error and the residual estimate enter as one bounded input. Integrated by RK4
-    on the design model, Uc follows that balance; leaving d_hat out breaks it (so the check can tell)."""
-    m = maneuvers.load("paper-fig3").with_duration(1.5)
+    """With the identifier's residual d_hat subtracted from the rate loop's demand and z_alpha
+    from the identifier (y_beta Eq. 21's), the controller's
+    Uc = (s's + L1_y y_beta_t^2 + omega_t' omega_t) / 2 has
+    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t),
+    d = psi1 w2t + Psi_u(x, u) wut (sigma: the output loop's feedback, nonlinear in sideslip beyond
+    its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d):
+    the parameter errors and the residual estimate enter as bounded inputs. Integrated by RK4 on
+    the design model, Uc follows that balance; leaving d_hat or z_alpha's input out breaks it (so
+    the check can tell)."""
+    m = maneuvers.load("paper-fig1").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
-    cfg = LawConfig(adaptation="ls", ls_residual=1.0, **modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]))
-    c11, c22 = np.asarray(cfg.c11), np.asarray(cfg.c22)
+    # the sideslip knee at 0.002 deg: the design model's 1.5 s of paper-fig1 runs past it
+    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002]}
+    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, **gains)
+    g = cfg.gains[0]
+    c22 = np.asarray(cfg.c22)
+
+    def s_sigma(s):
+        return sum(si * _sigma(si, g["c11"][i], g["c11_large"][i], g["s_knee"][i])[0] for i, si in enumerate(s))
     x = plant.reset()
     xi = initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0)
     z = command.at_rest(out.y(x))
@@ -54,13 +82,15 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         w1t = truth.w1 - xi[3:5]
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
-        rows.append((0.5 * (lo.s @ lo.s + cfg.L1 @ w1t ** 2 + lo.omega_t @ lo.omega_t),
-                     -c11 @ lo.s ** 2 - c22 @ lo.omega_t ** 2, lo.omega_t @ d, lo.omega_t @ dh))
+        za = w1t[0] * (Phi_of(out.id, x, k)[:, 0] @ lo.s + lo.psi1d[:, 0] @ lo.omega_t)
+        rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
+                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za))
         k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
         k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
         k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
         x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
-    Uc, own, dterm, dhterm = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm, zaterm = np.array(rows).T
+    assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
 
     def integral(rate):
         return np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
@@ -68,6 +98,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
     assert np.abs(dhterm).sum() * h > 0.05 * scale             # the residual term is not negligible
     assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm)).max() < 2e-3 * scale
     assert np.abs(Uc - Uc[0] - integral(own + dterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm)).max() > 0.05 * scale
 
 
 @pytest.mark.parametrize("adaptation,diverges", [("ls", False), ("lyapunov", True)])
@@ -90,7 +121,8 @@ def test_noise_and_delay_the_predictor_spans_the_sensors_delay_and_the_law_flies
                        "--sensor-noise", "0.1,0.1,0.1,0.05,0.05,0.05,0.05", "--sensor-delay", "0.01",
                        "--out", tmp_path, "--no-plots")
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert rc == 0 and not s["diverged"] and max(s["e_max_deg"]) < 0.5, (s["e_max_deg"], err)
+    # the issue's bound for this noise (with light turbulence besides): (1, 0.5, 0.5) deg
+    assert rc == 0 and not s["diverged"] and np.all(np.array(s["e_max_deg"]) < [1.0, 0.5, 0.5]), (s["e_max_deg"], err)
 
 
 @pytest.mark.parametrize("plant,command_filter,law", [("jsbsim", False, "ls"), ("surrogate", False, "lyapunov"),
@@ -110,3 +142,45 @@ def test_a_case_that_names_no_law_flies_the_same_one_from_every_door(cli, tmp_pa
     assert rc == 0, err
     assert api.adaptation == campaign.adaptation == flown["adaptation"] == law
     np.testing.assert_array_equal(np.asarray(api.c22), np.asarray(campaign.c22))
+
+
+@pytest.mark.parametrize("maneuver", ["f16-fig1", "paper-fig3"])
+def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors(maneuver):
+    """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
+    errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
+    f16-fig1 0.031, 0.051, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
+    against 0.078, 0.048, 0.022)."""
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver=maneuver, rate_hz=100.0)
+    s = fly(case, prepare(case))[1]
+    assert not s["diverged"] and np.all(np.array(s["e_max_deg"]) <= 3 * np.array(s["reference"]["e_max_deg"])), \
+        s["e_max_deg"]
+
+
+def test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1(f16_sets):
+    """The identifier's z_alpha (ls_w1) from 0 to within 25 % of the identified FC1 value by 3 s
+    of f16-fig1 at 100 Hz (the alpha ramp excites it; Eq. 21 alone leaves it near 0). 25 %: the
+    flight's own data settle it 15 % from the identified set (measured: -1.21 at 3 s, -1.14 at
+    10 s, against -0.997), which the identification fitted over a wider envelope."""
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=3.0)
+    res = fly(case, prepare(case))[0]
+    z = res.columns()["z_alpha_hat"][-1]
+    assert abs(z - f16_sets["FC1"].w1[0]) < 0.25 * abs(f16_sets["FC1"].w1[0]), z
+
+
+@pytest.mark.parametrize("bounded", [True, False])
+def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
+    """f16-fig1 at 100 Hz in moderate turbulence (seed 8): unbounded, a vertical gust drives
+    z_alpha's estimate to +8 (an unstable lift slope) in the first half second and the pitch loop
+    departs at 6.3 s; held within z_alpha_range (the rule's) it flies."""
+    import math
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.runner import fly
+    values = {} if bounded else {"z_alpha_range": (-math.inf, math.inf)}
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=7.0, turbulence="moderate", turbulence_seed=8,
+                law=law_for("f16", False, values, rate_hz=100.0))
+    s = fly(case, prepare(case))[1]
+    assert s["diverged"] != bounded, (s["diverged_at_s"], s["reason"])
