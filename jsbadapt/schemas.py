@@ -510,6 +510,8 @@ class RunSummary(BaseModel):
     diverged_at_s: Finite | None = None
     e_max_deg: Annotated[list[Finite | None], Field(min_length=3, max_length=3)]
     params: str | None = None
+    surface_units: Annotated[list[Literal["rad", "norm"]], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="each surface's units, aileron, rudder, elevator (the time series' da_deg or da_norm)")
     trim_u_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         None, description="the trim deflections da, dr, de, deg (of a normalised surface: its units times "
                           "180/pi; controls.png draws the commands from them)")

@@ -117,12 +117,19 @@ def run_dir(tmp_path_factory):
     return d
 
 
+def _summary_with(d, **keys):
+    summary = json.loads((d / "summary.json").read_text())
+    (d / "summary.json").write_text(json.dumps({**summary, **keys}))
+
+
 @pytest.mark.parametrize("damage,message", [
     (lambda d: (d / "timeseries.csv").write_text((d / "timeseries.csv").read_text()[:-40]), "rows of different lengths"),
     (lambda d: (d / "timeseries.csv").write_text("t,x\n"), "holds no samples"),
     (lambda d: (d / "summary.json").write_text('{"outputs": 3}'), "summary.json: outputs"),
     (lambda d: (d / "summary.json").write_text('{"outp'), "is not a run directory"),
     (lambda d: (d / "summary.json").unlink(), "is not a run directory"),
+    (lambda d: _summary_with(d, surface_units=True), "surface_units"),
+    (lambda d: _summary_with(d, surface_units=["rad", "deg", "rad"]), "surface_units[2]: input should be 'rad' or 'norm'"),
 ])
 def test_broken_run_directories_are_bad_input(cli, run_dir, tmp_path, damage, message):
     d = tmp_path / "broken"
