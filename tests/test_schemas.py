@@ -129,7 +129,8 @@ def _summary_with(d, **keys):
     (lambda d: (d / "summary.json").write_text('{"outp'), "is not a run directory"),
     (lambda d: (d / "summary.json").unlink(), "is not a run directory"),
     (lambda d: _summary_with(d, surface_units=True), "surface_units"),
-    (lambda d: _summary_with(d, surface_units=["rad", "deg", "rad"]), "surface_units[2]: input should be 'rad' or 'norm'"),
+    (lambda d: _summary_with(d, surface_units=["rad", "deg", "rad"]),
+     "surface_units[2]: input should be 'rad' or 'norm'"),
 ])
 def test_broken_run_directories_are_bad_input(cli, run_dir, tmp_path, damage, message):
     d = tmp_path / "broken"
