@@ -139,6 +139,26 @@ def test_t38_flies_its_fig1_at_fc2_within_the_papers_e_m_under_the_papers_law(t3
     assert np.max(np.abs(run["da_norm"])) == pytest.approx(math.radians(s["u_max_deg"][0]), rel=0.05)
 
 
+@pytest.fixture(scope="module")
+def t38_both(tmp_path_factory):
+    """The T-38 onboarded at the default FC1 and FC2, from a small sample: the law starts from FC1's set."""
+    from jsbadapt.cli import main
+    out = tmp_path_factory.mktemp("onboard") / "T38"
+    assert main(["onboard", "T38", "--samples", "600", "--out", str(out)]) == 0
+    return load_aircraft(str(out))
+
+
+def test_t38_fig3_at_fc2_tracks_under_the_default_law_as_its_estimates_meet_their_ceilings(t38_both, cli, tmp_path):
+    # from 10 % of FC1's set, l_delta_r's estimate reaches its projection ceiling within 0.5 s; the
+    # identifier's update projected for wuh alone let l_p's run away (measured: e_max 3.0, 0.22,
+    # 0.72 deg in the first 1.5 s, B singular at 3.1 s on the 3,000-sample set; 0.023, 0.023, 0.021 now)
+    rc, out, err = cli("fly", "--aircraft", t38_both.directory, "--fc", "FC2", "--maneuver",
+                       t38_both.directory / "maneuvers" / "fig3-FC2.toml", "--duration", "1.5", "--no-plots",
+                       "--out", tmp_path / "r")
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert rc == 0 and s["adaptation"] == "ls" and max(s["e_max_deg"]) < 0.05, (err, s["e_max_deg"])
+
+
 def test_a_rad_aircraft_is_drawn_in_degrees(cli, tmp_path):
     rc, out, err = cli("fly", "--plant", "surrogate", "--duration", "0.5", "--no-plots", "--out", tmp_path / "r")
     assert rc == 0, err
