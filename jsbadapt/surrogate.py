@@ -15,10 +15,11 @@ from . import model
 from .params import Known, ParameterSet
 
 
-def bounds(limits) -> np.ndarray:
-    """(2, 3) limits from (3,) symmetric ones (lower = -limit) or (2, 3) given whole."""
+def bounds(limits, rates: bool = False) -> np.ndarray:
+    """(2, 3) limits from (3,) symmetric ones or (2, 3) given whole: positions (lower = -limit,
+    upper) or, with ``rates``, rates (decreasing = increasing, both > 0)."""
     a = np.asarray(limits, float)
-    return np.array([-a, a]) if a.shape == (3,) else a
+    return np.array([a if rates else -a, a]) if a.shape == (3,) else a
 
 
 class SurrogatePlant:
@@ -40,7 +41,7 @@ class SurrogatePlant:
         self.x = model.trim_state(self.params)
         self.u = np.zeros(3)
         self.limits_rad = None if limits_rad is None else bounds(limits_rad)
-        self.rate_limits_rad_s = None if rate_limits_rad_s is None else bounds(rate_limits_rad_s)
+        self.rate_limits_rad_s = None if rate_limits_rad_s is None else bounds(rate_limits_rad_s, rates=True)
         self.continuous = self.limits_rad is None and self.rate_limits_rad_s is None
         self.command = np.zeros(3)
 

@@ -1,0 +1,151 @@
+"""The plants' surface path: what the law commands reaches the surfaces through actuators with
+the aircraft's limits, and what the plants tell the law (state, trim constants) is the FDM's."""
+
+import math
+
+import numpy as np
+import pytest
+
+from jsbadapt import model
+from jsbadapt.jsbsim_plant import STATE_PROPERTIES, JSBSimPlant
+from jsbadapt.surrogate import SurrogatePlant
+
+DT = 1e-3
+# an actuator unlike the F-16's symmetric ones: each surface's lower and upper limits (rad, from
+# trim's side of zero) and decreasing and increasing rates (rad/s) all differ
+LIMITS = np.array([[-0.30, -0.20, -0.40], [0.25, 0.35, 0.15]])
+RATES = np.array([[0.5, 0.8, 0.3], [1.0, 0.4, 0.6]])
+
+
+def limited(f16_sets, limits=LIMITS, rates=RATES):
+    plant = SurrogatePlant(f16_sets["FC1"], limits_rad=limits, rate_limits_rad_s=rates)
+    plant.reset()
+    return plant
+
+
+def test_the_limited_surrogates_surfaces_rise_at_their_increasing_rates(f16_sets):
+    plant = limited(f16_sets)
+    plant.apply(np.full(3, 1.0))             # beyond every upper limit: the rate limit binds first
+    for _ in range(10):
+        plant.advance(DT)
+    # JSBSim's actuator: at most rate x dt a step towards the command
+    np.testing.assert_allclose(plant.surface_positions() - plant.trim_u, 10 * DT * RATES[1], rtol=1e-9)
+
+
+def test_the_limited_surrogates_surfaces_fall_at_their_decreasing_rates(f16_sets):
+    plant = limited(f16_sets)
+    plant.apply(np.full(3, -1.0))
+    for _ in range(10):
+        plant.advance(DT)
+    np.testing.assert_allclose(plant.surface_positions() - plant.trim_u, -10 * DT * RATES[0], rtol=1e-9)
+
+
+def test_the_limited_surrogates_surfaces_stop_at_their_upper_limits(f16_sets):
+    plant = limited(f16_sets)
+    plant.apply(np.full(3, 1.0))
+    for _ in range(2000):                    # 2 s: every surface reaches its limit (0.35 / 0.4 s at most)
+        plant.advance(DT)
+    # the limits are absolute positions, trim included, as JSBSim's <clipto>
+    np.testing.assert_allclose(plant.surface_positions(), LIMITS[1], rtol=1e-12)
+
+
+def test_the_limited_surrogates_surfaces_stop_at_their_lower_limits(f16_sets):
+    plant = limited(f16_sets)
+    plant.apply(np.full(3, -1.0))
+    for _ in range(3000):                    # 3 s: the slowest, 0.4 + 0.02 rad at 0.3 rad/s, takes 1.4 s
+        plant.advance(DT)
+    np.testing.assert_allclose(plant.surface_positions(), LIMITS[0], rtol=1e-12)
+
+
+def test_symmetric_limits_are_the_same_both_ways(f16_sets):
+    plant = limited(f16_sets, limits=LIMITS[1], rates=RATES[1])
+    plant.apply(np.full(3, -1.0))
+    for _ in range(3000):
+        plant.advance(DT)
+    np.testing.assert_allclose(plant.surface_positions(), -LIMITS[1], rtol=1e-12)
+
+
+def test_a_limited_surrogate_within_its_limits_follows_its_command(f16_sets):
+    plant = limited(f16_sets)
+    u = np.array([3e-4, -2e-4, 1e-4])       # less than one step of travel on every surface
+    plant.apply(u)
+    plant.advance(DT)
+    np.testing.assert_allclose(plant.surface_positions() - plant.trim_u, u, rtol=1e-12)
+
+
+def test_reset_brings_the_limited_surrogate_back_to_trim(f16_sets):
+    plant = limited(f16_sets)
+    plant.apply(np.full(3, 1.0))
+    for _ in range(50):
+        plant.advance(DT)
+    x = plant.reset()
+    plant.advance(DT)                        # a command left over from before the reset would move a surface
+    assert np.array_equal(plant.surface_positions(), plant.trim_u)
+    np.testing.assert_allclose(x, model.trim_state(f16_sets["FC1"]), rtol=0, atol=0)
+
+
+def test_the_ideal_surrogates_long_step_is_its_substeps(f16_sets):
+    # advance(dt) integrates in substeps of max_step_s: one call of 10 ms is ten of 1 ms
+    one, ten = SurrogatePlant(f16_sets["FC1"]), SurrogatePlant(f16_sets["FC1"])
+    for p in (one, ten):
+        p.reset()
+        p.apply(np.array([0.05, -0.02, -0.03]))
+    one.advance(10 * DT)
+    for _ in range(10):
+        ten.advance(DT)
+    np.testing.assert_allclose(one.state(), ten.state(), rtol=1e-12, atol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def jsbsim_f16(f16):
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    return plant
+
+
+def test_the_jsbsim_plants_state_is_the_fdms_in_the_papers_order(jsbsim_f16):
+    # x = (p, q, r, alpha, beta, phi, theta), rad and rad/s (Eq. 28)
+    names = ("velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec", "aero/alpha-rad",
+             "aero/beta-rad", "attitude/phi-rad", "attitude/theta-rad")
+    assert STATE_PROPERTIES == names
+    jsbsim_f16.apply(np.array([0.02, 0.01, -0.01]))     # every state off zero
+    for _ in range(200):
+        jsbsim_f16.advance(DT)
+    np.testing.assert_array_equal(jsbsim_f16.state(), [jsbsim_f16.fdm[n] for n in names])
+
+
+def test_the_jsbsim_plants_inertia_ratios_are_the_papers(f16):
+    # Eq. 28: i1 = (Iz - Iy) / Ix, i2 = (Iz - Ix) / Iy, i3 = (Iy - Ix) / Iz, of JSBSim's own inertia
+    # at trim (the fuel burnt in flight changes it)
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    ix, iy, iz = (plant.fdm[f"inertia/i{a}{a}-slugs_ft2"] for a in "xyz")
+    k = plant.known()
+    np.testing.assert_allclose([k.i1, k.i2, k.i3], [(iz - iy) / ix, (iz - ix) / iy, (iy - ix) / iz], rtol=1e-12)
+
+
+def test_the_jsbsim_plants_trim_constants_are_the_trims(f16):
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    k = plant.known()
+    fdm = plant.fdm
+    assert (k.alpha0, k.theta0) == (fdm["aero/alpha-rad"], fdm["attitude/theta-rad"])
+    assert k.g0_V == pytest.approx(fdm["accelerations/gravity-ft_sec2"] / fdm["velocities/vt-fps"], rel=1e-12)
+    # FC1 is Mach 0.9 at 20,000 ft (the paper's): 933 ft/s in the standard atmosphere
+    assert fdm["velocities/vt-fps"] == pytest.approx(0.9 * 1036.9, rel=2e-3)
+
+
+def test_the_jsbsim_plant_refuses_a_step_that_is_not_the_laws(jsbsim_f16):
+    with pytest.raises(ValueError, match="1000 Hz"):
+        jsbsim_f16.advance(2 * DT)
+
+
+def test_the_jsbsim_plant_holds_level_flight_at_trim(f16):
+    # trimmed: with the surfaces at their trim and the autothrottle on, half a second changes the
+    # angles by less than a hundredth of a degree
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    x0 = plant.reset()
+    plant.apply(np.zeros(3))
+    for _ in range(500):
+        plant.advance(DT)
+    assert np.max(np.abs(plant.state()[3:] - x0[3:])) < math.radians(0.01)
