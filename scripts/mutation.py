@@ -1,12 +1,16 @@
 """Mutation testing of the core with Cosmic Ray: plant small bugs one at a time, run the tests that
 should catch them, and list the ones that survive.
 
-    pip install cosmic-ray
+    pip install -e ".[mutation]"
     python scripts/mutation.py [--modules command outputs model] [--sample 200] [--seed 2026]
 
-It works on a clone of HEAD in a temporary folder (Cosmic Ray edits the sources in place), with
-numba's JIT off (``NUMBA_DISABLE_JIT=1``: a mutant then costs no compilation; the kernels run as
-the Python they are written in). Operators that cannot make a plausible bug here are left out:
+It works on a clone of HEAD in a temporary folder (Cosmic Ray edits the sources in place). The
+modules numba compiles into the kernels (:func:`jsbadapt.kernel_cache.kernel_modules`) are tested
+with its JIT off (``NUMBA_DISABLE_JIT=1``: a mutant then costs no compilation; the kernels run as
+the Python they are written in); the others (the plants, the campaigns) with it on, the kernels
+compiled once by the baseline run and loaded from numba's cache by every mutant (an edit to a
+module outside the kernels keeps the cache). Of a module only partly in the core, the mutants
+outside its :data:`SCOPE` are left out. Operators that cannot make a plausible bug here are left out:
 bitwise, shift, power, modulo and floor-division replacements, removing a decorator (``@njit``
 only), ``True``/``False`` swaps (``cache=True`` only). ``--sample N`` draws N of the remaining
 mutants at random. It prints the share killed and the diff of every survivor, and keeps the
@@ -16,6 +20,7 @@ session in ``runs/mutation/<modules>.sqlite`` (``cr-report`` reads it).
 from __future__ import annotations
 
 import argparse
+import ast
 import random
 import sqlite3
 import subprocess
@@ -38,9 +43,41 @@ TESTS = {
             "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model",
             "tests/test_modular.py::test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates",
             "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused"],
+    # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
+    "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
+                     "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
+                     "tests/test_fdm_rate_gust.py::test_the_cosine_gust_reaches_the_aircraft",
+                     "tests/test_constraint_aware.py::test_a_command_acts_from_the_next_step_on_jsbsim_and_on_the_limited_surrogate",
+                     "tests/test_constraint_aware.py::test_surrogate_surface_limits_are_jsbsims",
+                     "tests/test_onboard.py::test_t38_pass_through_drives_both_ailerons_and_every_engine",
+                     "tests/test_onboard.py::test_f15_pass_through_elevator_moves_at_its_rate_to_its_limit",
+                     "tests/test_plant_plumbing.py"],
+    "surrogate": ["tests/test_constraint_aware.py::test_a_command_acts_from_the_next_step_on_jsbsim_and_on_the_limited_surrogate",
+                  "tests/test_constraint_aware.py::test_surrogate_surface_limits_are_jsbsims",
+                  "tests/test_constraint_aware.py::test_the_integrator_does_not_wind_up_while_the_aileron_saturates",
+                  "tests/test_surrogate_flights.py", "tests/test_plant_plumbing.py"],
+    "passthrough": ["tests/test_jsbsim_plant.py::test_no_fly_by_wire_path_is_left",
+                    "tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
+                    "tests/test_jsbsim_plant.py::test_untrimmable_flight_condition_is_bad_input",
+                    "tests/test_onboard.py::test_t38_pass_through_drives_both_ailerons_and_every_engine",
+                    "tests/test_onboard.py::test_f15_pass_through_elevator_moves_at_its_rate_to_its_limit",
+                    "tests/test_onboard.py::test_a_derived_property_with_a_gain",
+                    "tests/test_onboard.py::test_f4n_whose_fcs_lives_in_system_files_flies_through_the_pass_through",
+                    "tests/test_constraint_aware.py::test_surrogate_surface_limits_are_jsbsims",
+                    "tests/test_plant_plumbing.py"],
+    # batch resume: what is done, what a resume flies, the summary judged again (surrogate campaigns)
+    "batch": ["tests/test_batch_resume.py", "tests/test_batch.py::test_resumed_campaign_is_judged_by_its_bounds_now"],
 }
 # flights of the law, seconds each with the JIT off: run after the quick tests
 SLOW = {"tests/test_lyapunov.py"}
+# of a module only partly in the core, the top-level definitions that are: the plant's surface path
+# (not its gusts, turbulence or FlightGear stream), the pass-through's actuator channels and trim,
+# the campaign's resume and summary (not its loading, drawing or schedulers)
+SCOPE = {
+    "jsbsim_plant": {"JSBSimPlant"},
+    "passthrough": {"_passthrough_channel", "trim_level"},
+    "batch": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "badness", "_group_key", "_group"},
+}
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
     "core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)_.*",
@@ -51,9 +88,22 @@ EXCLUDED = [
 
 
 def test_command(modules: list[str]) -> str:
-    """The tests of ``modules``, the quick ones first (``-x`` stops at the first failure), JIT off."""
+    """The tests of ``modules``, the quick ones first (``-x`` stops at the first failure); numba's
+    JIT off where a module is compiled into the kernels."""
+    sys.path.insert(0, str(ROOT))
+    from jsbadapt.kernel_cache import kernel_modules
+
     tests = sorted({t for m in modules for t in TESTS[m]}, key=lambda t: (t in SLOW, t))
-    return f"env NUMBA_DISABLE_JIT=1 {sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
+    jit = "NUMBA_DISABLE_JIT=1" if set(modules) & kernel_modules() else "NUMBA_DISABLE_JIT=0"
+    return f"env {jit} {sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
+
+
+def in_scope(module: str, source: str) -> set[int]:
+    """The lines of ``module`` (its source text) in the core: all, or those of its :data:`SCOPE`."""
+    if module not in SCOPE:
+        return set(range(1, source.count("\n") + 2))
+    return {line for node in ast.parse(source).body if getattr(node, "name", None) in SCOPE[module]
+            for line in range(node.lineno, node.end_lineno + 1)}
 
 
 def config(modules: list[str]) -> str:
@@ -64,9 +114,17 @@ def config(modules: list[str]) -> str:
             f'[cosmic-ray.filters.operators-filter]\nexclude-operators = [\n  {excluded},\n]\n')
 
 
-def sample(db: Path, n: int | None, seed: int) -> int:
-    """Mark all but ``n`` random mutants still to run as skipped; the number that will run."""
+def sample(db: Path, n: int | None, seed: int, clone: Path) -> int:
+    """Mark the mutants outside the core and all but ``n`` random ones of the rest as skipped; the
+    number that will run."""
     with sqlite3.connect(db) as c:
+        core = {}
+        for (path,) in c.execute("select distinct module_path from mutation_specs"):
+            core[path] = in_scope(Path(path).stem, (clone / path).read_text())
+        for job, path, row in c.execute("select job_id, module_path, start_pos_row from mutation_specs").fetchall():
+            if row not in core[path]:
+                c.execute("insert into work_results (worker_outcome, output, test_outcome, diff, job_id) "
+                          "values ('SKIPPED', 'outside the core', NULL, NULL, ?)", (job,))
         done = {r[0] for r in c.execute("select job_id from work_results")}
         # ordered by what each mutant is, not by its job id (a fresh uuid4 at every `cosmic-ray init`),
         # so that a seed draws the same mutants every time the sources are the same
@@ -109,7 +167,7 @@ def main() -> int:
             return 1
         cr("cosmic-ray", "init", "mutation.toml", str(db))
         cr("cr-filter-operators", str(db), "mutation.toml")
-        print(f"{sample(db, args.sample, args.seed)} mutants to run", flush=True)
+        print(f"{sample(db, args.sample, args.seed, clone)} mutants to run", flush=True)
         cr("cosmic-ray", "exec", "mutation.toml", str(db))
     with sqlite3.connect(db) as c:
         outcomes = dict(c.execute("select test_outcome, count(*) from work_results where test_outcome is not null "

@@ -1,0 +1,159 @@
+"""A campaign's resume and its summary, in-process: what counts as done, what a resume flies, and
+the counts of the summary against the cases' own summaries on disk."""
+
+import json
+import shutil
+
+import aircraft_copies
+import pytest
+
+from jsbadapt.batch import done_ids, judge, load_campaign, run_campaign, summarise
+
+CAMPAIGN = """name = "resume"
+[run]
+duration_s = 1.0
+[bounds]
+e_max_paper_factor = 2.0
+[[grid]]
+plant = ["surrogate"]
+maneuver = ["paper-fig1", "paper-fig3"]
+[monte_carlo]
+draws = 2
+seed = 3
+estimates_rel = 0.2
+"""
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory, f16):
+    """A campaign of four surrogate cases and two JSBSim cases that raise (an untrimmable flight
+    condition; the draws are of every grid), flown once: (campaign file, output folder, the ids
+    of the cases that raised)."""
+    where = tmp_path_factory.mktemp("campaign")
+    path = where / "campaign.toml"
+    path.write_text(CAMPAIGN + f'[[grid]]\nplant = ["jsbsim"]\nadaptation = ["lyapunov"]\n'
+                    f'aircraft = ["{aircraft_copies.untrimmable(f16, where)}"]\nfc = ["M25"]\nmaneuver = ["paper-fig3"]\n')
+    run_campaign(path, where / "out", workers=1, progress=False)
+    raised = {p.parent.name for p in (where / "out" / "cases").glob("*/summary.json")
+              if "error" in json.loads(p.read_text())}
+    assert len(raised) == 2
+    return path, where / "out", raised
+
+
+def copy_of(flown, tmp_path):
+    path, out, raised = flown
+    shutil.copytree(out, tmp_path / "out")
+    return path, tmp_path / "out", raised
+
+
+def case_summaries(out):
+    return {p.parent.name: p for p in (out / "cases").glob("*/summary.json")}
+
+
+def test_a_resume_flies_the_cases_without_a_summary_and_only_them(flown, tmp_path):
+    path, out, raised = copy_of(flown, tmp_path)
+    summaries = case_summaries(out)
+    flown_ok = sorted(set(summaries) - raised)
+    for case in flown_ok[:2]:
+        summaries[case].unlink()
+    before = {c: p.stat().st_mtime_ns for c, p in summaries.items() if p.exists()}
+    run_campaign(path, out, workers=1, progress=False)
+    # the cases that raised are not done either: the resume flies them again, with the two deleted
+    again = {c for c, p in case_summaries(out).items() if before.get(c) != p.stat().st_mtime_ns}
+    assert again == set(flown_ok[:2]) | raised
+
+
+def test_the_cases_done_are_those_with_a_summary_of_a_flight(flown):
+    _, out, raised = flown
+    assert done_ids(out) == set(case_summaries(out)) - raised
+
+
+def test_a_damaged_summary_is_not_done(flown, tmp_path):
+    _, out, raised = copy_of(flown, tmp_path)
+    summaries = case_summaries(out)
+    damaged = sorted(set(summaries) - raised)[0]
+    summaries[damaged].write_text(summaries[damaged].read_text()[:40])      # a write cut short
+    assert done_ids(out) == set(summaries) - raised - {damaged}
+
+
+def test_a_campaign_not_started_has_nothing_done(tmp_path):
+    assert done_ids(tmp_path / "never") == set()
+
+
+def test_the_campaign_summary_counts_its_cases_summaries(flown):
+    path, out, _ = flown
+    s = json.loads((out / "summary.json").read_text())
+    cases = [json.loads(p.read_text()) for p in case_summaries(out).values()]
+    passed = sum(c["passed"] for c in cases)
+    errors = sum(1 for c in cases if "error" in c)
+    diverged = sum(1 for c in cases if "error" not in c and c["diverged"])
+    assert (s["cases"], s["done"], s["passed"], s["failed"], s["errors"], s["diverged"], s["pass_rate"]) == \
+        (6, 6, passed, 6 - passed, errors, diverged, passed / 6)
+
+
+def test_a_partly_flown_campaign_counts_only_its_finished_cases(flown, tmp_path):
+    path, out, raised = copy_of(flown, tmp_path)
+    summaries = case_summaries(out)
+    for case in sorted(set(summaries) - raised)[:3]:
+        summaries[case].unlink()
+    meta, cases = load_campaign(path)
+    s = summarise(out, cases, meta)
+    assert (s["cases"], s["done"], s["errors"]) == (6, 3, 2)
+
+
+def test_the_worst_cases_listed_first_are_those_that_raised(flown):
+    _, out, raised = flown
+    assert {w["case_id"] for w in json.loads((out / "summary.json").read_text())["worst"][:2]} == raised
+
+
+def test_a_case_summary_holds_no_timing(flown):
+    # results must not depend on the machine: the wall time is kept apart, in timing.json
+    _, out, _ = flown
+    summary = json.loads(next(iter(case_summaries(out).values())).read_text())
+    assert not {"wall_time_s", "loop_wall_s"} & set(summary)
+
+
+def test_a_cases_timing_is_kept_beside_its_summary(flown):
+    _, out, _ = flown
+    for case in case_summaries(out):
+        assert json.loads((out / "cases" / case / "timing.json").read_text())["wall_time_s"] > 0
+
+
+def test_a_case_summary_names_its_case_and_bounds(flown):
+    path, out, _ = flown
+    _, cases = load_campaign(path)
+    for spec in cases:
+        s = json.loads((out / "cases" / spec.id / "summary.json").read_text())
+        assert (s["case_id"], s["settings"], s["bounds"]) == (spec.id, spec.settings, spec.bounds)
+
+
+def flight(flown):
+    """A surrogate case's summary that passed its bounds."""
+    _, out, raised = flown
+    return next(s for c, p in sorted(case_summaries(out).items()) if c not in raised
+                for s in [json.loads(p.read_text())] if s["passed"])
+
+
+def test_an_absolute_e_max_bound_breaks_only_the_outputs_above_it(flown):
+    s = flight(flown)
+    e = s["e_max_deg"]
+    bound = [e[0] * 0.5, e[1] * 2.0, e[2] * 0.5]         # below the first and third, above the second
+    broken = judge(s, {"e_max_deg": bound})
+    assert [b.split()[1] for b in broken] == [s["outputs"][0], s["outputs"][2]]
+
+
+def test_a_bound_met_with_equality_passes(flown):
+    s = flight(flown)
+    assert judge(s, {"e_max_deg": s["e_max_deg"], "final_error_deg": max(s["final_error_deg"])}) == []
+
+
+def test_a_final_error_bound_below_the_final_error_breaks(flown):
+    s = flight(flown)
+    assert len(judge(s, {"final_error_deg": 0.5 * max(s["final_error_deg"])})) == 1
+
+
+def test_the_paper_factor_bound_is_relative_to_the_papers_e_m(flown):
+    s = flight(flown)
+    paper = s["reference"]["e_max_deg"]
+    factor = 0.99 * min(e / p for e, p in zip(s["e_max_deg"], paper))     # just below every output's ratio
+    assert len(judge(s, {"e_max_paper_factor": factor})) == 3
