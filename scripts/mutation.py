@@ -65,8 +65,8 @@ TESTS = {
                     "tests/test_onboard.py::test_f4n_whose_fcs_lives_in_system_files_flies_through_the_pass_through",
                     "tests/test_constraint_aware.py::test_surrogate_surface_limits_are_jsbsims",
                     "tests/test_plant_plumbing.py"],
-    # batch resume: what is done, what a resume flies, the summary judged again (surrogate campaigns)
-    "batch": ["tests/test_batch_resume.py", "tests/test_batch.py::test_resumed_campaign_is_judged_by_its_bounds_now"],
+    # campaign resume: what is done, what a resume flies, the summary judged again (surrogate campaigns)
+    "campaign": ["tests/test_campaign_resume.py", "tests/test_batch.py::test_resumed_campaign_is_judged_by_its_bounds_now"],
 }
 # flights of the law, seconds each with the JIT off: run after the quick tests
 SLOW = {"tests/test_lyapunov.py"}
@@ -76,7 +76,7 @@ SLOW = {"tests/test_lyapunov.py"}
 SCOPE = {
     "jsbsim_plant": {"JSBSimPlant"},
     "passthrough": {"_passthrough_channel", "trim_level"},
-    "batch": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "badness", "_group_key", "_group"},
+    "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "badness", "_group_key", "_group"},
 }
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",

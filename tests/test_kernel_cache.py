@@ -65,6 +65,6 @@ def test_an_edit_to_a_plant_keeps_the_cache(tmp_path, monkeypatch):
 
 def test_an_edit_to_the_campaigns_keeps_the_cache(tmp_path, monkeypatch):
     pkg, cached = _copy_of_package(tmp_path, monkeypatch)
-    _edit(pkg / "batch.py", "def ", "def  ")
+    _edit(pkg / "campaign.py", "def ", "def  ")
     kernel_cache.ensure_consistent()
     assert cached.exists()

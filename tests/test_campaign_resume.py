@@ -7,7 +7,7 @@ import shutil
 import aircraft_copies
 import pytest
 
-from jsbadapt.batch import done_ids, judge, load_campaign, run_campaign, summarise
+from jsbadapt.campaign import done_ids, judge, load_campaign, run_campaign, summarise
 
 CAMPAIGN = """name = "resume"
 [run]
