@@ -70,11 +70,13 @@ TESTS = {
 }
 # flights of the law, seconds each with the JIT off: run after the quick tests
 SLOW = {"tests/test_lyapunov.py"}
-# of a module only partly in the core, the top-level definitions that are: the plant's surface path
-# (not its gusts, turbulence or FlightGear stream), the pass-through's actuator channels and trim,
-# the campaign's resume and summary (not its loading, drawing or schedulers)
+# of a module only partly in the core, the definitions that are (top-level, or Class.method): the
+# JSBSim plant's step, command, surface positions, state and trim constants (not its gust,
+# turbulence, FlightGear stream or flight log), the pass-through's actuator channels and trim, the
+# campaign's resume and summary (not its loading, drawing or schedulers)
 SCOPE = {
-    "jsbsim_plant": {"JSBSimPlant"},
+    "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.state", "JSBSimPlant.known",
+                     "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant.surface_positions"},
     "passthrough": {"_passthrough_channel", "trim_level"},
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "badness", "_group_key", "_group"},
 }
@@ -102,8 +104,10 @@ def in_scope(module: str, source: str) -> set[int]:
     """The lines of ``module`` (its source text) in the core: all, or those of its :data:`SCOPE`."""
     if module not in SCOPE:
         return set(range(1, source.count("\n") + 2))
-    return {line for node in ast.parse(source).body if getattr(node, "name", None) in SCOPE[module]
-            for line in range(node.lineno, node.end_lineno + 1)}
+    defs = [(node.name, node) for node in ast.parse(source).body if hasattr(node, "name")]
+    defs += [(f"{name}.{n.name}", n) for name, node in defs if isinstance(node, ast.ClassDef)
+             for n in node.body if hasattr(n, "name")]
+    return {line for name, node in defs if name in SCOPE[module] for line in range(node.lineno, node.end_lineno + 1)}
 
 
 def config(modules: list[str]) -> str:

@@ -149,3 +149,11 @@ def test_the_jsbsim_plant_holds_level_flight_at_trim(f16):
     for _ in range(500):
         plant.advance(DT)
     assert np.max(np.abs(plant.state()[3:] - x0[3:])) < math.radians(0.01)
+
+
+def test_the_jsbsim_plants_trim_is_straight_and_level(f16):
+    # level: the flight path angle theta - alpha is 0 with the wings level and no sideslip; straight:
+    # no rate about any axis
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    p, q, r, alpha, beta, phi, theta = plant.reset()
+    np.testing.assert_allclose([p, q, r, beta, phi, theta - alpha], 0.0, atol=math.radians(1e-3))
