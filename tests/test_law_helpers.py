@@ -261,3 +261,11 @@ def test_the_design_noise_rule_holds_the_noise_to_half_an_actuator_step():
     g = modular_gains(100.0, 0.05, b, R)
     per_sample = (np.array(g["c11"]) + np.array(g["K0"])) * g["c22"] * math.radians(0.05) / b
     np.testing.assert_allclose(per_sample, 0.5 * R[[0, 2, 1]] / 100.0, rtol=1e-12)
+
+
+def test_the_least_squares_law_with_the_command_filter_is_refused_whatever_string_names_it():
+    from jsbadapt.errors import InputError
+    from jsbadapt.law import LawConfig
+    name = "".join(["l", "s"])          # as read from a file: equal to the literal "ls", not the same object
+    with pytest.raises(InputError, match="least-squares"):
+        LawConfig(adaptation=name, command_filter=True)
