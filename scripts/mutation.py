@@ -42,7 +42,9 @@ TESTS = {
             "tests/test_constraint_aware.py::test_a_saturated_aileron_is_not_answered_with_rudder",
             "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model",
             "tests/test_modular.py::test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates",
-            "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused"],
+            "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused",
+            "tests/test_robustness.py::test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused",
+            "tests/test_ls_regressor.py"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",

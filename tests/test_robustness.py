@@ -44,6 +44,13 @@ def test_sign_pattern_that_admits_a_singular_Dh_is_refused(f16_sets):
         control_constraints(dict(SIGNS, l_delta_r=-1), ENVELOPE, f16_sets["FC1"].wu)
 
 
+def test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused(f16_sets):
+    # l_delta_a n_delta_r and l_delta_r n_delta_a both positive (the test above: both negative):
+    # det Dh's two roll-yaw terms can then cancel as well
+    with pytest.raises(InputError, match="singular Dh"):
+        control_constraints(dict(SIGNS, n_delta_r=1), ENVELOPE, f16_sets["FC1"].wu)
+
+
 def test_projection_keeps_U2_from_rising_and_the_estimates_in_the_set(f16_sets):
     """A margin the paper's 10 % estimates violate: they start on the boundary, and the projection
     acts through the run; on the design model U2 must still never rise."""
