@@ -127,8 +127,9 @@ def sample(db: Path, n: int | None, seed: int, clone: Path) -> int:
         core = {}
         for (path,) in c.execute("select distinct module_path from mutation_specs"):
             core[path] = in_scope(Path(path).stem, (clone / path).read_text())
+        filtered = {r[0] for r in c.execute("select job_id from work_results")}
         for job, path, row in c.execute("select job_id, module_path, start_pos_row from mutation_specs").fetchall():
-            if row not in core[path]:
+            if row not in core[path] and job not in filtered:
                 c.execute("insert into work_results (worker_outcome, output, test_outcome, diff, job_id) "
                           "values ('SKIPPED', 'outside the core', NULL, NULL, ?)", (job,))
         done = {r[0] for r in c.execute("select job_id from work_results")}
