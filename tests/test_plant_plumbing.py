@@ -157,3 +157,64 @@ def test_the_jsbsim_plants_trim_is_straight_and_level(f16):
     plant = JSBSimPlant(f16, "FC1", 1000.0)
     p, q, r, alpha, beta, phi, theta = plant.reset()
     np.testing.assert_allclose([p, q, r, beta, phi, theta - alpha], 0.0, atol=math.radians(1e-3))
+
+
+def test_the_jsbsim_plant_takes_the_laws_step_to_rounding(f16):
+    # a step summed from its parts (the runner's t + dt - t) is the law's within rounding
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    t0 = plant.fdm["simulation/sim-time-sec"]
+    plant.advance(DT * (1 + 1e-12))
+    assert plant.fdm["simulation/sim-time-sec"] - t0 == pytest.approx(DT, rel=1e-9)
+
+
+def test_the_jsbsim_plant_refuses_half_the_laws_step(jsbsim_f16):
+    with pytest.raises(ValueError, match="1000 Hz"):
+        jsbsim_f16.advance(0.5 * DT)
+
+
+def test_the_autothrottle_acts_at_its_own_rate(f16):
+    # Autothrottle.RATE_HZ = 100: at a 1 kHz law the throttle command changes at most every tenth step
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    plant.apply(np.array([0.0, 0.0, -0.02]))       # nose up: the aircraft slows, the autothrottle answers
+    throttle = []
+    for _ in range(200):
+        plant.advance(DT)
+        throttle.append(plant.fdm["fcs/throttle-cmd-norm"])
+    changed = np.flatnonzero(np.diff(throttle)) + 1
+    assert len(changed) > 5 and np.all(changed % 10 == changed[0] % 10)
+
+
+def test_the_autothrottle_integrates_at_a_law_slower_than_its_rate(f16):
+    # at a 40 Hz law (slower than the autothrottle's 100 Hz) it acts every law step, over the step
+    plant = JSBSimPlant(f16, "FC1", 40.0)
+    plant.reset()
+    plant.apply(np.array([0.0, 0.0, -0.02]))
+    for _ in range(20):
+        plant.advance(1 / 40.0)
+    assert plant.autothrottle.integral != 0.0
+
+
+def test_a_late_gust_reaches_the_aircraft(f16):
+    # the gust fires on the FDM step of its start, however many steps into the flight (500 here)
+    from jsbadapt.jsbsim_plant import Gust
+    plant = JSBSimPlant(f16, "FC1", 100.0, gust=Gust(30.0, start_s=0.5, rise_s=0.1, steady_s=0.1, fall_s=0.1))
+    plant.reset()
+    east = []
+    for _ in range(70):
+        plant.advance(0.01)
+        east.append(plant.fdm["atmosphere/total-wind-east-fps"])
+    assert max(east) == pytest.approx(30.0, rel=1e-6)
+
+
+def test_a_realtime_flight_keeps_to_the_wall_clock(f16):
+    # 0.3 s of flight paced to the wall clock: no sooner than 0.3 s, and without falling behind by
+    # more than a loaded machine's second (JSBSim flies 0.3 s of the F-16 in about 0.05 s)
+    import time
+    plant = JSBSimPlant(f16, "FC1", 100.0, realtime=True)
+    plant.reset()
+    t0 = time.perf_counter()
+    for _ in range(30):
+        plant.advance(0.01)
+    assert 0.3 <= time.perf_counter() - t0 < 1.3
