@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from jsbadapt import model
-from jsbadapt.jsbsim_plant import STATE_PROPERTIES, JSBSimPlant
+from jsbadapt.jsbsim_plant import STATE_PROPERTIES, Autothrottle, JSBSimPlant
 from jsbadapt.surrogate import SurrogatePlant
 
 DT = 1e-3
@@ -218,3 +218,69 @@ def test_a_realtime_flight_keeps_to_the_wall_clock(f16):
     for _ in range(30):
         plant.advance(0.01)
     assert 0.3 <= time.perf_counter() - t0 < 1.3
+
+
+def test_an_elevator_that_falls_slower_than_it_rises_falls_at_its_decreasing_rate(f16, tmp_path):
+    import shutil
+
+    from jsbadapt.aircraft import load_aircraft
+    copy = tmp_path / "f16-slow-down"
+    shutil.copytree(f16.directory, copy)
+    toml = copy / "aircraft.toml"
+    text = toml.read_text()
+    assert text.count("rate_limit_deg_s = 60.0") == 1
+    toml.write_text(text.replace("rate_limit_deg_s = 60.0", "rate_limit_deg_s = [30.0, 60.0]"))   # decreasing, increasing
+    plant = JSBSimPlant(load_aircraft(copy), "FC1", 1000.0)
+    plant.reset()
+    plant.apply(np.array([0.0, 0.0, -0.2]))
+    for _ in range(10):
+        plant.advance(DT)
+    assert plant.surface_positions()[2] - plant.trim_u[2] == pytest.approx(-10 * DT * math.radians(30.0), rel=1e-6)
+
+
+def test_a_wind_of_four_numbers_is_bad_input(f16):
+    from jsbadapt.errors import InputError
+    with pytest.raises(InputError, match="three finite numbers"):
+        JSBSimPlant(f16, "FC1", 1000.0, wind_ned_fps=(1.0, 2.0, 3.0, 4.0))
+
+
+def test_a_gust_starts_on_its_fdm_step_whatever_the_laws_rate(f16):
+    # a start in the middle of a 100 Hz law step (FDM step 206 of 1 kHz): the wind a law step later
+    # is the one of a 1 kHz law, which fires it on that FDM step by itself
+    from jsbadapt.jsbsim_plant import Gust
+    wind = {}
+    for rate, n in ((100.0, 21), (1000.0, 210)):
+        plant = JSBSimPlant(f16, "FC1", rate, fdm_rate_hz=1000.0, gust=Gust(30.0, start_s=0.206, rise_s=0.1))
+        plant.reset()
+        for _ in range(n):
+            plant.advance(1 / rate)
+        wind[rate] = plant.fdm["atmosphere/total-wind-east-fps"]
+    assert wind[100.0] > 0 and wind[100.0] == pytest.approx(wind[1000.0], rel=1e-9)
+
+
+def test_each_autothrottle_update_integrates_the_speed_error_over_its_10_ms(f16):
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    at = plant.autothrottle
+    plant.apply(np.array([0.0, 0.0, -0.02]))
+    updates = []
+    for _ in range(100):
+        V, before = plant.V_fps(), at.integral
+        plant.advance(DT)
+        if at.integral != before:
+            updates.append((at.integral - before, (at.V_ref - V) / Autothrottle.RATE_HZ))
+    assert len(updates) >= 5           # every tenth step, less the first (at trim: no error)
+    np.testing.assert_allclose(*zip(*updates), rtol=1e-9)
+
+
+def test_the_surrogates_step_is_the_ode_solution(f16_sets):
+    # RK4 in 1 ms substeps against scipy's adaptive Runge-Kutta at a tolerance far below RK4's error
+    from scipy.integrate import solve_ivp
+    ps = f16_sets["FC1"]
+    u = np.array([0.05, -0.03, -0.04])
+    plant = SurrogatePlant(ps)
+    x0 = plant.reset()
+    plant.apply(u)
+    plant.advance(0.2)
+    ref = solve_ivp(lambda t, x: plant.xdot(x, u), (0.0, 0.2), x0, method="DOP853", rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(plant.state(), ref.y[:, -1], rtol=1e-8, atol=1e-10)
