@@ -157,3 +157,26 @@ def test_the_paper_factor_bound_is_relative_to_the_papers_e_m(flown):
     paper = s["reference"]["e_max_deg"]
     factor = 0.99 * min(e / p for e, p in zip(s["e_max_deg"], paper))     # just below every output's ratio
     assert len(judge(s, {"e_max_paper_factor": factor})) == 3
+
+
+def test_a_saturation_above_its_bound_breaks_the_case(flown):
+    s = dict(flight(flown), saturation={"position": [0.2, 0.0, 0.0], "rate": [0.0, 0.1, 0.0]})
+    assert judge(s, {"saturation_max": 0.15}) == ["saturated 20.00% of steps > 15.00%"]
+
+
+def test_a_saturation_within_its_bound_passes(flown):
+    s = dict(flight(flown), saturation={"position": [0.2, 0.0, 0.0], "rate": [0.0, 0.1, 0.0]})
+    assert judge(s, {"saturation_max": 0.2}) == []
+
+
+def test_a_campaign_without_a_scheduler_flies_without_dask(tmp_path):
+    # Dask is an optional extra (only --scheduler needs it); its Client(None) would start a local
+    # cluster, so a campaign that took that path by mistake would still fly where Dask is installed
+    import subprocess
+    import sys
+    path = tmp_path / "campaign.toml"
+    path.write_text('[run]\nduration_s = 0.5\n[[grid]]\nplant = ["surrogate"]\nmaneuver = ["paper-fig3"]\n')
+    code = ("import sys; sys.modules['dask'] = sys.modules['distributed'] = None; from jsbadapt.cli import main; "
+            f"sys.exit(main(['batch', {str(path)!r}, '--out', {str(tmp_path / 'out')!r}, '--workers', '1', '--no-progress']))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
