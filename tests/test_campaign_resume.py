@@ -7,7 +7,9 @@ import shutil
 import aircraft_copies
 import pytest
 
-from jsbadapt.campaign import done_ids, judge, load_campaign, run_campaign, summarise
+import numpy as np
+
+from jsbadapt.campaign import _group, _group_key, done_ids, judge, load_campaign, run_campaign, summarise
 
 CAMPAIGN = """name = "resume"
 [run]
@@ -164,9 +166,11 @@ def test_a_saturation_above_its_bound_breaks_the_case(flown):
     assert judge(s, {"saturation_max": 0.15}) == ["saturated 20.00% of steps > 15.00%"]
 
 
-def test_a_saturation_within_its_bound_passes(flown):
+def test_a_saturation_at_its_bound_passes(flown):
     s = dict(flight(flown), saturation={"position": [0.2, 0.0, 0.0], "rate": [0.0, 0.1, 0.0]})
-    assert judge(s, {"saturation_max": 0.2}) == []
+    # 2 x 0.1 is 0.2 to the bit, but another float object than the literal above, as a bound read
+    # from the campaign file is
+    assert judge(s, {"saturation_max": 2 * 0.1}) == []
 
 
 def test_a_campaign_without_a_scheduler_flies_without_dask(tmp_path):
@@ -180,3 +184,47 @@ def test_a_campaign_without_a_scheduler_flies_without_dask(tmp_path):
             f"sys.exit(main(['batch', {str(path)!r}, '--out', {str(tmp_path / 'out')!r}, '--workers', '1', '--no-progress']))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+def test_a_campaign_with_no_case_done_passes_none(flown, tmp_path):
+    path, out, _ = copy_of(flown, tmp_path)
+    for p in case_summaries(out).values():
+        p.unlink()
+    meta, cases = load_campaign(path)
+    assert summarise(out, cases, meta)["pass_rate"] == 0.0
+
+
+def groups_of(flown):
+    _, out, _ = flown
+    s = json.loads((out / "summary.json").read_text())
+    cases = [json.loads(p.read_text()) for p in case_summaries(out).values()]
+    return s["groups"], cases
+
+
+def test_a_groups_percentiles_are_its_cases_median_and_95th(flown):
+    groups, cases = groups_of(flown)
+    checked = 0
+    for g in groups:
+        if g["e_max_deg"] is None:          # the group that raised: nothing flown
+            continue
+        e = np.array([c["e_max_deg"] for c in cases if _group_key(c["settings"]) == g["group"]])
+        for i, name in enumerate(g["outputs"]):
+            got = g["e_max_deg"][name]
+            assert (got["p50"], got["p95"]) == pytest.approx((np.median(e[:, i]), np.quantile(e[:, i], 0.95)), rel=1e-12)
+            checked += 1
+    assert checked == 6
+
+
+def test_a_groups_counts_are_its_cases(flown):
+    groups, cases = groups_of(flown)
+    for g in groups:
+        members = [c for c in cases if _group_key(c["settings"]) == g["group"]]
+        assert (g["cases"], g["passed"], g["errors"]) == (
+            len(members), sum(c["passed"] for c in members), sum(1 for c in members if "error" in c))
+
+
+def test_a_group_counts_its_diverged_cases(flown):
+    _, cases = groups_of(flown)
+    members = [c for c in cases if "error" not in c][:2]
+    members = [dict(members[0], diverged=True), members[1]]
+    assert _group("g", members)["diverged"] == 1
