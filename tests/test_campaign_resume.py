@@ -2,7 +2,9 @@
 the counts of the summary against the cases' own summaries on disk."""
 
 import json
+import re
 import shutil
+import tomllib
 
 import aircraft_copies
 import pytest
@@ -168,9 +170,8 @@ def test_a_saturation_above_its_bound_breaks_the_case(flown):
 
 def test_a_saturation_at_its_bound_passes(flown):
     s = dict(flight(flown), saturation={"position": [0.2, 0.0, 0.0], "rate": [0.0, 0.1, 0.0]})
-    # 2 x 0.1 is 0.2 to the bit, but another float object than the literal above, as a bound read
-    # from the campaign file is
-    assert judge(s, {"saturation_max": 2 * 0.1}) == []
+    bound = tomllib.loads("saturation_max = 0.2")      # read from a file: another float object than the literal
+    assert judge(s, bound) == []
 
 
 def test_a_campaign_without_a_scheduler_flies_without_dask(tmp_path):
@@ -228,3 +229,28 @@ def test_a_group_counts_its_diverged_cases(flown):
     members = [c for c in cases if "error" not in c][:2]
     members = [dict(members[0], diverged=True), members[1]]
     assert _group("g", members)["diverged"] == 1
+
+
+def resumed_with_progress(flown, tmp_path, capsys):
+    """The campaign resumed on two workers with its progress bar, after two of its flights were
+    deleted: (the bar's last state, the summaries of the cases flown again)."""
+    path, out, raised = copy_of(flown, tmp_path)
+    summaries = case_summaries(out)
+    for case in sorted(set(summaries) - raised)[:2]:
+        summaries[case].unlink()
+    before = {c: p.stat().st_mtime_ns for c, p in case_summaries(out).items()}
+    capsys.readouterr()
+    run_campaign(path, out, workers=2, progress=True)
+    bar = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
+    again = [json.loads(p.read_text()) for c, p in case_summaries(out).items() if before.get(c) != p.stat().st_mtime_ns]
+    return bar, again
+
+
+def test_a_resumes_progress_bar_ends_at_every_case(flown, tmp_path, capsys):
+    bar, again = resumed_with_progress(flown, tmp_path, capsys)
+    assert len(again) == 4 and "6/6" in bar, bar
+
+
+def test_a_resumes_progress_bar_counts_the_failures_it_flew(flown, tmp_path, capsys):
+    bar, again = resumed_with_progress(flown, tmp_path, capsys)
+    assert re.search(r"failed=(\d+)", bar).group(1) == str(sum(not s["passed"] for s in again)), bar
