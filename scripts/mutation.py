@@ -80,7 +80,7 @@ SCOPE = {
     "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.state", "JSBSimPlant.known",
                      "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant.surface_positions"},
     "passthrough": {"_passthrough_channel", "trim_level"},
-    "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "badness", "_group_key", "_group"},
+    "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
 }
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
