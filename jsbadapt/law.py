@@ -55,12 +55,19 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # The least-squares identifier's own states after the paper's: per axis (roll, pitch, yaw) the
 # filtered measurement h (3), the filtered regressors phif (9 + 4 + 8) and the covariances
 # (row-major), the actuators' modelled deflections ua (3, rad from trim), the law's clock t (s: the
-# identification input's time), the high-pass filter's states of the measurement and regressors.
+# identification input's time), the high-pass filter's states of the measurement and regressors,
+# the residual estimator's own filters of them (``ls_residual_wn``), and the z_alpha identifier's
+# (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states.
 LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
-                             ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21)])
+                             ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
+                             ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
+                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8)])
 XI_LS_SIZE = XI_LS.itemsize // 8
-LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI = (_field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif"))
+LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
+    _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
+LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
+                                                                        "w1_hp_phif"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -83,13 +90,20 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
+    ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
 EXCITATION_HZ = (2.0, 1.4, 1.7)
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
+# the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
+# below which its output loop takes the high gain (modular_gains)
+SIDESLIP_RATE_LOOP = 15.0
+SIDESLIP_KNEE_DEG = 0.1
+# the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
+RESIDUAL_WN = 50.0
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -142,6 +156,10 @@ class LawConfig:
     is not learnt as a parameter error, and the integral of the error leaves out what the
     deflections' limits made (no wind-up). Its Lyapunov function (z1, z2 and the parameter errors)
     never rises on the design model, limits or not.
+
+    ``s_knee_deg`` (1 or 3, deg; 0: the paper's linear loop) makes the output loop's gain on ``s``
+    fall from ``c11`` at small errors to ``c11_large`` beyond the knee (:func:`_sigma`): high gain
+    where the tracking is fine, bounded demands where a disturbance makes a large error.
     """
 
     c11: float | np.ndarray = 12.726
@@ -178,6 +196,11 @@ class LawConfig:
     predict_s: float = 0.0
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
+    ls_residual_wn: float = 0.0
+    ls_w1: bool = False
+    z_alpha_range: tuple = (-np.inf, np.inf)
+    c11_large: float | np.ndarray | None = None
+    s_knee_deg: float | np.ndarray = 0.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -235,10 +258,25 @@ class LawConfig:
             raise InputError("the state predictor (predict_s) serves the least-squares law, whose actuator model it uses")
         if not (math.isfinite(self.ls_residual) and 0.0 <= self.ls_residual <= 1.0):
             raise InputError(f"ls_residual must be between 0 and 1, got {self.ls_residual!r}")
+        if not (math.isfinite(self.ls_residual_wn) and self.ls_residual_wn >= 0):
+            raise InputError(f"ls_residual_wn must be a non-negative number of rad/s, got {self.ls_residual_wn!r}")
+        za_lo, za_hi = (float(v) for v in self.z_alpha_range)
+        if not za_lo < za_hi:       # (false for a NaN bound too)
+            raise InputError(f"z_alpha_range: a lower and a higher bound, got {self.z_alpha_range!r}")
+        if self.ls_w1 and self.adaptation != "ls":
+            raise InputError("ls_w1 (w1 from the identifier) serves the least-squares adaptation")
         if self.ls_residual > 0 and self.adaptation != "ls":
             raise InputError("the residual compensation (ls_residual) uses the least-squares identifier's filters")
         if np.any(exc > 0) and self.adaptation != "ls":
             raise InputError("the identification input (excitation_deg) serves the least-squares adaptation")
+        large = c1 if self.c11_large is None else np.broadcast_to(np.asarray(self.c11_large, float), (3,)).copy()
+        knee = np.broadcast_to(np.asarray(self.s_knee_deg, float), (3,)).copy()
+        if not (np.all(np.isfinite(large)) and np.all(large > 0) and np.all(large <= c1)
+                and np.all(np.isfinite(knee)) and np.all(knee >= 0)):
+            raise InputError("the output loop's large-error gain: 0 < c11_large <= c11, s_knee_deg >= 0 (1 or 3 "
+                             "values each)")
+        if np.any(knee > 0) and self.command_filter:
+            raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
@@ -254,7 +292,9 @@ class LawConfig:
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
-                            ("ls_residual", self.ls_residual),
+                            ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
+                            ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
+                            ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -297,6 +337,7 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
+        xi[LS_W1P] = ls_p0
     return xi
 
 
@@ -392,7 +433,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     c1, c2, K0 = g.c11, g.c22, g.K0             # by channel
     adapt, tol, sigma, Li = g.adapt, g.singular_tol, g.sigma, g.L_inv
     n = len(xi)
-    xm = x                      # the measured state: the identifier's
+    xm, trig_m = x, trig        # the measured state: the identifier's
     predicting = g.least_squares and g.predict_s > 0.0
     if predicting:              # the controller acts on the state its command will meet
         x = _predicted(x, xi, known, g, trig)
@@ -400,6 +441,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     y = y_t(output_set, x)
     e = (y[0] - command[0, 0], y[1] - command[0, 1], y[2] - command[0, 2])
     s = (e[0] + K0[0] * xi[0], e[1] + K0[1] * xi[1], e[2] + K0[2] * xi[2])
+    k1 = (_sigma(s[0], c1[0], g.c11_large[0], g.s_knee[0]), _sigma(s[1], c1[1], g.c11_large[1], g.s_knee[1]),
+          _sigma(s[2], c1[2], g.c11_large[2], g.s_knee[2]))
+    c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
         rows[row, OUT_E + i] = e[i]
         rows[row, OUT_S + i] = s[i]
@@ -411,9 +455,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(output_set, x, w1h, known)
     P0 = Phi0_t(output_set, x, known, trig)
-    a = (-c1[0] * s[0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
-         -c1[1] * s[1] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]),
-         -c1[2] * s[2] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]))
+    a = (-k1[0][0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
+         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]),
+         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]))
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g.command_filter:
         return _cfb_into(x, xi, e, s, B, od, output_set, known, g, rows, row)
@@ -423,7 +467,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     # G = -(c11 I + K0) C - J[Phi w1h] - J[Phi0] - J[B omega_d]   (3 x 4, row-major)
     JP, J0 = jac_Phi_t(output_set, x, w1h, known), jac_Phi0_t(output_set, x, known, trig)
     JB = jac_B_t(output_set, x, od, known, trig)
-    cK0, cK1, cK2 = c1[0] + K0[0], c1[1] + K0[1], c1[2] + K0[2]
+    cK0, cK1, cK2 = c1d[0] + K0[0], c1d[1] + K0[1], c1d[2] + K0[2]
     pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
          -(JP[3] + J0[3] + JB[3]),
@@ -442,6 +486,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         PTs = PhiT_t(output_set, x, s, known)
         w1d0 = (PTs[0] + psi1d[0] * ot[0] + psi1d[2] * ot[1] + psi1d[4] * ot[2]) * Li[0]   # Eq. 21
         w1d1 = (PTs[1] + psi1d[1] * ot[0] + psi1d[3] * ot[1] + psi1d[5] * ot[2]) * Li[1]
+        if g.least_squares and g.ls_w1:
+            w1d0 = _ls_w1_into(xm, xi, model.F0_t(xm, known, trig_m), xm[3] - known.alpha0, g, rows, row, OUT_XID)
         if sigma > 0.0:
             w1d0 -= sigma * (xi[3] - g.sigma_reference[0])
             w1d1 -= sigma * (xi[4] - g.sigma_reference[1])
@@ -450,9 +496,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
            G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
-    rhs = (gf0[0] + cK0 * command[1, 0] - c1[0] * K0[0] * e[0] - Pwd[0] + command[2, 0],
-           gf0[1] + cK1 * command[1, 1] - c1[1] * K0[1] * e[1] - Pwd[1] + command[2, 1],
-           gf0[2] + cK2 * command[1, 2] - c1[2] * K0[2] * e[2] - Pwd[2] + command[2, 2])
+    rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * e[0] - Pwd[0] + command[2, 0],
+           gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * e[1] - Pwd[1] + command[2, 1],
+           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * e[2] - Pwd[2] + command[2, 2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, known)
     psi_rows = model.psi_rows_t(x, known, trig)
@@ -510,6 +556,19 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
 
 
 @njit(cache=True, error_model="numpy")
+def _sigma(s, c11, c11_large, knee):
+    """The output loop's feedback on one channel's ``s`` and its slope: ``c11 s`` (the paper's) for
+    ``knee = 0``; else ``c11_large s + (c11 - c11_large) knee tanh(s / knee)``, slope ``c11`` at small
+    ``|s|`` and ``c11_large`` beyond ``knee`` (rad), so that a small error meets the high gain and a
+    crosswind's step of sideslip only the low one. ``s sigma(s) >= min(c11, c11_large) s^2``: the
+    Lyapunov function of ``s`` falls as with the smaller linear gain."""
+    if not knee > 0.0:
+        return c11 * s, c11
+    th = math.tanh(s / knee)
+    return c11_large * s + (c11 - c11_large) * knee * th, c11_large + (c11 - c11_large) * (1.0 - th * th)
+
+
+@njit(cache=True, error_model="numpy")
 def _predicted(x, xi, k, g, trig):
     """The state ``g.predict_s`` seconds ahead of the measured ``x`` (7,), by one Euler step of the
     design model at the current estimates under the identifier's modelled deflections ``ua``: the
@@ -560,17 +619,54 @@ def _residual(x, xi, g):
     it cancels a moment the model lacks (JSBSim's aerodynamics beyond Eq. 28, a gust's) and the part
     of the control-effectiveness error the estimates have not yet removed, within the filter's
     bandwidth: an uncertainty and disturbance estimator (Zhong and Rees, 2004) on the identifier's
-    own states."""
+    own states, or with ``ls_residual_wn > 0`` on filters of its own at that bandwidth (the same
+    equations, ``lambda = ls_residual_wn``), so that it can be fast while the identifier's filter
+    stays slow (a fast filter shrinks the filtered regressors, so the identifier's information)."""
     return (_residual_axis(x, xi, g, 0, 0), _residual_axis(x, xi, g, 1, LS_SIZES[0]),
             _residual_axis(x, xi, g, 2, LS_SIZES[0] + LS_SIZES[1]))
 
 
 @njit(cache=True, error_model="numpy")
 def _residual_axis(x, xi, g, a, off):
-    r = x[a] - xi[LS_H + a]
+    own = g.ls_residual_wn > 0.0
+    h, phif = (LS_RH, LS_RPHI) if own else (LS_H, LS_PHI)
+    r = x[a] - xi[h + a]
     for i in range(LS_SIZES[a]):
-        r -= xi[LS_PHI + off + i] * xi[LS_THETA[off + i]]
-    return g.ls_filter * r
+        r -= xi[phif + off + i] * xi[LS_THETA[off + i]]
+    return (g.ls_residual_wn if own else g.ls_filter) * r
+
+
+@njit(cache=True, error_model="numpy")
+def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
+    """z_alpha from the identifier (``ls_w1``): Eq. 28's angle of attack equation
+    ``alpha_dot = f0_alpha + z_alpha dalpha`` (f0 :func:`jsbadapt.model.F0_t`), filtered and
+    high-passed as :func:`_ls_into` does the moments and fitted by the same normalised least
+    squares. Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
+    ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
+    a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
+    near 0; 0.051 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
+    a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
+    with noise, paper-fig3's roll e_max 0.7-1.9 deg against 0.3). ``z_alpha_range`` (the rule's:
+    0.5 to 2 times the reference condition's z_alpha) keeps it physical: in f16-fig1's moderate
+    turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
+    slope) in the first half second and the pitch loop departed at 6.3 s; with 0.05 to 5 times, one
+    of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s)."""
+    lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
+    h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
+    out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
+    out[r, xd + LS_W1PHI] = -lam * pf + dal
+    yf = x[3] - h
+    out[r, xd + LS_W1G] = -mu * xi[LS_W1G] + yf
+    out[r, xd + LS_W1GPHI] = -mu * xi[LS_W1GPHI] + pf
+    pg = pf - mu * xi[LS_W1GPHI]
+    eps = yf - mu * xi[LS_W1G] - pg * xi[W1H.start]
+    m2 = 1.0 + kap * P * pg * pg
+    out[r, xd + LS_W1P] = beta_f * (1.0 - P / pmax) * P - P * P * pg * pg / m2
+    rate = P * pg * eps / m2
+    lo, hi = g.z_alpha_range[0], g.z_alpha_range[1]
+    if (xi[W1H.start] >= hi and rate > 0.0) or (xi[W1H.start] <= lo and rate < 0.0):
+        return 0.0              # held within z_alpha_range (its known sign): a gust read as lift cannot flip it
+    return rate
 
 
 @njit(cache=True, error_model="numpy")
@@ -626,6 +722,12 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
     for i in range(5):
         phi[13 + i] = pr[i]
     phi[18], phi[19], phi[20] = u[0], u[0] * dal, u[1]
+    lr = g.ls_residual_wn
+    if lr > 0.0:                # the residual estimator's own filters (else they stay at rest)
+        for a in range(3):
+            out[r, xd + LS_RH + a] = -lr * xi[LS_RH + a] + lr * x[a] + p0[a]
+        for i in range(21):
+            out[r, xd + LS_RPHI + i] = -lr * xi[LS_RPHI + i] + phi[i]
     pf = np.empty(9)
     mu = g.ls_highpass
     pg = np.empty(21)           # the regressors the identifier fits: filtered, then high-passed
@@ -844,10 +946,22 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     (rad of surface per rad of error, 8 by default) with equal bandwidths in the two loops:
     ``c22_i = c11_i + K0_i = w_i = min(sqrt(gearing b_i), 0.15 rate_hz)``, split ``c11 : K0 = 1 : 4``.
     The cap keeps the fastest poles (rad/s) at a seventh of the sample rate (Hz) or less, where a
-    sampled and held law loses little phase. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
-    roll w 12.8, pitch 11.2, sideslip 4.9 rad/s; at 50 Hz roll and pitch 7.5. The 1.8 deg of
-    sideslip a 30 ft/s crosswind makes at FC1 then asks for 15 deg of the 30 deg rudder, where the
-    paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
+    sampled and held law loses little phase. Sideslip, whose surface is the weakest (the F-16's
+    rudder: 3 per rad s^2, w 4.9 rad/s) and whose error a crosswind steps, takes a nonlinear output
+    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz)``, beyond the knee
+    (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b / c22, c22)`` (the same gearing, split 1 : 4),
+    below it ``c11 = c22``: calm-air sideslip tracks with the high gain (f16-fig1 at 100 Hz from 10 %:
+    beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's 1.8 deg step meets
+    the gearing. Roll and pitch keep the linear loop: the same knee there cost more under the
+    issue's sensor noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with
+    noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
+    The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
+    the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
+    stays at 10 rad/s, which learns faster. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
+    roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
+    beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
+    the 1.8 deg of sideslip a 30 ft/s crosswind makes at FC1 asks for about 15 deg of the 30 deg
+    rudder, where the paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in
     every channel, diverged in that crosswind, in light turbulence and under 0.05 deg of noise;
     frozen at the identified estimates too, so the limit was the gain against the actuators). The
     precision the lower gains give up is the learned model's to supply (``ls_residual``).
@@ -866,7 +980,15 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     b = np.abs(np.asarray(control_power, float))
     if noise_deg <= 0:
         w = np.minimum(np.sqrt(gearing * b), 0.15 * rate_hz)
-        return {"c11": (w / 5.0).tolist(), "K0": (4.0 * w / 5.0).tolist(), "c22": w.tolist()}
+        c11, K0, c22 = w / 5.0, 4.0 * w / 5.0, w.copy()
+        # sideslip: the rate loop at SIDESLIP_RATE_LOOP, the output loop's large-error gain holding
+        # the gearing, its small-error gain the rate loop's, below the knee
+        c22[2] = min(SIDESLIP_RATE_LOOP, 0.15 * rate_hz)
+        total = min(gearing * b[2] / c22[2], c22[2])
+        large = c11.copy()
+        c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
+        return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
+                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz)}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

@@ -202,6 +202,9 @@ class LawFile(Table):
     c11: _per(LoopGain, 3) | None = Field(None, description="output loop gain on s, one or (phi, alpha or theta, beta)"
                                                              " (the paper's 12.726)")
     c22: _per(LoopGain, 3) | None = Field(None, description="rate loop gain on omega_t, one or (p, q, r) (5)")
+    c11_large: _per(LoopGain, 3) | None = Field(None, description="output loop gain beyond s_knee_deg (c11)")
+    s_knee_deg: _per(NonNegative, 3) | None = Field(None, description="where the output loop's gain falls from "
+                                                                      "c11 to c11_large, deg (0: linear)")
     K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
     L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
     L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")
@@ -229,6 +232,12 @@ class LawFile(Table):
     excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
+    ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
+                                                                 "bandwidth, rad/s (0: the identifier's filter)")
+    ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
+                                                 "(true by default)")
+    z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="least squares: the bounds z_alpha's estimate is held within (ls_w1)")
     ls_residual: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
         None, description="least squares: share of the identifier's residual the rate loop cancels (1)")
     design_noise_deg: NonNegative | None = Field(None, description="least squares: design the gains for this "
