@@ -282,3 +282,11 @@ def test_the_least_squares_law_with_the_command_filter_is_refused_whatever_strin
     name = "".join(["l", "s"])          # as read from a file: equal to the literal "ls", not the same object
     with pytest.raises(InputError, match="least-squares"):
         LawConfig(adaptation=name, command_filter=True)
+
+
+def test_a_negative_omegadot_max_is_refused():
+    # the command filter's rate limit is a magnitude: below zero it is no limit at all
+    from jsbadapt.errors import InputError
+    from jsbadapt.law import LawConfig
+    with pytest.raises(InputError, match="omegadot_max"):
+        LawConfig(command_filter=True, omegadot_max=-50.0)
