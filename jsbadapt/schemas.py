@@ -299,7 +299,9 @@ RUN_SETTINGS = ("duration_s", "autothrottle", "sampled", "wind_ned_fps", "projec
 RunTable = create_model(
     "RunTable", __base__=Table, __doc__="``[run]``: options of every case (those of `jsbadapt fly`).",
     timeseries=(bool, Field(False, description="also keep each case's timeseries.csv")),
-    record_hz=(Positive, Field(100.0, description="the timeseries' rate, Hz")),
+    record_hz=(Positive, Field(100.0, description="the timeseries' (and the ACMI files') rate, Hz")),
+    acmi=(bool, Field(False, description="also write each JSBSim case's Tacview recording, flight.acmi, "
+                                          "beside its summary")),
     law=(LawFile | None, Field(None, description="gains, as in a --law file")),
     **{n: (SETTING_TYPES[n][0] | None, Field(None, description=SETTING_TYPES[n][1])) for n in RUN_SETTINGS})
 
@@ -508,6 +510,8 @@ class RunSummary(BaseModel):
     diverged_at_s: Finite | None = None
     e_max_deg: Annotated[list[Finite | None], Field(min_length=3, max_length=3)]
     params: str | None = None
+    surface_units: Annotated[list[Literal["rad", "norm"]], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="each surface's units, aileron, rudder, elevator (the time series' da_deg or da_norm)")
     trim_u_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         None, description="the trim deflections da, dr, de, deg (of a normalised surface: its units times "
                           "180/pi; controls.png draws the commands from them)")
