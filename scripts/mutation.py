@@ -77,8 +77,9 @@ SLOW = {"tests/test_lyapunov.py"}
 # turbulence, FlightGear stream or flight log), the pass-through's actuator channels and trim, the
 # campaign's resume and summary (not its loading, drawing or schedulers)
 SCOPE = {
-    "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.state", "JSBSimPlant.known",
-                     "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant.surface_positions"},
+    "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.reading", "JSBSimPlant.state",
+                     "JSBSimPlant.known", "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant._run_steps",
+                     "JSBSimPlant.surface_positions"},
     "passthrough": {"_passthrough_channel", "trim_level"},
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
 }
