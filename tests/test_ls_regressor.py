@@ -1,5 +1,5 @@
 """The least-squares identifier's regressor deflection with the actuator model (law._ls_into)
-against its docstring's formula, computed apart."""
+against its docstring's formula, computed apart, and the modelled deflection's rate."""
 
 import numpy as np
 
@@ -28,3 +28,21 @@ def test_the_regressor_deflection_is_the_mean_position_over_the_laws_step(f16_se
                  cfg.gains[0], out, 0, 0)
         rates[name] = out[0, LS_PHI:LS_PHI + 21]
     np.testing.assert_allclose(rates["model"], rates["plain"], rtol=1e-12, atol=1e-15)
+
+
+def test_the_modelled_deflection_moves_by_the_rate_limiters_step_over_one_law_step(f16_sets, rng):
+    # ua_dot = actuator_wn (ua_next - ua): one Euler step of 1 / actuator_wn (the law's step) lands
+    # ua on the rate limiter's output, as JSBSim moves the surface; the limiter passes at most
+    # u_rate / actuator_wn a step (0.01 rad here), so a large command moves ua by that and no more
+    ps = f16_sets["FC1"]
+    k = ps.known
+    x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+    ua, u = np.array([0.01, -0.02, 0.015]), np.array([0.3, -0.025, -0.2])
+    wa, rate = 100.0, 1.0
+    cfg = LawConfig(adaptation="ls", ls_actuators=True, ls_ramp=0.45, actuator_wn=wa, u_rate=rate)
+    xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+    xi[LS_UA:LS_UA + 3] = ua
+    out = np.zeros((1, len(xi)))
+    _ls_into(x, tuple(u), xi, model.psi0_t(x, k), model.psi_rows_t(x, k, model.trig_t(x, k)), x[3] - k.alpha0,
+             cfg.gains[0], out, 0, 0)
+    np.testing.assert_allclose(ua + out[0, LS_UA:LS_UA + 3] / wa, [0.02, -0.025, 0.005], rtol=1e-12)
