@@ -322,3 +322,28 @@ def test_a_negative_omegadot_max_is_refused():
     from jsbadapt.law import LawConfig
     with pytest.raises(InputError, match="omegadot_max"):
         LawConfig(command_filter=True, omegadot_max=-50.0)
+
+
+def test_each_body_rates_c22_damps_its_own_rate_error(f16_sets, rng):
+    # Eq. 21: v = ... - C22 omega_t, u = Dh^-1 v, and nothing else in u depends on C22 (omega_d is
+    # Eq. 13's, of s alone), so Dh (u' - u) = -(C22' - C22) omega_t channel by channel
+    from jsbadapt.law import LawConfig, law
+    from jsbadapt.model import D
+    from jsbadapt.outputs import output_set
+    ps, out = f16_sets["FC1"], output_set("phi-alpha-beta")
+    base, per_rate = np.array([5.0, 5.0, 5.0]), np.array([3.0, 7.0, 11.0])
+    for _ in range(5):
+        x, xi, command = _a_state(ps, rng)
+        a = law(x, xi, command, out, ps.known, LawConfig(c22=base))
+        b = law(x, xi, command, out, ps.known, LawConfig(c22=per_rate))
+        np.testing.assert_allclose(D(x, xi[WUH], ps.known) @ (b.u - a.u), -(per_rate - base) * a.omega_t,
+                                   rtol=1e-9, atol=1e-12)
+
+
+def test_the_design_noise_rules_rate_loop_is_a_seventh_of_the_sample_rate_at_most_8():
+    # modular_gains' docstring: c22 = min(8, 0.15 rate_hz), the fastest pole at 0.15 x the sample
+    # rate (Hz) where a sampled and held law loses little phase
+    from jsbadapt.law import modular_gains
+    b, R = np.array([20.0, 15.0, 3.0]), np.radians([80.0, 120.0, 60.0])
+    got = [modular_gains(f, 0.05, b, R)["c22"] for f in (20.0, 50.0, 100.0, 1000.0)]
+    np.testing.assert_allclose(got, [3.0, 7.5, 8.0, 8.0], rtol=1e-12)

@@ -64,6 +64,19 @@ def test_signs_without_a_cross_derivatives_hold_the_pitch_factor_and_leave_that_
     assert np.sign(xi[19 + 3]) == np.sign(ref[3]) and abs(xi[19 + 3]) >= 0.05 * abs(ref[3]) - 1e-9
 
 
+def test_every_control_estimate_is_held_within_its_ceiling_on_both_sides(f16_sets):
+    # |wuh_i| <= ceiling |wu_ref_i|: the reference itself is inside, one entry at 1.02 x its ceiling
+    # is outside on either side (a sign row refuses one side at most: the ceiling rows the other)
+    ref = f16_sets["FC1"].wu
+    C = control_constraints(SIGNS, ENVELOPE, ref, ceiling=5.0)
+    inside = lambda wu: bool(np.all(C[:, :7] @ wu >= C[:, 7] - 1e-12))
+    assert inside(ref)
+    for i in range(7):
+        for side in (1.0, -1.0):
+            wu = ref.copy()
+            wu[i] = side * 5.1 * abs(ref[i])
+            assert not inside(wu), (i, side)
+
 def test_signs_without_a_surfaces_own_derivative_are_refused(f16_sets):
     with pytest.raises(InputError, match="missing 'm_delta_e'"):
         control_constraints({n: v for n, v in SIGNS.items() if n != "m_delta_e"}, ENVELOPE, f16_sets["FC1"].wu)
