@@ -44,7 +44,10 @@ TESTS = {
             "tests/test_modular.py::test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates",
             "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused",
             "tests/test_robustness.py::test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused",
-            "tests/test_ls_regressor.py"],
+            "tests/test_robustness.py::test_every_control_estimate_is_held_within_its_ceiling_on_both_sides",
+            "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
+            "tests/test_default_law.py::test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond",
+            "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
