@@ -347,3 +347,19 @@ def test_the_design_noise_rules_rate_loop_is_a_seventh_of_the_sample_rate_at_mos
     b, R = np.array([20.0, 15.0, 3.0]), np.radians([80.0, 120.0, 60.0])
     got = [modular_gains(f, 0.05, b, R)["c22"] for f in (20.0, 50.0, 100.0, 1000.0)]
     np.testing.assert_allclose(got, [3.0, 7.5, 8.0, 8.0], rtol=1e-12)
+
+
+@pytest.mark.parametrize("command_filter", [False, True])
+def test_a_near_singular_Dh_is_refused_not_inverted(f16_sets, rng, command_filter):
+    # the yaw effectiveness estimates those of roll, n_delta_r 1e-6 off: Dh's roll and yaw rows
+    # (l_delta_a + l_alpha_delta_a dalpha, l_delta_r, 0) and (n_..., n_delta_r, 0) nearly parallel,
+    # det Dh = -m_delta_e (l_a n_delta_r - l_delta_r n_a) near 0: a Hadamard ratio far below 0.1
+    from jsbadapt.law import XI_CFB_SIZE, LawConfig, SingularityError, hadamard_ratio, law
+    from jsbadapt.model import D
+    from jsbadapt.outputs import output_set
+    ps, out = f16_sets["FC1"], output_set("phi-alpha-beta")
+    x, xi, command = _a_state(ps, rng, XI_CFB_SIZE if command_filter else XI_SIZE)
+    xi[WUH.start + 4:WUH.stop] = xi[WUH.start:WUH.start + 3] * (1.0, 1.0, 1.0 + 1e-6)
+    assert hadamard_ratio(D(x, xi[WUH], ps.known)) < 1e-5
+    with pytest.raises(SingularityError, match="Dh is singular"):
+        law(x, xi, command, out, ps.known, LawConfig(command_filter=command_filter))
