@@ -45,6 +45,8 @@ TESTS = {
             "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused",
             "tests/test_robustness.py::test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused",
             "tests/test_robustness.py::test_every_control_estimate_is_held_within_its_ceiling_on_both_sides",
+            "tests/test_robustness.py::test_each_surfaces_own_effectiveness_is_held_its_margin_from_zero",
+            "tests/test_robustness.py::test_a_cross_derivative_of_the_wrong_sign_is_outside",
             "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
             "tests/test_default_law.py::test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond",
             "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py"],

@@ -363,3 +363,41 @@ def test_a_near_singular_Dh_is_refused_not_inverted(f16_sets, rng, command_filte
     assert hadamard_ratio(D(x, xi[WUH], ps.known)) < 1e-5
     with pytest.raises(SingularityError, match="Dh is singular"):
         law(x, xi, command, out, ps.known, LawConfig(command_filter=command_filter))
+
+
+def test_the_command_filtered_lyapunov_function_falls_by_its_damping_at_the_true_parameters(f16_sets, rng):
+    # Farrell et al. 2009: with the estimates at the design model's values, z1_dot = -c11 z1 + B z2
+    # and z2_dot = -c22 z2 - B' z1, so V = (z1'z1 + z2'z2) / 2 has V_dot = -c11 z1'z1 - c22 z2'z2
+    # (the cross terms cancel). z1_dot from the outputs' rate along the plant's x_dot (central
+    # differences of y), z2_dot from the plant's body accelerations, the filters' rates from xi_dot
+    from jsbadapt.law import CF_CHI1, CF_CHI2, CF_WC, XI_CFB_SIZE, LawConfig, law
+    from jsbadapt.outputs import output_set
+    from jsbadapt.surrogate import SurrogatePlant
+    ps = f16_sets["FC1"]
+    plant, k = SurrogatePlant(ps, design=True), ps.known
+    cfg = LawConfig(command_filter=True)
+    for name in ("phi-alpha-beta", "phi-theta-beta"):
+        out = output_set(name)
+        for _ in range(5):
+            x, xi, command = _a_state(ps, rng, XI_CFB_SIZE)
+            xi[W1H], xi[W2H], xi[WUH] = ps.w1, ps.w2, ps.wu
+            xi[XI_SIZE:] = rng.normal(0, 0.01, XI_CFB_SIZE - XI_SIZE)
+            lo = law(x, xi, command, out, k, cfg)
+            xd = plant.xdot(x, lo.u)
+            h = 1e-6
+            ydot = (out.y(x + h * xd) - out.y(x - h * xd)) / (2 * h)
+            z1_dot = ydot - command[1] + cfg.K0 * lo.xi_dot[XS] - lo.xi_dot[CF_CHI1:CF_CHI1 + 3]
+            z2_dot = xd[:3] - lo.xi_dot[CF_WC:CF_WC + 3] - lo.xi_dot[CF_CHI2:CF_CHI2 + 3]
+            terms = np.r_[lo.s * z1_dot, lo.omega_t * z2_dot]
+            want = -cfg.c11 * lo.s @ lo.s - cfg.c22 * lo.omega_t @ lo.omega_t
+            assert abs(terms.sum() - want) < 1e-6 * np.abs(terms).sum(), name
+
+
+def test_the_design_noise_rules_total_gain_is_capped_by_the_sample_rate():
+    # modular_gains' docstring: c11 + K0 = min(5 + min(20, rate_hz / 5), the noise bound); at a
+    # negligible noise the cap binds in every channel: 15 at 50 Hz, 25 from 100 Hz on
+    from jsbadapt.law import modular_gains
+    b, R = np.array([20.0, 15.0, 3.0]), np.radians([80.0, 120.0, 60.0])
+    for f, cap in ((50.0, 15.0), (100.0, 25.0), (1000.0, 25.0)):
+        g = modular_gains(f, 1e-9, b, R)
+        np.testing.assert_allclose(np.add(g["c11"], g["K0"]), cap, rtol=1e-12)

@@ -50,18 +50,21 @@ def test_signs_without_a_cross_derivatives_hold_the_pitch_factor_and_leave_that_
     ref = f16_sets["FC1"].wu
     partial = {n: v for n, v in SIGNS.items() if n != "n_delta_a"}
     C = control_constraints(partial, ENVELOPE, ref)
-    inside = lambda wu: np.all(C[:, :7] @ wu >= C[:, 7] - 1e-12)
     for sign in (1.0, -1.0):            # either sign of n_delta_a and its alpha term, within the ceiling
         wu = ref.copy()
         wu[4:6] = sign * 2.0 * np.abs(ref[4:6])
-        assert inside(wu)
+        assert _inside(C, wu)
     wu = ref.copy()
     wu[3] = -0.01 * ref[3]              # m_delta_e past zero: outside, brought back to its margin
-    assert not inside(wu)
+    assert not _inside(C, wu)
     xi = initial_state(wu, 1.0)
     for _ in range(10):
         project_estimates(xi, LawConfig(constraints=C).gains)
     assert np.sign(xi[19 + 3]) == np.sign(ref[3]) and abs(xi[19 + 3]) >= 0.05 * abs(ref[3]) - 1e-9
+
+
+def _inside(C, wu):
+    return bool(np.all(C[:, :7] @ wu >= C[:, 7] - 1e-12))
 
 
 def test_every_control_estimate_is_held_within_its_ceiling_on_both_sides(f16_sets):
@@ -69,13 +72,45 @@ def test_every_control_estimate_is_held_within_its_ceiling_on_both_sides(f16_set
     # is outside on either side (a sign row refuses one side at most: the ceiling rows the other)
     ref = f16_sets["FC1"].wu
     C = control_constraints(SIGNS, ENVELOPE, ref, ceiling=5.0)
-    inside = lambda wu: bool(np.all(C[:, :7] @ wu >= C[:, 7] - 1e-12))
-    assert inside(ref)
+    assert _inside(C, ref)
     for i in range(7):
         for side in (1.0, -1.0):
             wu = ref.copy()
             wu[i] = side * 5.1 * abs(ref[i])
-            assert not inside(wu), (i, side)
+            assert not _inside(C, wu), (i, side)
+
+
+def test_each_surfaces_own_effectiveness_is_held_its_margin_from_zero(f16_sets):
+    # l_delta_a (with its alpha term, over the envelope), m_delta_e and n_delta_r keep their sign
+    # and margin x |reference|: at 0.06 x the reference inside, at 0.04 x outside (margin 0.05)
+    ref = f16_sets["FC1"].wu
+    C = control_constraints(SIGNS, ENVELOPE, ref, margin=0.05)
+    for i in (0, 3, 6):
+        got = []
+        for scale in (0.06, 0.04):
+            wu = ref.copy()
+            wu[i] = scale * ref[i]
+            if i == 0:
+                wu[1] = 0.0            # the effective l_delta_a is then l_delta_a over all the envelope
+            got.append(_inside(C, wu))
+        assert got == [True, False], i
+
+
+def test_a_cross_derivative_of_the_wrong_sign_is_outside(f16_sets):
+    # l_delta_r and the effective n_delta_a may reach zero but not cross it: at 0 inside, at -0.1 x
+    # the reference (n_alpha_delta_a 0: n_delta_a over all the envelope) outside
+    ref = f16_sets["FC1"].wu
+    C = control_constraints(SIGNS, ENVELOPE, ref)
+    for i in (2, 4):
+        got = []
+        for scale in (0.0, -0.1):
+            wu = ref.copy()
+            wu[i] = scale * ref[i]
+            if i == 4:
+                wu[5] = 0.0
+            got.append(_inside(C, wu))
+        assert got == [True, False], i
+
 
 def test_signs_without_a_surfaces_own_derivative_are_refused(f16_sets):
     with pytest.raises(InputError, match="missing 'm_delta_e'"):
