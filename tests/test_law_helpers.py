@@ -365,22 +365,26 @@ def test_a_near_singular_Dh_is_refused_not_inverted(f16_sets, rng, command_filte
         law(x, xi, command, out, ps.known, LawConfig(command_filter=command_filter))
 
 
-def test_the_command_filtered_lyapunov_function_falls_by_its_damping_at_the_true_parameters(f16_sets, rng):
-    # Farrell et al. 2009: with the estimates at the design model's values, z1_dot = -c11 z1 + B z2
-    # and z2_dot = -c22 z2 - B' z1, so V = (z1'z1 + z2'z2) / 2 has V_dot = -c11 z1'z1 - c22 z2'z2
-    # (the cross terms cancel). z1_dot from the outputs' rate along the plant's x_dot (central
-    # differences of y), z2_dot from the plant's body accelerations, the filters' rates from xi_dot
+def test_the_command_filtered_lyapunov_function_falls_by_its_damping(f16_sets, rng):
+    # Farrell et al. 2009 on the design model: with w_t = w - w_hat, z1_dot = -c11 z1 + B z2 + Phi w1_t
+    # and z2_dot = -c22 z2 - B' z1 + psi1 w2_t + Psi_u(u) wu_t, so the updates Phi' z1 / L1, psi1' z2 / L2,
+    # Psi_u' z2 / L3 make V = (z1'z1 + z2'z2 + w_t' L w_t) / 2 fall by V_dot = -c11 z1'z1 - c22 z2'z2
+    # (the cross terms and the parameter errors cancel). z1_dot from the outputs' rate along the
+    # plant's x_dot (central differences of y), z2_dot from its body accelerations, the filters' rates
+    # and the updates from xi_dot
     from jsbadapt.law import CF_CHI1, CF_CHI2, CF_WC, XI_CFB_SIZE, LawConfig, law
     from jsbadapt.outputs import output_set
     from jsbadapt.surrogate import SurrogatePlant
     ps = f16_sets["FC1"]
     plant, k = SurrogatePlant(ps, design=True), ps.known
-    cfg = LawConfig(command_filter=True)
+    cfg = LawConfig(command_filter=True, L1=[3.0, 7.0], L2=rng.uniform(2.0, 20.0, 14), L3=rng.uniform(2.0, 20.0, 7))
+    L = np.r_[cfg.L1, cfg.L2, cfg.L3]
+    w = np.r_[ps.w1, ps.w2, ps.wu]
     for name in ("phi-alpha-beta", "phi-theta-beta"):
         out = output_set(name)
         for _ in range(5):
             x, xi, command = _a_state(ps, rng, XI_CFB_SIZE)
-            xi[W1H], xi[W2H], xi[WUH] = ps.w1, ps.w2, ps.wu
+            xi[W1H.start:WUH.stop] = w * rng.uniform(0.5, 1.5, 23)
             xi[XI_SIZE:] = rng.normal(0, 0.01, XI_CFB_SIZE - XI_SIZE)
             lo = law(x, xi, command, out, k, cfg)
             xd = plant.xdot(x, lo.u)
@@ -388,7 +392,8 @@ def test_the_command_filtered_lyapunov_function_falls_by_its_damping_at_the_true
             ydot = (out.y(x + h * xd) - out.y(x - h * xd)) / (2 * h)
             z1_dot = ydot - command[1] + cfg.K0 * lo.xi_dot[XS] - lo.xi_dot[CF_CHI1:CF_CHI1 + 3]
             z2_dot = xd[:3] - lo.xi_dot[CF_WC:CF_WC + 3] - lo.xi_dot[CF_CHI2:CF_CHI2 + 3]
-            terms = np.r_[lo.s * z1_dot, lo.omega_t * z2_dot]
+            terms = np.r_[lo.s * z1_dot, lo.omega_t * z2_dot,
+                          -L * (w - xi[W1H.start:WUH.stop]) * lo.xi_dot[W1H.start:WUH.stop]]
             want = -cfg.c11 * lo.s @ lo.s - cfg.c22 * lo.omega_t @ lo.omega_t
             assert abs(terms.sum() - want) < 1e-6 * np.abs(terms).sum(), name
 
