@@ -251,6 +251,8 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
 @pytest.mark.parametrize("options, message", [
     ({"c11": 0.0}, "gain c11 must be positive and finite"),
     ({"c11": float("nan")}, "gain c11 must be positive and finite"),
+    ({"c11": -12.726}, "gain c11 must be positive and finite"),
+    ({"c22": -5.0}, "gain c22 must be positive and finite"),
     ({"c11": [1.0, 2.0, 3.0], "command_filter": True}, "takes one c11 and one c22"),
     ({"c22": [1.0, 2.0, 3.0], "command_filter": True}, "takes one c11 and one c22"),
     ({"u_upper": 0.0}, "u_lower < 0 < u_upper"),
