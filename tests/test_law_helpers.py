@@ -22,6 +22,11 @@ def test_hadamard_ratio_and_inverse_are_numpys(rng):
     assert hadamard_ratio(np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, 1.0, 0.0]])) == 0.0
 
 
+def test_a_matrix_with_a_zero_row_has_the_ratio_of_a_singular_one():
+    # det = 0 and a row norm 0: the ratio's 0 / 0 is taken as singular (a Dh whose m_delta_e_hat
+    # reached 0 has a zero pitch row), never as well conditioned
+    assert hadamard_ratio(np.array([[1.0, 2.0, 0.0], [0.0, 0.0, 0.0], [3.0, -1.0, 0.0]])) == 0.0
+
 def test_the_law_states_layout():
     # xi = (xs (3), w1h (2), w2h (14), wuh (7)) end to end: the sizes of controller.md's w1, w2 and wu
     assert [(sl.start, sl.stop) for sl in (XS, W1H, W2H, WUH)] == [(0, 3), (3, 5), (5, 19), (19, 26)]
