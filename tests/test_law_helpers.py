@@ -22,6 +22,11 @@ def test_hadamard_ratio_and_inverse_are_numpys(rng):
     assert hadamard_ratio(np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, 1.0, 0.0]])) == 0.0
 
 
+def test_a_matrix_with_a_zero_row_has_the_ratio_of_a_singular_one():
+    # det = 0 and a row norm 0: the ratio's 0 / 0 is taken as singular (a Dh whose m_delta_e_hat
+    # reached 0 has a zero pitch row), never as well conditioned
+    assert hadamard_ratio(np.array([[1.0, 2.0, 0.0], [0.0, 0.0, 0.0], [3.0, -1.0, 0.0]])) == 0.0
+
 def test_the_law_states_layout():
     # xi = (xs (3), w1h (2), w2h (14), wuh (7)) end to end: the sizes of controller.md's w1, w2 and wu
     assert [(sl.start, sl.stop) for sl in (XS, W1H, W2H, WUH)] == [(0, 3), (3, 5), (5, 19), (19, 26)]
@@ -251,6 +256,8 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
 @pytest.mark.parametrize("options, message", [
     ({"c11": 0.0}, "gain c11 must be positive and finite"),
     ({"c11": float("nan")}, "gain c11 must be positive and finite"),
+    ({"c11": -12.726}, "gain c11 must be positive and finite"),
+    ({"c22": -5.0}, "gain c22 must be positive and finite"),
     ({"c11": [1.0, 2.0, 3.0], "command_filter": True}, "takes one c11 and one c22"),
     ({"c22": [1.0, 2.0, 3.0], "command_filter": True}, "takes one c11 and one c22"),
     ({"u_upper": 0.0}, "u_lower < 0 < u_upper"),
@@ -322,3 +329,87 @@ def test_a_negative_omegadot_max_is_refused():
     from jsbadapt.law import LawConfig
     with pytest.raises(InputError, match="omegadot_max"):
         LawConfig(command_filter=True, omegadot_max=-50.0)
+
+
+def test_each_body_rates_c22_damps_its_own_rate_error(f16_sets, rng):
+    # Eq. 21: v = ... - C22 omega_t, u = Dh^-1 v, and nothing else in u depends on C22 (omega_d is
+    # Eq. 13's, of s alone), so Dh (u' - u) = -(C22' - C22) omega_t channel by channel
+    from jsbadapt.law import LawConfig, law
+    from jsbadapt.model import D
+    from jsbadapt.outputs import output_set
+    ps, out = f16_sets["FC1"], output_set("phi-alpha-beta")
+    base, per_rate = np.array([5.0, 5.0, 5.0]), np.array([3.0, 7.0, 11.0])
+    for _ in range(5):
+        x, xi, command = _a_state(ps, rng)
+        a = law(x, xi, command, out, ps.known, LawConfig(c22=base))
+        b = law(x, xi, command, out, ps.known, LawConfig(c22=per_rate))
+        np.testing.assert_allclose(D(x, xi[WUH], ps.known) @ (b.u - a.u), -(per_rate - base) * a.omega_t,
+                                   rtol=1e-9, atol=1e-12)
+
+
+def test_the_design_noise_rules_rate_loop_is_a_seventh_of_the_sample_rate_at_most_8():
+    # modular_gains' docstring: c22 = min(8, 0.15 rate_hz), the fastest pole at 0.15 x the sample
+    # rate (Hz) where a sampled and held law loses little phase
+    from jsbadapt.law import modular_gains
+    b, R = np.array([20.0, 15.0, 3.0]), np.radians([80.0, 120.0, 60.0])
+    got = [modular_gains(f, 0.05, b, R)["c22"] for f in (20.0, 50.0, 100.0, 1000.0)]
+    np.testing.assert_allclose(got, [3.0, 7.5, 8.0, 8.0], rtol=1e-12)
+
+
+@pytest.mark.parametrize("command_filter", [False, True])
+def test_a_near_singular_Dh_is_refused_not_inverted(f16_sets, rng, command_filter):
+    # the yaw effectiveness estimates those of roll, n_delta_r 1e-6 off: Dh's roll and yaw rows
+    # (l_delta_a + l_alpha_delta_a dalpha, l_delta_r, 0) and (n_..., n_delta_r, 0) nearly parallel,
+    # det Dh = -m_delta_e (l_a n_delta_r - l_delta_r n_a) near 0: a Hadamard ratio far below 0.1
+    from jsbadapt.law import XI_CFB_SIZE, LawConfig, SingularityError, hadamard_ratio, law
+    from jsbadapt.model import D
+    from jsbadapt.outputs import output_set
+    ps, out = f16_sets["FC1"], output_set("phi-alpha-beta")
+    x, xi, command = _a_state(ps, rng, XI_CFB_SIZE if command_filter else XI_SIZE)
+    xi[WUH.start + 4:WUH.stop] = xi[WUH.start:WUH.start + 3] * (1.0, 1.0, 1.0 + 1e-6)
+    assert hadamard_ratio(D(x, xi[WUH], ps.known)) < 1e-5
+    with pytest.raises(SingularityError, match="Dh is singular"):
+        law(x, xi, command, out, ps.known, LawConfig(command_filter=command_filter))
+
+
+def test_the_command_filtered_lyapunov_function_falls_by_its_damping(f16_sets, rng):
+    # Farrell et al. 2009 on the design model: with w_t = w - w_hat, z1_dot = -c11 z1 + B z2 + Phi w1_t
+    # and z2_dot = -c22 z2 - B' z1 + psi1 w2_t + Psi_u(u) wu_t, so the updates Phi' z1 / L1, psi1' z2 / L2,
+    # Psi_u' z2 / L3 make V = (z1'z1 + z2'z2 + w_t' L w_t) / 2 fall by V_dot = -c11 z1'z1 - c22 z2'z2
+    # (the cross terms and the parameter errors cancel). z1_dot from the outputs' rate along the
+    # plant's x_dot (central differences of y), z2_dot from its body accelerations, the filters' rates
+    # and the updates from xi_dot
+    from jsbadapt.law import CF_CHI1, CF_CHI2, CF_WC, XI_CFB_SIZE, LawConfig, law
+    from jsbadapt.outputs import output_set
+    from jsbadapt.surrogate import SurrogatePlant
+    ps = f16_sets["FC1"]
+    plant, k = SurrogatePlant(ps, design=True), ps.known
+    cfg = LawConfig(command_filter=True, L1=[3.0, 7.0], L2=rng.uniform(2.0, 20.0, 14), L3=rng.uniform(2.0, 20.0, 7))
+    L = np.r_[cfg.L1, cfg.L2, cfg.L3]
+    w = np.r_[ps.w1, ps.w2, ps.wu]
+    for name in ("phi-alpha-beta", "phi-theta-beta"):
+        out = output_set(name)
+        for _ in range(5):
+            x, xi, command = _a_state(ps, rng, XI_CFB_SIZE)
+            xi[W1H.start:WUH.stop] = w * rng.uniform(0.5, 1.5, 23)
+            xi[XI_SIZE:] = rng.normal(0, 0.01, XI_CFB_SIZE - XI_SIZE)
+            lo = law(x, xi, command, out, k, cfg)
+            xd = plant.xdot(x, lo.u)
+            h = 1e-6
+            ydot = (out.y(x + h * xd) - out.y(x - h * xd)) / (2 * h)
+            z1_dot = ydot - command[1] + cfg.K0 * lo.xi_dot[XS] - lo.xi_dot[CF_CHI1:CF_CHI1 + 3]
+            z2_dot = xd[:3] - lo.xi_dot[CF_WC:CF_WC + 3] - lo.xi_dot[CF_CHI2:CF_CHI2 + 3]
+            terms = np.r_[lo.s * z1_dot, lo.omega_t * z2_dot,
+                          -L * (w - xi[W1H.start:WUH.stop]) * lo.xi_dot[W1H.start:WUH.stop]]
+            want = -cfg.c11 * lo.s @ lo.s - cfg.c22 * lo.omega_t @ lo.omega_t
+            assert abs(terms.sum() - want) < 1e-6 * np.abs(terms).sum(), name
+
+
+def test_the_design_noise_rules_total_gain_is_capped_by_the_sample_rate():
+    # modular_gains' docstring: c11 + K0 = min(5 + min(20, rate_hz / 5), the noise bound); at a
+    # negligible noise the cap binds in every channel: 15 at 50 Hz, 25 from 100 Hz on
+    from jsbadapt.law import modular_gains
+    b, R = np.array([20.0, 15.0, 3.0]), np.radians([80.0, 120.0, 60.0])
+    for f, cap in ((50.0, 15.0), (100.0, 25.0), (1000.0, 25.0)):
+        g = modular_gains(f, 1e-9, b, R)
+        np.testing.assert_allclose(np.add(g["c11"], g["K0"]), cap, rtol=1e-12)
