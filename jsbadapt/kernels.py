@@ -27,10 +27,11 @@ from .record import (READ_AGL, READ_SURFACES, READ_V, READ_X, REC_E, REC_S, REC_
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
+GROUND_CONTACT = 6      # the stop code of a plant whose reading puts it at or below the ground
 DEPARTURE_REASONS = {
     1: "singular: B is singular", 2: "singular: Dh is singular", 3: "non-finite state or control",
     4: f"departure: |alpha| > {ALPHA_DEPARTURE_DEG:g} deg", 5: f"departure: |beta| > {BETA_DEPARTURE_DEG:g} deg",
-    6: "ground contact",
+    GROUND_CONTACT: "ground contact",
 }
 _ALPHA_LIM = math.radians(ALPHA_DEPARTURE_DEG)
 _BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
@@ -293,7 +294,7 @@ def read_step(record, step, reading, arrays, segment, flight, gains):
     (:func:`sampled_arrays`; the target the one of maneuver segment ``segment``) and its constants
     one record ``flight`` (:data:`FLIGHT`): x is set from the reading, the law sees the measured
     state where ``flight`` says sensed (x itself otherwise), and the record's row ``step`` also
-    takes the surfaces and V. Returns ``(status, ratio)``, status 6 at or below the ground."""
+    takes the surfaces and V. Returns ``(status, ratio)``, status GROUND_CONTACT at or below the ground."""
     f = flight[0]
     n_xi = f.n_xi
     x, u, command = arrays[_FX:_FX + 7], arrays[_FU:_FU + 3], arrays[_FZ:_FZ + 9].reshape((3, 3))
@@ -305,7 +306,7 @@ def read_step(record, step, reading, arrays, segment, flight, gains):
     for i in range(7):
         x[i] = reading[READ_X + i]
     if reading[READ_AGL] <= 0.0:
-        return 6, math.nan
+        return GROUND_CONTACT, math.nan
     V = reading[READ_V]
     status, ratio = sampled_step(record, step, f.dt, x, x_measured, xi, command, u, target, f.command_map,
                                  f.output_set, f.known, f.g0 / V, gains, f.w_true[:23 if f.use_U2 else 0], rows)

@@ -12,7 +12,7 @@ import math
 from jsbadapt import params
 from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from jsbadapt.case import law_for
-from jsbadapt.kernels import DEPARTURE_REASONS
+from jsbadapt.kernels import DEPARTURE_REASONS, GROUND_CONTACT
 from jsbadapt.onboarding import authority
 from jsbadapt.runner import Case, fly
 
@@ -34,7 +34,7 @@ def main(names, adaptation: str) -> None:
                 path = ac.directory / "maneuvers" / f"{kind}-{fc}.toml"
                 _, s = fly(Case(aircraft=str(ac.directory), fc=fc, maneuver=str(path), law=law))
                 e = ", ".join(f"{v:.3g}" for v in s["e_max_deg"])
-                if s["diverged"] and s["reason"] == DEPARTURE_REASONS[6]:
+                if s["diverged"] and s["reason"] == DEPARTURE_REASONS[GROUND_CONTACT]:
                     # the maneuver's path, not the law's tracking: its errors up to the contact say how the law did
                     e = f"ground contact at {s['diverged_at_s']:.1f} s (the maneuver's path; e_max {e} until then)"
                 elif s["diverged"]:
