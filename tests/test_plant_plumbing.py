@@ -238,10 +238,51 @@ def test_an_elevator_that_falls_slower_than_it_rises_falls_at_its_decreasing_rat
     assert plant.surface_positions()[2] - plant.trim_u[2] == pytest.approx(-10 * DT * math.radians(30.0), rel=1e-6)
 
 
-def test_a_wind_of_four_numbers_is_bad_input(f16):
+@pytest.mark.parametrize("wind", [(1.0, 2.0), (1.0, 2.0, 3.0, 4.0)])
+def test_a_wind_of_other_than_three_numbers_is_bad_input(f16, wind):
     from jsbadapt.errors import InputError
     with pytest.raises(InputError, match="three finite numbers"):
-        JSBSimPlant(f16, "FC1", 1000.0, wind_ned_fps=(1.0, 2.0, 3.0, 4.0))
+        JSBSimPlant(f16, "FC1", 1000.0, wind_ned_fps=wind)
+
+
+def test_each_surface_is_commanded_from_its_own_trim(f16, monkeypatch):
+    # the F-16 trims with aileron and rudder at zero, so a plant that added one surface's trim to
+    # another's command would fly it unchanged: give the trim three distinct offsets
+    from jsbadapt import jsbsim_plant
+    trim_level = jsbsim_plant.trim_level
+    offsets = np.radians([2.0, -3.0, 1.0])
+
+    def offset_trim(fdm, aircraft, fc):
+        trim = trim_level(fdm, aircraft, fc)
+        return {**trim, "u0_rad": tuple(np.asarray(trim["u0_rad"]) + offsets)}
+
+    monkeypatch.setattr(jsbsim_plant, "trim_level", offset_trim)
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    u = np.radians([1.0, 0.5, -0.5])
+    plant.apply(u)
+    for _ in range(200):                     # 0.2 s: every surface is there at its rate limit
+        plant.advance(DT)
+    np.testing.assert_allclose(plant.surface_positions(), plant.trim_u + u, atol=1e-9)
+
+
+def test_moderate_turbulence_is_twice_as_strong_as_light(f16):
+    # MIL-F-8785C's Dryden model (JSBSim's turbulence type 3, "milspec"): above 2,000 ft its
+    # intensities follow the exceedance probability, about twice for moderate (1e-3) what they are
+    # for light (1e-2), and from one seed the same white noise drives both. Another of JSBSim's
+    # models (Culp's, type 2) ignores the severity and gives both the same.
+    def rms(severity):
+        plant = JSBSimPlant(f16, "FC1", 1000.0, turbulence=severity, turbulence_seed=1)
+        plant.reset()
+        v = []
+        for k in range(5000):
+            plant.advance(DT)
+            v.append([plant.fdm[f"atmosphere/turb-{a}-fps"] for a in ("north", "east", "down")])
+        return np.sqrt(np.mean(np.square(v), axis=0))
+
+    light, moderate = rms("light"), rms("moderate")
+    assert np.all(light > 0.5)               # ft/s: light turbulence at 20,000 ft is several ft/s
+    assert np.all(moderate / light > 1.5) and np.all(moderate / light < 3.0)
 
 
 def test_a_gust_starts_on_its_fdm_step_whatever_the_laws_rate(f16):
