@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import command
+from . import command, sensor
 from .errors import InputError
 from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays,
                       step_targets, workspace)
@@ -31,6 +31,7 @@ from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
 from .outputs import output_set
 from .record import READ_V, READ_X, RECORD_WIDTH, REC_SURFACES, REC_V, RunResult
+from .sensor import measure_into
 
 
 @dataclass(frozen=True)
@@ -138,9 +139,8 @@ class Flight:
         w_true = np.asarray(options.w_true if use_U2 else np.zeros(23), float)
         if self.sensed:
             noise = np.zeros(7) if options.sensor_noise is None else np.asarray(options.sensor_noise, float)
-            rng = np.random.default_rng(options.sensor_seed)
-            past = collections.deque([x.copy()] * (options.sensor_delay_steps + 1),
-                                     maxlen=options.sensor_delay_steps + 1)
+            rng = sensor.stream(options.sensor_seed)
+            past = sensor.history(x, options.sensor_delay_steps)
         out_id = self.outputs.id
         # the kernel's compiled entry: its arguments' types are the same every step
         if self.continuous:
@@ -188,8 +188,7 @@ class Flight:
                     continue
                 if sensed:
                     x[:] = reading[READ_X:READ_X + 7]
-                    past.append(x.copy())
-                    xm[:] = past[0] + noise * rng.standard_normal(7)
+                    measure_into(past, n, x, noise, rng.standard_normal(7), xm)
                 status, ratio = step(R, n, reading, arrays, segment[n], flight, gains)
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from . import model
 from .params import Known, ParameterSet
@@ -20,6 +21,28 @@ def bounds(limits, rates: bool = False) -> np.ndarray:
     upper) or, with ``rates``, rates (decreasing = increasing, both > 0)."""
     a = np.asarray(limits, float)
     return np.array([a if rates else -a, a]) if a.shape == (3,) else a
+
+
+def actuator_bounds(limits_rad, rate_limits_rad_s) -> tuple:
+    """:func:`actuate_into`'s ``limits`` and ``rate_limits`` from :func:`bounds`' (2, 3) or None (none)."""
+    none = np.zeros((0, 3))
+    return (none if limits_rad is None else np.ascontiguousarray(limits_rad, float),
+            none if rate_limits_rad_s is None else np.ascontiguousarray(rate_limits_rad_s, float))
+
+
+@njit(cache=True, error_model="numpy")
+def actuate_into(u, command, trim_u, limits, rate_limits, dt):
+    """The surfaces' move over a step of ``dt`` s, in place (JSBSim's actuator: the rate limit, then
+    the position limit): their positions ``u`` (3,) rad from the trim deflections ``trim_u`` (3,)
+    towards ``command`` (3,) rad from trim, by at most ``rate_limits`` (2, 3: decreasing, increasing,
+    rad/s) times dt, within ``limits`` (2, 3: lower, upper, rad, absolute); a bound of 0 rows is none."""
+    for i in range(3):
+        pos, cmd = trim_u[i] + u[i], trim_u[i] + command[i]
+        if rate_limits.shape[0]:
+            cmd = pos + min(max(cmd - pos, -rate_limits[0, i] * dt), rate_limits[1, i] * dt)
+        if limits.shape[0]:
+            cmd = min(max(cmd, limits[0, i]), limits[1, i])
+        u[i] = cmd - trim_u[i]
 
 
 class SurrogatePlant:
@@ -43,6 +66,7 @@ class SurrogatePlant:
         self.limits_rad = None if limits_rad is None else bounds(limits_rad)
         self.rate_limits_rad_s = None if rate_limits_rad_s is None else bounds(rate_limits_rad_s, rates=True)
         self.continuous = self.limits_rad is None and self.rate_limits_rad_s is None
+        self._limits, self._rate_limits = actuator_bounds(self.limits_rad, self.rate_limits_rad_s)
         self.command = np.zeros(3)
 
     # the plant protocol
@@ -68,14 +92,10 @@ class SurrogatePlant:
             self.u = self.command
 
     def _actuate(self, dt: float) -> None:
-        """The surfaces' move this step (JSBSim's actuator: rate limit, then position limit)."""
-        pos, cmd = self.trim_u + self.u, self.trim_u + self.command
-        if self.rate_limits_rad_s is not None:
-            decr, incr = self.rate_limits_rad_s
-            cmd = pos + np.clip(cmd - pos, -decr * dt, incr * dt)
-        if self.limits_rad is not None:
-            cmd = np.clip(cmd, *self.limits_rad)
-        self.u = cmd - self.trim_u
+        """The surfaces' move this step (:func:`actuate_into`)."""
+        u = self.u.copy()
+        actuate_into(u, self.command, self.trim_u, self._limits, self._rate_limits, dt)
+        self.u = u
 
     def advance(self, dt: float) -> tuple:
         """``dt`` s with the surfaces held: RK4 in substeps of at most ``max_step_s``. With
