@@ -85,14 +85,20 @@ class RollCoupledEnv(gymnasium.Env):
         e = f.outputs.y(f.x) - yc
         return np.concatenate([f.x, yc, e, f.u]).astype(np.float64)
 
+    def draw(self, rng: np.random.Generator) -> tuple[dict, np.ndarray | None]:
+        """An episode's draws from ``rng``, in this order: the case's seeds that the options leave
+        free (``turbulence_seed``, ``sensor_seed``: integers below 2**31), then the ``target_scale``
+        factors (3,) (None without)."""
+        seeds = {k: int(rng.integers(2**31)) for k in self._seeded}
+        return seeds, None if self.target_scale is None else rng.uniform(*self.target_scale, 3)
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        draws = {k: int(self.np_random.integers(2**31)) for k in self._seeded}   # the draws this case makes
+        draws, factors = self.draw(self.np_random)
         case = replace(self.case, **draws)
         p = self.prepared if not draws else prepare(case)
         info = {"t_s": 0.0}
-        if self.target_scale is not None:
-            factors = self.np_random.uniform(*self.target_scale, 3)
+        if factors is not None:
             p = replace(p, maneuver=scaled_targets(p.maneuver, factors))
             info["target_scale"] = factors
         self._episode_case = case
