@@ -127,16 +127,16 @@ def batch_rates(sizes=(1, 100, 1000, 10000), steps_per_size: float = 2e6) -> dic
     return rates
 
 
-def vector_env_rate(num_envs: int = 1000, steps: int = 200, repeats: int = 3) -> float | None:
+def vector_env_rate(num_envs: int = 1000, steps: int = 200, repeats: int = 3, **options) -> float | None:
     """Environment steps per second of the vectorised surrogate environment (zero residuals,
-    f16-fig1), or None without Gymnasium."""
+    f16-fig1, the environment's ``options`` besides), or None without Gymnasium."""
     try:
         import gymnasium
     except ImportError:
         return None
     import jsbadapt.envs  # noqa: F401  (registers the ids)
     env = gymnasium.make_vec("jsbadapt/RollCoupledSurrogate-v0", num_envs=num_envs,
-                             vectorization_mode="vector_entry_point", maneuver="f16-fig1")
+                             vectorization_mode="vector_entry_point", **{"maneuver": "f16-fig1", **options})
     env.reset(seed=0)
     actions = np.zeros((num_envs, 3))
     env.step(actions)        # compiled (or loaded from numba's cache) before the clock

@@ -63,6 +63,9 @@ class RollCoupledEnv(gymnasium.Env):
         if plant == "surrogate":
             case_options.setdefault("sampled", True)     # a residual needs the sampled loop
         self.case = api.case(plant=plant, **case_options)
+        if plant == "surrogate" and not (self.case.sampled or self.case.surface_limits):
+            raise InputError("the surrogate environment flies the law sampled (an action needs the sampled loop): "
+                             "drop sampled=False")
         drawn = {"turbulence_seed": self.case.turbulence is not None,
                  "sensor_seed": self.case.sensor_noise_deg is not None}
         self._seeded = [k for k in _SEEDED if drawn[k] and k not in case_options]

@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import data_equivalence  # noqa: E402
 from gymnasium.utils.env_match import check_environments_match  # noqa: E402
 
 import jsbadapt.envs  # noqa: E402,F401  (registers the ids)
+from jsbadapt.errors import InputError  # noqa: E402
 
 ID = "jsbadapt/RollCoupledSurrogate-v0"
 # every feature on: the least-squares law, which flies them (the paper's departs within a second)
@@ -125,3 +126,8 @@ def test_observations_lie_in_the_declared_spaces():
     obs, _ = venv.reset(seed=0)
     seen = [obs] + [venv.step(0.05 * venv.action_space.sample())[0] for _ in range(120)]
     assert all(venv.observation_space.contains(o) and venv.single_observation_space.contains(o[0]) for o in seen)
+
+
+def test_the_continuous_surrogate_is_refused_in_one_line():
+    with pytest.raises(InputError, match="sampled"):
+        vector(2, maneuver="f16-fig1", sampled=False)
