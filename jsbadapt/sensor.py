@@ -22,7 +22,7 @@ def history(x0: np.ndarray, delay_steps: int) -> np.ndarray:
     return np.tile(np.asarray(x0, float), (delay_steps + 1, 1))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")      # inlined into the vectorised step
 def measure_into(past, n, x, noise, draw, x_measured):
     """The measurement at step ``n`` into ``x_measured`` (7,): ``past`` (d + 1, 7), the last d + 1
     states by step modulo d + 1 (:func:`history` at first), takes ``x`` (7,: rad/s, rad) now; the

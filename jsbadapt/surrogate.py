@@ -30,7 +30,7 @@ def actuator_bounds(limits_rad, rate_limits_rad_s) -> tuple:
             none if rate_limits_rad_s is None else np.ascontiguousarray(rate_limits_rad_s, float))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")      # inlined into the vectorised step
 def actuate_into(u, command, trim_u, limits, rate_limits, dt):
     """The surfaces' move over a step of ``dt`` s, in place (JSBSim's actuator: the rate limit, then
     the position limit): their positions ``u`` (3,) rad from the trim deflections ``trim_u`` (3,)

@@ -53,12 +53,12 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
     (N, 3, rad from ``trim_u``) follow the command within ``limits`` and ``rate_limits``
     (:func:`actuate_into`), else they are the command. Where ``sensed`` the law sees ``XM`` (N, 7),
     the sensor's measurement from its memory ``past`` (N, d + 1, 7) and the sub-environment's
-    standard normals ``draws`` (N, block, 7), step n's at n modulo the block, times ``noise`` (7,).
+    standard normals ``draws`` (block, N, 7), step n's at n modulo the block, times ``noise`` (7,).
     Then ``obs`` (N, 16), ``reward`` (N,), and ``status`` (a guard's code, or :data:`TRUNCATED`
     after the maneuver's last step) with the law's Hadamard ``ratio``."""
     empty = np.zeros(0)
     h = dt / n_sub
-    block = draws.shape[1]
+    block = draws.shape[0]
     ua = np.zeros(3)
     xs = np.zeros(7)
     for c in range(X.shape[0]):
@@ -68,7 +68,7 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
         xm = x
         if sensed:
             xm = XM[c]
-            sensor.measure_into(past[c], n, x, noise, draws[c, n % block], xm)
+            sensor.measure_into(past[c], n, x, noise, draws[n % block, c], xm)
         st, rt = sampled_step(record, 0, dt, x, xm, XI[c], z, u, targets[c, segment[n]], command_map, out_id, known,
                               g0_V, gains, empty, rows)
         effort = 0.0
@@ -152,7 +152,8 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
         self.Z, self.U, self.S = np.zeros((N, 3, 3)), np.zeros((N, 3)), np.zeros((N, 3))
         self.targets = np.tile(np.asarray(targets, float), (N, 1, 1))
         self.past, self.XM = np.zeros((N, delay + 1, 7)), np.zeros((N, 7))
-        self.draws = np.zeros((N, NOISE_BLOCK if self.noise is not None else 1, 7))
+        # step n's draws of every sub-environment side by side: the kernel reads them in one sweep
+        self.draws = np.zeros((NOISE_BLOCK if self.noise is not None else 1, N, 7))
         self._noise = np.zeros(7) if self.noise is None else self.noise
         self.steps, self.status = np.zeros(N, dtype=np.int64), np.zeros(N, dtype=np.int64)
         self.ratio, self.obs, self.reward = np.full(N, np.nan), np.zeros((N, len(OBSERVATION))), np.zeros(N)
@@ -180,7 +181,7 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
                 self.targets[i] = scaled_targets(m, factors).schedule(self.outputs.trim_y(self.known))[1]
             if self.noise is not None:
                 self._sensor_rngs[i] = sensor.stream(seeds.get("sensor_seed", self.case.sensor_seed))
-                self.draws[i] = self._sensor_rngs[i].standard_normal(self.draws.shape[1:])
+                self.draws[:, i] = self._sensor_rngs[i].standard_normal((self.draws.shape[0], 7))
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[which] = True
         info = {"t_s": np.zeros(self.num_envs), "_t_s": mask}
@@ -215,9 +216,9 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
         info = self._reset(np.flatnonzero(ended)) if ended.any() else {}
         running = ~ended
         if self.noise is not None:        # the next block of each stream, where the last is spent
-            block = self.draws.shape[1]
+            block = self.draws.shape[0]
             for i in np.flatnonzero(running & (self.steps % block == 0) & (self.steps > 0)):
-                self.draws[i] = self._sensor_rngs[i].standard_normal(self.draws.shape[1:])
+                self.draws[:, i] = self._sensor_rngs[i].standard_normal((block, 7))
         self.status[ended] = RESETTING          # reset this step: not stepped
         vector_step(self.X, self.XI, self.Z, self.U, self.S, a, self.raw, self.steps, self.n_steps, self.segment,
                     self.targets, self.command_map, self.outputs.id, self.known, self.g0_V,
