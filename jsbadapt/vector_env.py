@@ -119,8 +119,8 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
         if plant != "surrogate":
             raise InputError("the vectorised environment flies the surrogate")
         self.single = RollCoupledEnv("surrogate", residual, target_scale, **case_options)   # options checked once
-        self.case, p = self.single.case, self.single.prepared
-        self.prepared, truth = p, p.truth
+        self.case, self.prepared = self.single.case, self.single.prepared
+        p, truth = self.prepared, self.prepared.truth
         self.truth = truth
         self.num_envs, self.raw = int(num_envs), not residual
         self.lower, self.upper = self.single.lower, self.single.upper

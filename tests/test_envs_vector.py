@@ -3,7 +3,9 @@ the surfaces' limits and the maneuver's draws, sub-environment i flies what Gymn
 vectorisation of ``gymnasium.make("jsbadapt/RollCoupledSurrogate-v0", ...)`` flies (the single
 environment seeded seed + i), through the next-step autoreset; seeding per Gymnasium."""
 
+import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +133,13 @@ def test_observations_lie_in_the_declared_spaces():
 def test_the_continuous_surrogate_is_refused_in_one_line():
     with pytest.raises(InputError, match="sampled"):
         vector(2, maneuver="f16-fig1", sampled=False)
+
+
+def test_the_readmes_gymnasium_examples_run():
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    section = text[text.index("## Gymnasium environments"):]
+    section = section[:section.index("\n## ", 1)]
+    namespace = {}
+    for code in re.findall(r"```python\n(.*?)```", section, re.S):
+        exec(compile(code, "README.md", "exec"), namespace)      # one session, as a notebook runs them
+    assert namespace["venv"].observation_space.contains(namespace["obs"]) and namespace["info"]["t_s"][0] > 0
