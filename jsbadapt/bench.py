@@ -127,9 +127,11 @@ def batch_rates(sizes=(1, 100, 1000, 10000), steps_per_size: float = 2e6) -> dic
     return rates
 
 
-def vector_env_rate(num_envs: int = 1000, steps: int = 200, repeats: int = 3, **options) -> float | None:
+def vector_env_rate(num_envs: int = 1000, steps: int = 200, repeats: int = 3, cpu: bool = False,
+                    **options) -> float | None:
     """Environment steps per second of the vectorised surrogate environment (zero residuals,
-    f16-fig1, the environment's ``options`` besides), or None without Gymnasium."""
+    f16-fig1, the environment's ``options`` besides), or None without Gymnasium; ``cpu``: per
+    second of the process's CPU time, which a shared machine's time-slicing leaves alone."""
     try:
         import gymnasium
     except ImportError:
@@ -140,12 +142,13 @@ def vector_env_rate(num_envs: int = 1000, steps: int = 200, repeats: int = 3, **
     env.reset(seed=0)
     actions = np.zeros((num_envs, 3))
     env.step(actions)        # compiled (or loaded from numba's cache) before the clock
+    clock = time.process_time if cpu else time.perf_counter
     rates = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(steps):
             env.step(actions)
-        rates.append(num_envs * steps / (time.perf_counter() - t0))
+        rates.append(num_envs * steps / (clock() - t0))
     return statistics.median(rates)
 
 

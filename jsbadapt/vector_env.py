@@ -55,7 +55,8 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
     the sensor's measurement from its memory ``past`` (N, d + 1, 7) and the sub-environment's
     standard normals ``draws`` (block, N, 7), step n's at n modulo the block, times ``noise`` (7,).
     Then ``obs`` (N, 16), ``reward`` (N,), and ``status`` (a guard's code, or :data:`TRUNCATED`
-    after the maneuver's last step) with the law's Hadamard ``ratio``."""
+    after the maneuver's last step) with the law's Hadamard ``ratio``; a guard's observation and
+    reward are made finite as :class:`jsbadapt.envs.RollCoupledEnv` makes them (0, -1e6)."""
     empty = np.zeros(0)
     h = dt / n_sub
     block = draws.shape[0]
@@ -91,6 +92,8 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
                                     model.trig_t(xs, known))
                 for i in range(7):
                     x[i] += h / 6.0 * (stage[0, i] + 2.0 * stage[1, i] + 2.0 * stage[2, i] + stage[3, i])
+            if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + x[6]):
+                x[:] = math.nan         # as the plant: a diverged state is all NaN
             if actuated:
                 actuate_into(S[c], ua, trim_u, limits, rate_limits, dt)
             steps[c] = n + 1
@@ -104,8 +107,12 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
             obs[c, 13 + i] = u[i]
             err += (obs[c, 10 + i] / ERROR_SCALE_RAD) ** 2
         reward[c] = -(err + EFFORT_WEIGHT * effort)
-        if status[c] > 0 and not math.isfinite(reward[c]):
-            reward[c] = -1e6
+        if status[c] > 0:      # as the single environment ends an episode: finite figures
+            if not math.isfinite(reward[c]):
+                reward[c] = -1e6
+            for i in range(obs.shape[1]):
+                if not math.isfinite(obs[c, i]):
+                    obs[c, i] = 0.0
 
 
 class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
@@ -208,7 +215,7 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         info = self._reset(which)
-        return np.nan_to_num(self.obs), info
+        return self.obs.copy(), info
 
     def step(self, actions):
         a = np.clip(np.asarray(actions, float).reshape(self.num_envs, 3), self.lower, self.upper)
@@ -239,4 +246,4 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
                                               self.prepared.law.singular_tol)
             info.update(reason=reasons, _reason=terminated,
                         diverged_at_s=np.where(terminated, self.steps * self.dt, 0.0), _diverged_at_s=terminated)
-        return np.nan_to_num(self.obs), reward, terminated, truncated, info
+        return self.obs.copy(), reward, terminated, truncated, info
