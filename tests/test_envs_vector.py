@@ -44,10 +44,12 @@ def flown(venv, seed, steps, actions_seed=0):
     return rows
 
 
-def test_each_sub_environment_flies_the_single_environment_with_its_draws():
+@pytest.mark.parametrize("residual", [True, False])
+def test_each_sub_environment_flies_the_single_environment_with_its_draws(residual):
     """Three sub-environments with noise, delay, limits and target_scale draws, against the single
-    environments seeded 10, 11, 12, to 1e-9 over a 0.5 s episode, its autoreset and 0.1 s of the next."""
-    kw = dict(FEATURES, duration=0.5)
+    environments seeded 10, 11, 12, to 1e-9 over a 0.5 s episode, its autoreset and 0.1 s of the next
+    (the action added to the law's deflections, or in their place)."""
+    kw = dict(FEATURES, duration=0.5, residual=residual)
     steps = 501 + 1 + 100
     ours, theirs = flown(vector(3, **kw), 10, steps), flown(synchronous(3, **kw), 10, steps)
     assert theirs[501][3].all() and not theirs[501][2].any()       # the first episode flown to its end
