@@ -45,6 +45,26 @@ def actuate_into(u, command, trim_u, limits, rate_limits, dt):
         u[i] = cmd - trim_u[i]
 
 
+@njit(cache=True, error_model="numpy", inline="always")      # inlined into the vectorised step
+def advance_into(x, u, w1, w2, wu, plant_only, known, dt, n_sub, stage, xs):
+    """Eq. 28 (parameters ``w1`` (2,), ``w2`` (14,), ``wu`` (7,), ``plant_only`` (3,), constants
+    ``known``) advanced ``dt`` s in place from ``x`` (7,: rad/s, rad) under the deflections ``u``
+    (3,, rad from trim) held: ``n_sub`` classical RK4 steps, ``stage`` (4, 7) and ``xs`` (7,) their
+    scratch. A state gone non-finite is all NaN (the run reports it diverged)."""
+    h = dt / n_sub
+    for _ in range(n_sub):
+        for s in range(4):
+            c = 0.0 if s == 0 else (h if s == 3 else 0.5 * h)
+            for i in range(7):
+                xs[i] = x[i] + (c * stage[s - 1, i] if s > 0 else 0.0)
+            model.xdot_into(xs, (u[0], u[1], u[2]), w1, w2, wu, plant_only, known, stage, s, 0,
+                            model.trig_t(xs, known))
+        for i in range(7):
+            x[i] += h / 6.0 * (stage[0, i] + 2.0 * stage[1, i] + 2.0 * stage[2, i] + stage[3, i])
+    if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + x[6]):
+        x[:] = math.nan
+
+
 class SurrogatePlant:
     """Eq. 28 with the plant-only control forces (``design=True`` drops them).
 
@@ -67,6 +87,7 @@ class SurrogatePlant:
         self.rate_limits_rad_s = None if rate_limits_rad_s is None else bounds(rate_limits_rad_s, rates=True)
         self.continuous = self.limits_rad is None and self.rate_limits_rad_s is None
         self._limits, self._rate_limits = actuator_bounds(self.limits_rad, self.rate_limits_rad_s)
+        self._stage, self._xs = np.zeros((4, 7)), np.zeros(7)      # advance_into's scratch
         self.command = np.zeros(3)
 
     # the plant protocol
@@ -111,22 +132,14 @@ class SurrogatePlant:
         """x, the surfaces' positions, V and no ground (``record.READ_*``), as a tuple of floats."""
         return (*self.x.tolist(), *self.surface_positions().tolist(), float(self.V_fps()), math.inf)
 
+    def substeps(self, dt: float) -> int:
+        """The RK4 steps of :meth:`advance` over ``dt`` s: each at most ``max_step_s``."""
+        return max(1, math.ceil(dt / self.max_step_s - 1e-9))
+
     def _integrate(self, dt: float) -> None:
-        n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
-        h = dt / n
-        x, u = self.x, self.u
-        try:
-            with np.errstate(all="ignore"):
-                for _ in range(n):
-                    k1 = self.xdot(x, u)
-                    k2 = self.xdot(x + 0.5 * h * k1, u)
-                    k3 = self.xdot(x + 0.5 * h * k2, u)
-                    k4 = self.xdot(x + h * k3, u)
-                    x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-                    if not np.all(np.isfinite(x)):
-                        raise OverflowError
-        except (OverflowError, ValueError):   # diverged (math.cos of inf): the runner reports it
-            x = np.full(7, np.nan)
+        x, p = self.x.copy(), self.params
+        advance_into(x, np.asarray(self.u, float), p.w1, p.w2, p.wu, p.plant_only, self.k, dt, self.substeps(dt),
+                     self._stage, self._xs)
         self.x = x
 
     def surface_positions(self) -> np.ndarray:

@@ -5,7 +5,7 @@ vectorization_mode="vector_entry_point")``).
 Each of the N sub-environments is :class:`jsbadapt.envs.RollCoupledEnv` on the surrogate: the same
 options (sensor noise and delay and ``surface_limits`` included), action, observation, reward and
 guards (see :mod:`jsbadapt.envs`), stepped by :func:`jsbadapt.kernels.sampled_step`, the sensor's
-:func:`jsbadapt.sensor.measure_into`, the plant's RK4 and its actuators'
+:func:`jsbadapt.sensor.measure_into`, the plant's :func:`jsbadapt.surrogate.advance_into` and
 :func:`jsbadapt.surrogate.actuate_into` for all of them in one call. Sub-environment i has its own
 random stream, seeded as Gymnasium's synchronous vectorisation seeds its copies (``reset(seed=s)``:
 sub-environment i as the single environment's ``reset(seed=s + i)``; a list: one seed each), and
@@ -28,14 +28,14 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode
 from numba import njit
 
-from . import command, model, sensor
+from . import command, sensor
 from .case import make_plant, sensor_options
 from .envs import EFFORT_WEIGHT, ERROR_SCALE_RAD, OBSERVATION, RollCoupledEnv, scaled_targets
 from .errors import InputError
 from .kernels import departure_reason, sampled_step, step_targets, workspace
 from .outputs import output_set, y_t
 from .record import RECORD_WIDTH
-from .surrogate import actuate_into, actuator_bounds
+from .surrogate import actuate_into, actuator_bounds, advance_into
 
 TRUNCATED = -1      # a sub-environment's status once its maneuver has ended
 RESETTING = -2      # ... on the step that resets it
@@ -58,7 +58,6 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
     after the maneuver's last step) with the law's Hadamard ``ratio``; a guard's observation and
     reward are made finite as :class:`jsbadapt.envs.RollCoupledEnv` makes them (0, -1e6)."""
     empty = np.zeros(0)
-    h = dt / n_sub
     block = draws.shape[0]
     ua = np.zeros(3)
     xs = np.zeros(7)
@@ -79,21 +78,10 @@ def vector_step(X, XI, Z, U, S, action, raw, steps, n_steps, segment, targets, c
             status[c], ratio[c] = st, rt
         elif n == n_steps:
             status[c] = TRUNCATED
-        else:                  # the surrogate's advance: RK4 substeps with the surfaces held, then their move
+        else:                  # the surrogate's advance, the surfaces held, then their move
             for i in range(3):
                 ua[i] = action[c, i] if raw else u[i] + action[c, i]
-            held = S[c] if actuated else ua
-            for _ in range(n_sub):
-                for s in range(4):
-                    c_s = 0.0 if s == 0 else (h if s == 3 else 0.5 * h)
-                    for i in range(7):
-                        xs[i] = x[i] + (c_s * stage[s - 1, i] if s > 0 else 0.0)
-                    model.xdot_into(xs, (held[0], held[1], held[2]), w1, w2, wu, plant_only, known, stage, s, 0,
-                                    model.trig_t(xs, known))
-                for i in range(7):
-                    x[i] += h / 6.0 * (stage[0, i] + 2.0 * stage[1, i] + 2.0 * stage[2, i] + stage[3, i])
-            if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + x[6]):
-                x[:] = math.nan         # as the plant: a diverged state is all NaN
+            advance_into(x, S[c] if actuated else ua, w1, w2, wu, plant_only, known, dt, n_sub, stage, xs)
             if actuated:
                 actuate_into(S[c], ua, trim_u, limits, rate_limits, dt)
             steps[c] = n + 1
@@ -147,7 +135,7 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
         V = truth.fc.V_fps
         self.g0_V = k.g0_V * V / V          # as the loop computes it: g0 over the plant's speed
         plant = make_plant(self.case, p.aircraft, p.fc, truth)     # the single environment's plant: its actuators
-        self.n_sub = max(1, math.ceil(self.dt / plant.max_step_s - 1e-9))
+        self.n_sub = plant.substeps(self.dt)
         self.x0 = plant.reset()
         self.actuated, self.trim_u = not plant.continuous, plant.trim_u
         self.limits, self.rate_limits = actuator_bounds(plant.limits_rad, plant.rate_limits_rad_s)
