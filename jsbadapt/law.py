@@ -57,17 +57,19 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # (row-major), the actuators' modelled deflections ua (3, rad from trim), the law's clock t (s: the
 # identification input's time), the high-pass filter's states of the measurement and regressors,
 # the residual estimator's own filters of them (``ls_residual_wn``), and the z_alpha identifier's
-# (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states.
+# (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states; the
+# output residual estimator's model of dalpha and beta (``ls_output_residual``).
 LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
-                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8)])
+                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
+LS_ORES = _field(XI_LS, "ores_h")
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -92,6 +94,7 @@ GAINS = np.dtype([
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
     ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
 # tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
@@ -104,6 +107,10 @@ SIDESLIP_RATE_LOOP = 15.0
 SIDESLIP_KNEE_DEG = 0.1
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
+# the output residual estimator's bandwidth (rad/s, at most 0.1 x the sample rate) and the bound
+# of the sideslip residual it cancels (deg/s; modular_gains)
+OUTPUT_RESIDUAL_WN = 10.0
+OUTPUT_RESIDUAL_MAX_DEG_S = 0.2
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -160,6 +167,11 @@ class LawConfig:
     ``s_knee_deg`` (1 or 3, deg; 0: the paper's linear loop) makes the output loop's gain on ``s``
     fall from ``c11`` at small errors to ``c11_large`` beyond the knee (:func:`_sigma`): high gain
     where the tracking is fine, bounded demands where a disturbance makes a large error.
+
+    ``ls_output_residual`` (1 or 2 values in [0, 1]: alpha's, beta's equation) cancels that share
+    of what the design model misses of ``alpha_dot`` and ``beta_dot`` in the virtual control
+    (:func:`_output_residual`, bandwidth ``ls_output_residual_wn`` rad/s): the side force and the
+    kinematics Eq. 28 leaves out, which the output loop otherwise meets only through its gain.
     """
 
     c11: float | np.ndarray = 12.726
@@ -201,6 +213,9 @@ class LawConfig:
     z_alpha_range: tuple = (-np.inf, np.inf)
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
+    ls_output_residual: float | np.ndarray = 0.0
+    ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
+    ls_output_residual_max_deg_s: float | np.ndarray = math.inf
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -275,6 +290,16 @@ class LawConfig:
                 and np.all(np.isfinite(knee)) and np.all(knee >= 0)):
             raise InputError("the output loop's large-error gain: 0 < c11_large <= c11, s_knee_deg >= 0 (1 or 3 "
                              "values each)")
+        ores = np.broadcast_to(np.asarray(self.ls_output_residual, float), (2,)).copy()
+        if not (np.all(np.isfinite(ores)) and np.all((ores >= 0) & (ores <= 1))
+                and math.isfinite(self.ls_output_residual_wn) and self.ls_output_residual_wn > 0):
+            raise InputError("the output residual: ls_output_residual 1 or 2 shares in [0, 1] (alpha, beta), "
+                             "ls_output_residual_wn > 0 rad/s")
+        ocap = np.broadcast_to(np.asarray(self.ls_output_residual_max_deg_s, float), (2,)).copy()
+        if not np.all(ocap > 0):      # (false for a NaN too)
+            raise InputError("the output residual's bound ls_output_residual_max_deg_s: 1 or 2 values > 0 deg/s")
+        if np.any(ores > 0) and self.adaptation != "ls":
+            raise InputError("the output residual (ls_output_residual) serves the least-squares law")
         if np.any(knee > 0) and self.command_filter:
             raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -294,7 +319,9 @@ class LawConfig:
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
                             ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
-                            ("s_knee", np.radians(knee)),
+                            ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
+                            ("ls_output_residual_wn", self.ls_output_residual_wn),
+                            ("output_residual_max", np.radians(ocap)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -455,9 +482,12 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     w1h = (xi[3], xi[4])
     Pw = Phi_w_t(output_set, x, w1h, known)
     P0 = Phi0_t(output_set, x, known, trig)
+    pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
+    out_res = g.least_squares and adapt and (g.ls_output_residual[0] > 0.0 or g.ls_output_residual[1] > 0.0)
+    dya, dyb = _output_residual(xm, xi, known, g) if out_res else (0.0, 0.0)     # rad/s: dalpha's, beta's
     a = (-k1[0][0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
-         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]),
-         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]))
+         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]) - (dya if pab else 0.0),
+         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]) - dyb)
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g.command_filter:
         return _cfb_into(x, xi, e, s, B, od, output_set, known, g, rows, row)
@@ -468,7 +498,6 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     JP, J0 = jac_Phi_t(output_set, x, w1h, known), jac_Phi0_t(output_set, x, known, trig)
     JB = jac_B_t(output_set, x, od, known, trig)
     cK0, cK1, cK2 = c1d[0] + K0[0], c1d[1] + K0[1], c1d[2] + K0[2]
-    pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     G = (-(JP[0] + J0[0] + JB[0]), -(JP[1] + J0[1] + JB[1]), -(JP[2] + J0[2] + JB[2]) - cK0,
          -(JP[3] + J0[3] + JB[3]),
          -(JP[4] + J0[4] + JB[4]) - (cK1 if pab else 0.0), -(JP[5] + J0[5] + JB[5]), -(JP[6] + J0[6] + JB[6]),
@@ -492,6 +521,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
             w1d0 -= sigma * (xi[3] - g.sigma_reference[0])
             w1d1 -= sigma * (xi[4] - g.sigma_reference[1])
     f0 = model.F0_t(x, known, trig)
+    f0 = (f0[0] + dya, f0[1] + dyb, f0[2], f0[3])     # x1's rate as the law models it, its residual too
     Pwd = Phi_w_t(output_set, x, (w1d0, w1d1), known)
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
@@ -543,6 +573,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
               u[0] * ot[2], u[0] * dal * ot[2], u[1] * ot[2])
         for i in range(7):
             rows[row, xd + 19 + i] = pu[i] * Li[16 + i]
+        if out_res:
+            _output_residual_into(xm, xi, model.F0_t(xm, known, trig_m), known, g, rows, row, xd)
         if predicting:              # the identifier replaces Eq. 25's w2h and wuh updates
             _ls_into(xm, u, xi, model.psi0_t(xm, known), model.psi_rows_t(xm, known, model.trig_t(xm, known)),
                      xm[3] - known.alpha0, g, rows, row, xd)
@@ -637,6 +669,38 @@ def _residual_axis(x, xi, g, a, off):
     for i in range(LS_SIZES[a]):
         r -= xi[phif + off + i] * xi[LS_THETA[off + i]]
     return (g.ls_residual_wn if own else g.ls_filter) * r
+
+
+@njit(cache=True, error_model="numpy")
+def _output_residual(x, xi, k, g):
+    """What the design model misses of ``alpha_dot`` and ``beta_dot`` (rad/s), as the law cancels
+    it: per equation ``ls_output_residual`` of ``lambda (y - z)``, ``y`` dalpha or beta, ``z`` its
+    model (:func:`_output_residual_into`), so the residual through ``lambda / (s + lambda)``
+    (``lambda = ls_output_residual_wn``; no derivative of a measured angle), held within
+    ``output_residual_max``: a crosswind's step of sideslip is not cancelled beyond what the
+    sideslip knee's high gain would supply. y_beta is Eq. 21's, not identified; what Eq. 28's
+    beta_dot = y_beta beta + p sin alpha - r cos alpha + g/V cos theta sin phi then misses (the side
+    force of the rates and surfaces, the kinematics' linearisation, V's fall) is what f16-fig1's
+    roll reversal met (0.25 deg/s of beta_dot at 9.6 s, measured on JSBSim at 1 kHz: beta e_max
+    0.015 deg against 0.0069 with it cancelled). Its own rate enters omega_d's derivative as zero:
+    the estimate moves at most lambda times its error."""
+    lam, w, cap = g.ls_output_residual_wn, g.ls_output_residual, g.output_residual_max
+    da = lam * (x[3] - k.alpha0 - xi[LS_ORES])
+    db = lam * (x[4] - xi[LS_ORES + 1])
+    return w[0] * min(max(da, -cap[0]), cap[0]), w[1] * min(max(db, -cap[1]), cap[1])
+
+
+@njit(cache=True, error_model="numpy")
+def _output_residual_into(x, xi, f0, k, g, out, r, xd):
+    """The rates of the output residual estimator's states (:func:`_output_residual`): ``z_dot =
+    f + lambda (y - z)`` for ``y`` dalpha and beta, ``f`` the design model's rate of each
+    (``f0_alpha + z_alpha_hat dalpha``, ``f0_beta + y_beta_hat beta``; ``f0`` :func:`jsbadapt.model.F0_t`
+    at ``x``), so that ``y - z`` follows ``y_dot - f`` through ``1 / (s + lambda)``; from a
+    trimmed start both are zero."""
+    lam = g.ls_output_residual_wn
+    dal = x[3] - k.alpha0
+    out[r, xd + LS_ORES] = f0[0] + xi[W1H.start] * dal + lam * (dal - xi[LS_ORES])
+    out[r, xd + LS_ORES + 1] = f0[1] + xi[W1H.start + 1] * x[4] + lam * (x[4] - xi[LS_ORES + 1])
 
 
 @njit(cache=True, error_model="numpy")
@@ -1008,7 +1072,16 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
     The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
     the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
-    stays at 10 rad/s, which learns faster. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
+    stays at 10 rad/s, which learns faster. The sideslip equation's residual (``ls_output_residual``
+    (0, 1): beta's, not alpha's) is cancelled at ``min(10, 0.1 rate_hz)`` rad/s within
+    :data:`OUTPUT_RESIDUAL_MAX_DEG_S` (0.2 deg/s of beta_dot): f16-fig1's roll reversal needs up to
+    0.27 deg/s in calm air, and through the rate loop the bound asks for at most ``c22 0.2 deg/s /
+    b`` (1 deg) of rudder, so turbulence's sideslip rates, which the bound clips, move the rudder
+    little. Measured on JSBSim (law_comparison.toml's 172 least-squares flights): bounded at 0.3
+    deg/s one of the 20 flights with every disturbance together diverged (B singular at 9.5 s),
+    unbounded 6 of them and 1 of 20 in moderate turbulence; alpha's residual cancelled too (unbounded)
+    halved f16-fig1's alpha e_max in calm air (0.019 deg against 0.041) but 6 of 20 flights with
+    every disturbance and 5 of 20 in moderate turbulence diverged. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
     roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
     beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
     the 1.8 deg of sideslip a 30 ft/s crosswind makes at FC1 asks for about 15 deg of the 30 deg
@@ -1039,7 +1112,9 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         large = c11.copy()
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
-                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz)}
+                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
+                "ls_output_residual": [0.0, 1.0], "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
+                "ls_output_residual_max_deg_s": OUTPUT_RESIDUAL_MAX_DEG_S}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

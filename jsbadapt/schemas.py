@@ -234,6 +234,12 @@ class LawFile(Table):
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
                                                                  "bandwidth, rad/s (0: the identifier's filter)")
+    ls_output_residual: _per(Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)], 2) | None = Field(
+        None, description="least squares: share of alpha's and beta's equation residual the virtual control cancels")
+    ls_output_residual_max_deg_s: _per(Annotated[float, Field(gt=0)], 2) | None = Field(
+        None, description="least squares: the bound of the output residual cancelled, deg/s (alpha, beta)")
+    ls_output_residual_wn: Positive | None = Field(None, description="least squares: the output residual "
+                                                                     "estimator's bandwidth, rad/s")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
     z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from jsbadapt import command, maneuvers, model
-from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _residual, _sigma,
-                          initial_state, law, modular_gains)
+from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _output_residual, _residual,
+                          _sigma, initial_state, law, modular_gains)
 from jsbadapt.outputs import Phi_of, output_set
 from jsbadapt.surrogate import SurrogatePlant
 
@@ -45,21 +45,26 @@ def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
 
 
 def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16_sets):
-    """With the identifier's residual d_hat subtracted from the rate loop's demand and z_alpha
-    from the identifier (y_beta Eq. 21's), the controller's
+    """With the identifier's residual d_hat subtracted from the rate loop's demand, z_alpha
+    from the identifier (y_beta Eq. 21's) and the sideslip equation's residual estimate b_hat
+    cancelled in the virtual control, the controller's
     Uc = (s's + L1_y y_beta_t^2 + omega_t' omega_t) / 2 has
-    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t),
+    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t)
+             - b_hat (s_beta + psi1d_b' omega_t / beta) + b_hat_dot omega_t' B^-1 e_beta,
     d = psi1 w2t + Psi_u(x, u) wut (sigma: the output loop's feedback, nonlinear in sideslip beyond
-    its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d):
-    the parameter errors and the residual estimate enter as bounded inputs. Integrated by RK4 on
-    the design model, Uc follows that balance; leaving d_hat or z_alpha's input out breaks it (so
-    the check can tell)."""
+    its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d;
+    psi1d_b / beta: how beta's rate enters omega_d's derivative, b_hat_dot the part of it the law
+    takes as zero): the parameter errors and the residual estimates enter as bounded inputs (b_hat
+    is bounded by construction). Integrated by RK4 on the design model, Uc follows that balance;
+    leaving d_hat, z_alpha's or b_hat's input out breaks it (so the check can tell)."""
     m = maneuvers.load("paper-fig1").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
     # the sideslip knee at 0.002 deg: the design model's 1.5 s of paper-fig1 runs past it
-    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002]}
+    # and the sideslip residual unbounded: on the design model it is y_beta's error times beta, small
+    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002],
+             "ls_output_residual_max_deg_s": np.inf}
     cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, **gains)
     g = cfg.gains[0]
     c22 = np.asarray(cfg.c22)
@@ -68,6 +73,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         return sum(si * _sigma(si, g["c11"][i], g["c11_large"][i], g["s_knee"][i])[0] for i, si in enumerate(s))
     x = plant.reset()
     xi = initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0)
+    xi[4] = truth.w1[1] - 3.0       # y_beta_hat 3 /s off: beta's equation then has a residual to cancel
     z = command.at_rest(out.y(x))
     starts, targets = m.schedule(out.trim_y(k))
     a = m.command_coefficients
@@ -83,22 +89,27 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
         za = w1t[0] * (Phi_of(out.id, x, k)[:, 0] @ lo.s + lo.psi1d[:, 0] @ lo.omega_t)
+        bh = _output_residual(x, xi, k, cfg.gains[0])[1]
+        bterm = -bh * (lo.s[2] + (lo.psi1d[:, 1] @ lo.omega_t / x[4] if x[4] else 0.0))
         rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
-                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za))
+                     -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za,
+                     bh, bterm, lo.omega_t @ np.linalg.inv(out.B(x, k))[:, 2]))
         k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
         k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
         k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
         x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
-    Uc, own, s_beta, dterm, dhterm, zaterm = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm, zaterm, bh, bterm, binv = np.array(rows).T
     assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
+    bterm = bterm + np.gradient(bh, h) * binv
 
     def integral(rate):
         return np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
     scale = np.abs(own).sum() * h
     assert np.abs(dhterm).sum() * h > 0.05 * scale             # the residual term is not negligible
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm)).max() < 2e-3 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm)).max() > 0.05 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + bterm)).max() < 2e-3 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm + bterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm)).max() > 1e-2 * scale   # b_hat's input
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm + bterm)).max() > 0.05 * scale
 
 
 @pytest.mark.parametrize("adaptation,diverges", [("ls", False), ("lyapunov", True)])
@@ -142,6 +153,22 @@ def test_a_case_that_names_no_law_flies_the_same_one_from_every_door(cli, tmp_pa
     assert rc == 0, err
     assert api.adaptation == campaign.adaptation == flown["adaptation"] == law
     np.testing.assert_array_equal(np.asarray(api.c22), np.asarray(campaign.c22))
+
+
+@pytest.mark.parametrize("maneuver,fc", [("f16-fig1", "FC1"), ("paper-fig3", "FC2")])
+def test_calm_air_at_1_khz_from_ten_percent_tracks_within_the_papers_errors(maneuver, fc):
+    """Issue 12's goal: e_max within e_m (the paper's published errors) in all three outputs at
+    1 kHz from the paper's 10 % estimates. The sideslip needs
+    its equation's residual cancelled (``ls_output_residual``): without it 0.015 and 0.011 deg
+    against 0.013 and 0.0074 (measured at the commit that set it: with it f16-fig1 0.021, 0.041,
+    0.0044 deg, paper-fig3 0.024, 0.015, 0.0042; paper-fig3's roll and pitch are within 10 % of
+    their e_m 0.026 and 0.016)."""
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver=maneuver, fc=fc, rate_hz=1000.0)
+    s = fly(case, prepare(case))[1]
+    assert not s["diverged"] and np.all(np.array(s["e_max_deg"]) <= np.array(s["reference"]["e_max_deg"])), \
+        s["e_max_deg"]
 
 
 @pytest.mark.parametrize("maneuver", ["f16-fig1", "paper-fig3"])

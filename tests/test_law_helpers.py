@@ -245,6 +245,33 @@ def test_the_residual_cancelled_is_each_axis_own(f16_sets, rng, own_wn):
         np.testing.assert_allclose(rh_dot, -own_wn * xi[LS_RH:LS_RH + 3] + own_wn * x[:3] + psi0(x, ps.known)
                                    if own_wn else 0.0, rtol=1e-9, atol=1e-12)
 
+@pytest.mark.parametrize("outputs", ["phi-alpha-beta", "phi-theta-beta"])
+def test_the_output_residual_is_cancelled_in_the_virtual_control_within_its_bound(f16_sets, rng, outputs):
+    # ls_output_residual: omega_d's demand on y_dot less lambda (y - z), y dalpha and beta, held within
+    # ls_output_residual_max_deg_s, so B (omega_d with it - omega_d without) = -(0, dalpha's, beta's)
+    # (alpha's only where alpha is an output); z follows z_dot = f0 + w1h y + lambda (y - z)
+    from jsbadapt.law import LS_ORES, XI_LS_SIZE, LawConfig, law
+    from jsbadapt.model import F0
+    from jsbadapt.outputs import output_set
+    ps, out = f16_sets["FC1"], output_set(outputs)
+    k, lam, cap = ps.known, 10.0, np.radians(0.2)
+    clipped = []
+    for _ in range(8):
+        x, xi, command = _a_state(ps, rng, XI_LS_SIZE)
+        xi[LS_ORES:LS_ORES + 2] = np.array([x[3] - k.alpha0, x[4]]) + rng.normal(0, 3e-4, 2)
+        without = law(x, xi, command, out, k, LawConfig(adaptation="ls"))
+        with_it = law(x, xi, command, out, k, LawConfig(adaptation="ls", ls_output_residual=1.0,
+                                                         ls_output_residual_wn=lam, ls_output_residual_max_deg_s=0.2))
+        raw = lam * (np.array([x[3] - k.alpha0, x[4]]) - xi[LS_ORES:LS_ORES + 2])
+        want = np.r_[0.0, raw[0] if outputs == "phi-alpha-beta" else 0.0, raw[1]].clip(-cap, cap)
+        np.testing.assert_allclose(out.B(x, k) @ (with_it.omega_d - without.omega_d), -want, rtol=1e-9, atol=1e-12)
+        f0 = F0(x, k)
+        np.testing.assert_allclose(with_it.xi_dot[LS_ORES:LS_ORES + 2],
+                                   f0[:2] + xi[3:5] * np.array([x[3] - k.alpha0, x[4]]) + raw, rtol=1e-9, atol=1e-12)
+        clipped.append(abs(raw[1]) > cap)
+    assert 0 < sum(clipped) < len(clipped)      # the bound acted in some states, not in others
+
+
 def test_the_predictor_horizon_is_bounded(f16_sets):
     from jsbadapt.errors import InputError
     from jsbadapt.law import LawConfig
@@ -272,6 +299,10 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
     ({"s_knee_deg": -0.1}, "s_knee_deg >= 0"),
     ({"command_filter": True, "s_knee_deg": 0.1}, "takes the linear output loop"),
     ({"adaptation": "ls", "z_alpha_range": (-1.0, -2.0)}, "z_alpha_range: a lower and a higher bound"),
+    ({"adaptation": "ls", "ls_output_residual": 1.5}, "ls_output_residual 1 or 2 shares in \\[0, 1\\]"),
+    ({"adaptation": "ls", "ls_output_residual_wn": 0.0}, "ls_output_residual_wn > 0"),
+    ({"adaptation": "ls", "ls_output_residual_max_deg_s": 0.0}, "ls_output_residual_max_deg_s: 1 or 2 values > 0"),
+    ({"ls_output_residual": 1.0}, "the output residual .* serves the least-squares law"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError
@@ -284,7 +315,7 @@ def test_the_identifiers_state_layout_and_start():
     # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
     # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states)
     from jsbadapt.law import LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)

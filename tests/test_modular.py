@@ -78,7 +78,9 @@ def test_the_controller_is_input_to_state_stable_in_the_parameter_error(f16_sets
     that balance along a flight on the design model: a sign or term wrong breaks it."""
     m = maneuvers.load("paper-fig3").with_duration(4.0)
     truth = f16_sets[m.fc]
-    cfg = LawConfig(adaptation="ls", **modular_gains(1000.0, control_power=_power(f16_sets)))
+    # the output residual's cancellation off: it is an input of its own (tests/test_default_law.py)
+    cfg = LawConfig(adaptation="ls", **{**modular_gains(1000.0, control_power=_power(f16_sets)),
+                                        "ls_output_residual": 0.0})
     r = simulate(SurrogatePlant(truth, design=True), m,
                  RunOptions(xi0=initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0), law=cfg))
     assert not r.diverged, r.reason
@@ -185,7 +187,8 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     runs = {}
     for mu in (1.0, 0.0):
         law_ = law_for("f16", False, {"adaptation": "ls", "ls_highpass": mu, "c11": 5.0, "K0": 20.0, "c22": 15.0,
-                                      "ls_residual": 0.0, "ls_kappa": 0.02, "ls_filter": 10.0}, rate_hz=100.0)
+                                      "ls_residual": 0.0, "ls_output_residual": 0.0, "ls_kappa": 0.02,
+                                      "ls_filter": 10.0}, rate_hz=100.0)
         runs[mu] = fly(Case(maneuver="f16-fig1", rate_hz=100.0, law=law_, initial_estimates=est))[1]
     paper = runs[1.0]["reference"]["e_max_deg"]
     within = {mu: not r["diverged"] and all(e <= p for e, p in zip(r["e_max_deg"], paper)) for mu, r in runs.items()}
