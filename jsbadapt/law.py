@@ -111,6 +111,9 @@ RESIDUAL_WN = 50.0
 # of the sideslip residual it cancels (deg/s; modular_gains)
 OUTPUT_RESIDUAL_WN = 10.0
 OUTPUT_RESIDUAL_MAX_DEG_S = 0.2
+# the law's first seconds over which the output residual's cancellation rises from 0 to its share
+# (_output_residual)
+OUTPUT_RESIDUAL_RAMP_S = 0.5
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -677,17 +680,21 @@ def _output_residual(x, xi, k, g):
     it: per equation ``ls_output_residual`` of ``lambda (y - z)``, ``y`` dalpha or beta, ``z`` its
     model (:func:`_output_residual_into`), so the residual through ``lambda / (s + lambda)``
     (``lambda = ls_output_residual_wn``; no derivative of a measured angle), held within
-    ``output_residual_max``: a crosswind's step of sideslip is not cancelled beyond what the
-    sideslip knee's high gain would supply. y_beta is Eq. 21's, not identified; what Eq. 28's
-    beta_dot = y_beta beta + p sin alpha - r cos alpha + g/V cos theta sin phi then misses (the side
-    force of the rates and surfaces, the kinematics' linearisation, V's fall) is what f16-fig1's
-    roll reversal met (0.25 deg/s of beta_dot at 9.6 s, measured on JSBSim at 1 kHz: beta e_max
-    0.015 deg against 0.0069 with it cancelled). Its own rate enters omega_d's derivative as zero:
-    the estimate moves at most lambda times its error."""
+    ``ls_output_residual_max_deg_s`` (turbulence's sideslip rates are not chased) and rising from
+    nothing over the law's first :data:`OUTPUT_RESIDUAL_RAMP_S`: from the paper's 10 % the first
+    commands' side force would be cancelled through a Dh still ten times wrong (measured at 100 Hz:
+    roll e_max at 0.1-0.4 s 0.070 deg in paper-fig3 and 0.048 in f16-fig1 with the cancellation from
+    the start, 0.050 and 0.029 with the ramp, 0.055 and 0.031 without any). y_beta is Eq. 21's, not
+    identified; what Eq. 28's beta_dot = y_beta beta + p sin alpha - r cos alpha + g/V cos theta
+    sin phi then misses (the side force of the rates and surfaces, the kinematics' linearisation,
+    V's fall) is what f16-fig1's roll reversal met: 0.25 deg/s of beta_dot at 9.6 s (JSBSim, 1 kHz),
+    which drove both the sideslip error and, through omega_d's derivative, the yaw rate's (beta
+    e_max 0.015 deg, 0.0044 with it cancelled). Its own rate enters omega_d's derivative as zero."""
     lam, w, cap = g.ls_output_residual_wn, g.ls_output_residual, g.output_residual_max
     da = lam * (x[3] - k.alpha0 - xi[LS_ORES])
     db = lam * (x[4] - xi[LS_ORES + 1])
-    return w[0] * min(max(da, -cap[0]), cap[0]), w[1] * min(max(db, -cap[1]), cap[1])
+    ramp = min(1.0, xi[LS_T] / OUTPUT_RESIDUAL_RAMP_S)
+    return ramp * w[0] * min(max(da, -cap[0]), cap[0]), ramp * w[1] * min(max(db, -cap[1]), cap[1])
 
 
 @njit(cache=True, error_model="numpy")

@@ -161,7 +161,7 @@ def test_calm_air_at_1_khz_from_ten_percent_tracks_within_the_papers_errors(mane
     1 kHz from the paper's 10 % estimates. The sideslip needs
     its equation's residual cancelled (``ls_output_residual``): without it 0.015 and 0.011 deg
     against 0.013 and 0.0074 (measured at the commit that set it: with it f16-fig1 0.021, 0.041,
-    0.0044 deg, paper-fig3 0.024, 0.015, 0.0042; paper-fig3's roll and pitch are within 10 % of
+    0.0044 deg, paper-fig3 0.023, 0.015, 0.0042; paper-fig3's roll and pitch are within 10 % of
     their e_m 0.026 and 0.016)."""
     from jsbadapt.case import Case, prepare
     from jsbadapt.runner import fly
@@ -176,7 +176,8 @@ def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_paper
     """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
     errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
     f16-fig1 0.031, 0.051, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
-    against 0.078, 0.048, 0.022)."""
+    against 0.078, 0.048, 0.022; with the sideslip residual cancelled 0.029, 0.049, 0.0043 and
+    0.050, 0.019, 0.0041)."""
     from jsbadapt.case import Case, prepare
     from jsbadapt.runner import fly
     case = Case(maneuver=maneuver, rate_hz=100.0)

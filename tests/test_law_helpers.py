@@ -248,9 +248,10 @@ def test_the_residual_cancelled_is_each_axis_own(f16_sets, rng, own_wn):
 @pytest.mark.parametrize("outputs", ["phi-alpha-beta", "phi-theta-beta"])
 def test_the_output_residual_is_cancelled_in_the_virtual_control_within_its_bound(f16_sets, rng, outputs):
     # ls_output_residual: omega_d's demand on y_dot less lambda (y - z), y dalpha and beta, held within
-    # ls_output_residual_max_deg_s, so B (omega_d with it - omega_d without) = -(0, dalpha's, beta's)
-    # (alpha's only where alpha is an output); z follows z_dot = f0 + w1h y + lambda (y - z)
-    from jsbadapt.law import LS_ORES, XI_LS_SIZE, LawConfig, law
+    # ls_output_residual_max_deg_s and rising linearly over the law's first OUTPUT_RESIDUAL_RAMP_S, so
+    # B (omega_d with it - omega_d without) = -(0, dalpha's, beta's) (alpha's only where alpha is an
+    # output); z follows z_dot = f0 + w1h y + lambda (y - z)
+    from jsbadapt.law import LS_ORES, LS_T, OUTPUT_RESIDUAL_RAMP_S, XI_LS_SIZE, LawConfig, law
     from jsbadapt.model import F0
     from jsbadapt.outputs import output_set
     ps, out = f16_sets["FC1"], output_set(outputs)
@@ -259,11 +260,13 @@ def test_the_output_residual_is_cancelled_in_the_virtual_control_within_its_boun
     for _ in range(8):
         x, xi, command = _a_state(ps, rng, XI_LS_SIZE)
         xi[LS_ORES:LS_ORES + 2] = np.array([x[3] - k.alpha0, x[4]]) + rng.normal(0, 3e-4, 2)
+        xi[LS_T] = rng.uniform(0.0, 2.0 * OUTPUT_RESIDUAL_RAMP_S)
         without = law(x, xi, command, out, k, LawConfig(adaptation="ls"))
         with_it = law(x, xi, command, out, k, LawConfig(adaptation="ls", ls_output_residual=1.0,
                                                          ls_output_residual_wn=lam, ls_output_residual_max_deg_s=0.2))
         raw = lam * (np.array([x[3] - k.alpha0, x[4]]) - xi[LS_ORES:LS_ORES + 2])
-        want = np.r_[0.0, raw[0] if outputs == "phi-alpha-beta" else 0.0, raw[1]].clip(-cap, cap)
+        want = np.r_[0.0, raw[0] if outputs == "phi-alpha-beta" else 0.0, raw[1]].clip(-cap, cap) \
+            * min(1.0, xi[LS_T] / OUTPUT_RESIDUAL_RAMP_S)
         np.testing.assert_allclose(out.B(x, k) @ (with_it.omega_d - without.omega_d), -want, rtol=1e-9, atol=1e-12)
         f0 = F0(x, k)
         np.testing.assert_allclose(with_it.xi_dot[LS_ORES:LS_ORES + 2],
