@@ -173,8 +173,9 @@ class LawConfig:
 
     ``ls_output_residual`` (1 or 2 values in [0, 1]: alpha's, beta's equation) cancels that share
     of what the design model misses of ``alpha_dot`` and ``beta_dot`` in the virtual control
-    (:func:`_output_residual`, bandwidth ``ls_output_residual_wn`` rad/s): the side force and the
-    kinematics Eq. 28 leaves out, which the output loop otherwise meets only through its gain.
+    (:func:`_output_residual`, bandwidth ``ls_output_residual_wn`` rad/s, bound
+    ``ls_output_residual_max_deg_s``): the side force and the kinematics Eq. 28 leaves out, which
+    the output loop otherwise meets only through its gain.
     """
 
     c11: float | np.ndarray = 12.726
@@ -1079,16 +1080,19 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
     The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
     the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
-    stays at 10 rad/s, which learns faster. The sideslip equation's residual (``ls_output_residual``
-    (0, 1): beta's, not alpha's) is cancelled at ``min(10, 0.1 rate_hz)`` rad/s within
+    stays at 10 rad/s, which learns faster. The sideslip equation's residual (cancelled by
+    :func:`jsbadapt.case.law_for`: ``ls_output_residual`` (0, 1), beta's, not alpha's) is estimated
+    at ``min(10, 0.1 rate_hz)`` rad/s and cancelled within
     :data:`OUTPUT_RESIDUAL_MAX_DEG_S` (0.2 deg/s of beta_dot): f16-fig1's roll reversal needs up to
     0.27 deg/s in calm air, and through the rate loop the bound asks for at most ``c22 0.2 deg/s /
     b`` (1 deg) of rudder, so turbulence's sideslip rates, which the bound clips, move the rudder
     little. Measured on JSBSim (law_comparison.toml's 172 least-squares flights): bounded at 0.3
-    deg/s one of the 20 flights with every disturbance together diverged (B singular at 9.5 s),
-    unbounded 6 of them and 1 of 20 in moderate turbulence; alpha's residual cancelled too (unbounded)
-    halved f16-fig1's alpha e_max in calm air (0.019 deg against 0.041) but 6 of 20 flights with
-    every disturbance and 5 of 20 in moderate turbulence diverged. On the F-16 (FC1 control power) at 100 Hz and 1 kHz:
+    deg/s one of the 20 flights with every disturbance together diverged (B singular at 9.5 s); at
+    1.5 deg/s (what the knee's high gain supplies) 6 of them, 1 of 20 in moderate turbulence and 1
+    of 20 in light turbulence with noise; alpha's residual cancelled too (unbounded) halved
+    f16-fig1's alpha e_max in calm air (0.019 deg against 0.041) but 6 of 20 flights with every
+    disturbance and 5 of 20 in moderate turbulence diverged. On the F-16 (FC1 control power) at
+    100 Hz and 1 kHz:
     roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
     beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
     the 1.8 deg of sideslip a 30 ft/s crosswind makes at FC1 asks for about 15 deg of the 30 deg
@@ -1120,7 +1124,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
-                "ls_output_residual": [0.0, 1.0], "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
+                "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": OUTPUT_RESIDUAL_MAX_DEG_S}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)

@@ -65,7 +65,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
     # and the sideslip residual unbounded: on the design model it is y_beta's error times beta, small
     gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002],
              "ls_output_residual_max_deg_s": np.inf}
-    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, **gains)
+    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, ls_output_residual=(0.0, 1.0), **gains)
     g = cfg.gains[0]
     c22 = np.asarray(cfg.c22)
 

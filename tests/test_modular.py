@@ -78,9 +78,7 @@ def test_the_controller_is_input_to_state_stable_in_the_parameter_error(f16_sets
     that balance along a flight on the design model: a sign or term wrong breaks it."""
     m = maneuvers.load("paper-fig3").with_duration(4.0)
     truth = f16_sets[m.fc]
-    # the output residual's cancellation off: it is an input of its own (tests/test_default_law.py)
-    cfg = LawConfig(adaptation="ls", **{**modular_gains(1000.0, control_power=_power(f16_sets)),
-                                        "ls_output_residual": 0.0})
+    cfg = LawConfig(adaptation="ls", **modular_gains(1000.0, control_power=_power(f16_sets)))
     r = simulate(SurrogatePlant(truth, design=True), m,
                  RunOptions(xi0=initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0), law=cfg))
     assert not r.diverged, r.reason
