@@ -25,7 +25,7 @@ from .aircraft import Aircraft
 from .errors import InputError
 from .params import Known, known
 from .passthrough import new_fdm, trim_level
-from .record import READ_SURFACES, READ_V, READ_WIDTH, READ_X
+from .record import READ_SURFACES, READ_V, READ_X
 
 # MIL-F-8785C turbulence as JSBSim models it (atmosphere/turb-type 3, Dryden): wind at 20 ft
 # (below 1,000 ft) and the probability-of-exceedance index of the intensity (above 2,000 ft)
@@ -150,11 +150,12 @@ class JSBSimPlant:
     """A JSBSim pass-through aircraft trimmed at one flight condition, stepped at ``rate_hz`` (the
     law's rate) with JSBSim itself at ``fdm_rate_hz`` (see :func:`fdm_rate_for`); ``gust`` a
     :class:`Gust` or None; ``output_directive`` a JSBSim output directives file (e.g.
-    :func:`flightgear_directive`); ``realtime`` paces the flight to the wall clock. Each step of
-    the law it logs :data:`FLIGHT_CHANNELS` (:meth:`flight_log`)."""
+    :func:`flightgear_directive`); ``realtime`` paces the flight to the wall clock. Its reading
+    ends with :data:`FLIGHT_CHANNELS` (``channels``, their names), which the loop records."""
 
     name = "jsbsim"
     continuous = False
+    channels = tuple(name for name, _ in FLIGHT_CHANNELS)
 
     def __init__(self, aircraft: Aircraft, fc: str, rate_hz: float = 1000.0, autothrottle: bool = True,
                  mach_scale: float = 1.0, turbulence: str | None = None, turbulence_seed: int = 0,
@@ -226,28 +227,22 @@ class JSBSimPlant:
         engines = fdm.get_propulsion().get_num_engines()
         self._set_throttles = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(engines)]
         self._run = fdm.run
-        # the readings of the trim and of every step since: the flight log is their last columns
-        self._reading = self._read()
-        self._log: list = [self._reading]
+        self._reading = self._read()        # the last step's, whose speed the autothrottle holds
         return self.state()
 
-    def flight_log(self, n: int | None = None) -> dict:
-        """The logged channels (:data:`FLIGHT_CHANNELS`, by name with their units) of the trim and
-        every step since, the first ``n`` of them: one a row of the run's record."""
-        log = np.array(self._log[:n], float).reshape(-1, READ_WIDTH + len(FLIGHT_CHANNELS))[:, READ_WIDTH:]
-        return {name: log[:, i].copy() for i, (name, _) in enumerate(FLIGHT_CHANNELS)}
-
     def reading(self) -> tuple:
-        """The plant read at the trim or after the last step (``record.READ_*`` then
-        :data:`FLIGHT_CHANNELS`); phi is unwrapped."""
-        return self._reading
+        """The plant read now (``record.READ_*`` then :data:`FLIGHT_CHANNELS`; phi is unwrapped):
+        read from the FDM at each call, so that it holds after the FDM was run or set outside
+        :meth:`advance` too (the loop takes :meth:`advance`'s reading instead, one read a step)."""
+        return self._read()
 
     def state(self) -> np.ndarray:
-        """``x`` (7,) from :meth:`reading`, a new array."""
-        return np.array(self._reading[READ_X:READ_X + 7])
+        """``x`` (7,) from :meth:`reading` (the FDM now), a new array."""
+        return np.array(self.reading()[READ_X:READ_X + 7])
 
     def V_fps(self) -> float:
-        return self._reading[READ_V]
+        """The true airspeed now (ft/s)."""
+        return self.reading()[READ_V]
 
     def known(self) -> Known:
         """The law's constants at trim (the runner takes g0/V from the measured speed)."""
@@ -277,8 +272,9 @@ class JSBSimPlant:
             self._run()
         else:
             self._run_steps()
+        # no reading kept beyond the last (the loop records them): an object kept a step would wake
+        # the garbage collector every 700 steps, and its full collections (0.1 s) in a long run
         reading = self._reading = self._read()
-        self._log.append(reading)
         return reading
 
     def _run_steps(self) -> None:
@@ -298,6 +294,7 @@ class JSBSimPlant:
                 time.sleep(ahead)
 
     def surface_positions(self) -> np.ndarray:
-        """The surfaces' positions (absolute, in their units) from :meth:`reading`, a new array."""
-        return np.array(self._reading[READ_SURFACES:READ_SURFACES + 3])
+        """The surfaces' positions (absolute, in their units) from :meth:`reading` (the FDM now), a
+        new array."""
+        return np.array(self.reading()[READ_SURFACES:READ_SURFACES + 3])
 

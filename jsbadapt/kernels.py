@@ -3,14 +3,15 @@
 :func:`continuous_step` integrates a continuous plant (Eq. 28), the law and the command
 generator together by classical RK4; :func:`sampled_step` runs the law as a sampled controller
 (its state by forward Euler, the command generator exactly) for a plant that advances itself,
-and :func:`read_step` is it over a plant's one reading a step and the flight's one buffer of
-arrays (:func:`sampled_arrays`), as the loop calls it. They record the step (:mod:`jsbadapt.record`'s columns) and report why a run must stop
-(:data:`DEPARTURE_REASONS`). They are allocation-free: every scratch array comes from
+and :func:`read_step` is it over a plant's one reading a step and the flight's arrays by name in
+one buffer (:func:`sampled_buffer`), as the loop calls it. They record the step
+(:mod:`jsbadapt.record`'s columns) and report why a run must stop (:data:`DEPARTURE_REASONS`). They are allocation-free: every scratch array comes from
 :func:`workspace` (or the flight's buffer).
 """
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numba
@@ -22,8 +23,8 @@ from .command import derivative_into as command_rate_into
 from .law import OUT_E, OUT_OT, OUT_S, OUT_U, OUT_XID, W1H, XI_SIZE, law_into, project_estimates
 from .outputs import y_t
 from .params import Known
-from .record import (READ_AGL, READ_SURFACES, READ_V, READ_X, REC_E, REC_S, REC_SURFACES, REC_T, REC_U, REC_U2,
-                     REC_V, REC_X, REC_XI, REC_OMEGA_T, REC_YC)
+from .record import (READ_AGL, READ_SURFACES, READ_V, READ_WIDTH, READ_X, RECORD_WIDTH, REC_E, REC_S, REC_SURFACES,
+                     REC_T, REC_U, REC_U2, REC_V, REC_X, REC_XI, REC_OMEGA_T, REC_YC)
 
 ALPHA_DEPARTURE_DEG = 45.0
 BETA_DEPARTURE_DEG = 30.0
@@ -89,12 +90,6 @@ def entry(kernel, *args):
 FLIGHT = np.dtype([("known", np.float64, 9), ("g0", np.float64), ("dt", np.float64),
                    ("command_map", np.float64, (3, 4)), ("output_set", np.int64), ("w_true", np.float64, 23),
                    ("use_U2", np.bool_), ("n_xi", np.int64), ("sensed", np.bool_)])
-# where a sampled flight's arrays are in its one buffer (:func:`sampled_arrays`): the state x, the
-# measured state, the law's u, the command generator's state (3, 3), then the law's state xi, the
-# law's rows and the maneuver's targets
-_FX, _FXM, _FU, _FZ, _FXI = 0, 7, 14, 17, 26
-
-
 def flight_constants(known: Known, g0: float, dt: float, command_map: np.ndarray, output_set: int,
                      w_true: np.ndarray | None, n_xi: int, sensed: bool) -> np.ndarray:
     """The record (1,) of :data:`FLIGHT` for these constants (``w_true`` None: no U2)."""
@@ -122,15 +117,36 @@ def workspace(n_xi: int) -> tuple:
     return np.zeros((4, _row_width(n_xi))), np.zeros(7), np.zeros(n_xi), np.zeros((3, 3))
 
 
-def sampled_arrays(n_xi: int, targets: np.ndarray) -> tuple:
-    """A sampled flight's arrays, views of one buffer (:func:`read_step` takes the buffer: an array
-    costs a tenth of a microsecond to pass): ``(buffer, x (7,), x_measured (7,), u (3,), command
-    (3, 3), xi (n_xi,))``; then the law's rows (4, width) and the maneuver's ``targets`` (segments, 3)."""
-    rows_end = _FXI + n_xi + 4 * _row_width(n_xi)
-    buffer = np.zeros(rows_end + targets.size)
-    buffer[rows_end:] = targets.ravel()
-    return (buffer, buffer[_FX:_FX + 7], buffer[_FXM:_FXM + 7], buffer[_FU:_FU + 3], buffer[_FZ:_FZ + 9].reshape(3, 3),
-            buffer[_FXI:_FXI + n_xi])
+# a sampled flight's arrays by name, views of its one buffer (:func:`sampled_views`): the state x
+# (7,), the state the law measures (7,), the law's u (3,), the command generator's state (3, 3:
+# yc, ycdot, ycddot), the law's state xi, the law's rows (4, width) and the maneuver's targets
+# (segments, 3)
+SampledFlight = collections.namedtuple("SampledFlight", "x x_measured u command xi rows targets")
+_FIXED_SIZE = 7 + 7 + 3 + 9     # x, x_measured, u, command
+
+
+@njit(cache=True)
+def sampled_views(buffer, n_xi):
+    """The :class:`SampledFlight` of ``buffer`` (:func:`sampled_buffer`) for a law state of ``n_xi``:
+    its arrays in order, each a view of the buffer, the targets what is left after the rows."""
+    width = _row_width(n_xi)
+    x, rest = buffer[:7], buffer[7:]
+    x_measured, rest = rest[:7], rest[7:]
+    u, rest = rest[:3], rest[3:]
+    command, rest = rest[:9].reshape((3, 3)), rest[9:]
+    xi, rest = rest[:n_xi], rest[n_xi:]
+    rows, targets = rest[:4 * width].reshape((4, width)), rest[4 * width:]
+    return SampledFlight(x, x_measured, u, command, xi, rows, targets.reshape((len(targets) // 3, 3)))
+
+
+def sampled_buffer(n_xi: int, targets: np.ndarray) -> tuple[np.ndarray, SampledFlight]:
+    """A sampled flight's one buffer (:func:`read_step` takes it: an array costs a tenth of a
+    microsecond to pass) and its arrays by name (:func:`sampled_views`), zero but the maneuver's
+    ``targets`` (segments, 3)."""
+    buffer = np.zeros(_FIXED_SIZE + n_xi + 4 * _row_width(n_xi) + targets.size)
+    views = sampled_views(buffer, n_xi)
+    views.targets[:] = targets
+    return buffer, views
 
 
 def step_targets(starts: np.ndarray, n_steps: int, dt: float) -> np.ndarray:
@@ -288,30 +304,30 @@ def sampled_step(record, step, dt, x, x_measured, xi, command, u, target, comman
 
 
 @njit(cache=True, error_model="numpy")
-def read_step(record, step, reading, arrays, segment, flight, gains):
+def read_step(record, step, reading, buffer, segment, flight, gains):
     """:func:`sampled_step` from a plant's ``reading`` (a tuple, :mod:`jsbadapt.record`'s READ_
-    layout: x, the surfaces, V, the height above ground), the flight's arrays one buffer ``arrays``
-    (:func:`sampled_arrays`; the target the one of maneuver segment ``segment``) and its constants
-    one record ``flight`` (:data:`FLIGHT`): x is set from the reading, the law sees the measured
-    state where ``flight`` says sensed (x itself otherwise), and the record's row ``step`` also
-    takes the surfaces and V. Returns ``(status, ratio)``, status GROUND_CONTACT at or below the ground."""
+    layout: x, the surfaces, V, the height above ground, then the plant's own channels), the
+    flight's arrays in one buffer ``buffer`` (:func:`sampled_buffer`; the target the one of maneuver
+    segment ``segment``) and its constants one record ``flight`` (:data:`FLIGHT`): x is set from
+    the reading, the law sees the measured state where ``flight`` says sensed (x itself otherwise),
+    and the record's row ``step`` also takes the surfaces, V and the plant's channels (in the
+    columns after RECORD_WIDTH). Returns ``(status, ratio)``, status GROUND_CONTACT at or below the
+    ground."""
     f = flight[0]
-    n_xi = f.n_xi
-    x, u, command = arrays[_FX:_FX + 7], arrays[_FU:_FU + 3], arrays[_FZ:_FZ + 9].reshape((3, 3))
-    width = _row_width(n_xi)
-    rows_end = _FXI + n_xi + 4 * width
-    xi, rows = arrays[_FXI:_FXI + n_xi], arrays[_FXI + n_xi:rows_end].reshape((4, width))
-    target = arrays[rows_end + 3 * segment:rows_end + 3 * segment + 3]
-    x_measured = arrays[_FXM:_FXM + 7] if f.sensed else x
+    a = sampled_views(buffer, f.n_xi)
+    x = a.x
     for i in range(7):
         x[i] = reading[READ_X + i]
     if reading[READ_AGL] <= 0.0:
         return GROUND_CONTACT, math.nan
     V = reading[READ_V]
-    status, ratio = sampled_step(record, step, f.dt, x, x_measured, xi, command, u, target, f.command_map,
-                                 f.output_set, f.known, f.g0 / V, gains, f.w_true[:23 if f.use_U2 else 0], rows)
+    status, ratio = sampled_step(record, step, f.dt, x, a.x_measured if f.sensed else x, a.xi, a.command, a.u,
+                                 a.targets[segment], f.command_map, f.output_set, f.known, f.g0 / V, gains,
+                                 f.w_true[:23 if f.use_U2 else 0], a.rows)
     if status == 0:
         for i in range(3):
             record[step, REC_SURFACES + i] = reading[READ_SURFACES + i]
         record[step, REC_V] = V
+        for i in range(READ_WIDTH, len(reading)):
+            record[step, RECORD_WIDTH + i - READ_WIDTH] = reading[i]
     return status, ratio

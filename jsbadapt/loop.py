@@ -25,7 +25,7 @@ import numpy as np
 
 from . import command
 from .errors import InputError
-from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays,
+from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_buffer,
                       step_targets, workspace)
 from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
@@ -76,7 +76,9 @@ class Flight:
         self.sensed = options.sensor_noise is not None or options.sensor_delay_steps > 0
         if self.sensed and self.continuous:
             raise InputError("sensor noise and delay need the law sampled: fly the surrogate with --sampled")
-        self.record = np.zeros((self.steps + 1, RECORD_WIDTH))
+        # the plant's own channels (its reading's last values) in the record's last columns
+        self.channels = tuple(getattr(plant, "channels", ()))
+        self.record = np.zeros((self.steps + 1, RECORD_WIDTH + len(self.channels)))
         self.reason, self.diverged_at_s, self.recorded = "", None, self.steps + 1
         self.stopped = False
         self.loop_s = 0.0
@@ -113,7 +115,7 @@ class Flight:
         """What has been flown so far."""
         return RunResult.from_record(
             self.record, self.recorded if self.stopped else self.step_index, self.options.w_true is not None,
-            plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs, diverged=bool(self.reason),
+            channels=self.channels, plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs, diverged=bool(self.reason),
             reason=self.reason, diverged_at_s=self.diverged_at_s, wall_time_s=time.perf_counter() - self.wall0,
             loop_wall_s=self.loop_s, dt_s=self.dt, plant_known=self.known)
 
@@ -151,16 +153,16 @@ class Flight:
             step = entry(continuous_step, R, 0, 0.0, x, xi, zc, ystars[0], poles, out_id, kv, gains, *pw, dt, w_true,
                          use_U2, *ws)
         else:
-            # the flight's arrays become views of the kernel's one buffer
-            arrays, x, xm, u, zc_view, xi_view = sampled_arrays(len(xi), np.asarray(targets, float))
-            x[:], zc_view[:], xi_view[:] = self._x, zc, xi
-            self._x, zc, xi = x, zc_view, xi_view
-            self.command, self.xi = zc, xi
+            # the flight's arrays become views of the kernel's one buffer, by name
+            buffer, views = sampled_buffer(len(xi), np.asarray(targets, float))
+            views.x[:], views.command[:], views.xi[:] = self._x, zc, xi
+            x, xm, u, zc, xi = views.x, views.x_measured, views.u, views.command, views.xi
+            self._x, self.command, self.xi = x, zc, xi
             reading = plant.reading()
             AB = np.column_stack(command.discretised(poles, dt))
             flight = flight_constants(k, k.g0_V * reading[READ_V], dt, AB, out_id, w_true if use_U2 else None,
                                       len(xi), self.sensed)
-            step = entry(read_step, R, 0, reading, arrays, 0, flight, gains)
+            step = entry(read_step, R, 0, reading, buffer, 0, flight, gains)
         self.u = u
         # methods looked up once
         apply, surfaces, V_fps, advance = plant.apply, plant.surface_positions, plant.V_fps, plant.advance
@@ -190,7 +192,7 @@ class Flight:
                     x[:] = reading[READ_X:READ_X + 7]
                     past.append(x.copy())
                     xm[:] = past[0] + noise * rng.standard_normal(7)
-                status, ratio = step(R, n, reading, arrays, segment[n], flight, gains)
+                status, ratio = step(R, n, reading, buffer, segment[n], flight, gains)
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                     return

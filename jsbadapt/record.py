@@ -1,6 +1,7 @@
 """The record of a run: one row a loop step, its named columns, :class:`RunResult` and its files.
 
-The loop kernels write the record (a float array, one row a step, the columns :data:`COLUMNS`);
+The loop kernels write the record (a float array, one row a step, the columns :data:`COLUMNS`,
+then a plant's own channels: the values its reading has beyond :data:`READ_WIDTH`);
 :class:`RunResult` holds it as named arrays; :func:`write_run` writes a run directory.
 """
 
@@ -124,13 +125,16 @@ class RunResult:
                 w.writerow([f"{v:.10g}" for v in row])
 
     @classmethod
-    def from_record(cls, record: np.ndarray, n: int, with_U2: bool, **fields) -> "RunResult":
-        """The result of the first ``n`` rows of ``record`` (U2 where ``with_U2``)."""
+    def from_record(cls, record: np.ndarray, n: int, with_U2: bool, channels: tuple = (), **fields) -> "RunResult":
+        """The result of the first ``n`` rows of ``record`` (U2 where ``with_U2``), the plant's
+        ``channels`` (names) its columns after :data:`RECORD_WIDTH`, the result's ``flight``."""
         arrays = {name: record[:n, sl] for name, sl in SLICES.items()}
         for name in ("t", "V_fps", "U2"):
             arrays[name] = arrays[name][:, 0]
         if not with_U2:
             arrays["U2"] = None
+        if channels:
+            fields["flight"] = {name: record[:n, RECORD_WIDTH + i].copy() for i, name in enumerate(channels)}
         return cls(**arrays, **fields)
 
 

@@ -35,7 +35,6 @@ def summary(case: Case, prepared: Prepared, flight: Flight) -> tuple[RunResult, 
     result.surface_units = tuple(prepared.aircraft.units)
     extra = dict(prepared.extra, trim_u_deg=np.degrees(plant.trim_u).tolist())
     if case.plant == "jsbsim":
-        result.flight = plant.flight_log(len(result.t))
         extra["autothrottle"] = case.autothrottle
         extra["turbulence"] = case.turbulence
         extra["turbulence_seed"] = case.turbulence_seed if case.turbulence else None

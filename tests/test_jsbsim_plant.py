@@ -126,4 +126,32 @@ def test_the_reading_is_the_fdm_s_state_surfaces_speed_height_and_flight_channel
     assert reading[READ_AGL] == pytest.approx(fdm["position/h-agl-ft"], abs=1e-6)
     assert reading[READ_WIDTH:] == tuple(fdm[p] for _, p in FLIGHT_CHANNELS)
     assert reading == plant.reading() and np.array_equal(plant.state(), reading[READ_X:READ_X + 7])
-    assert [plant.flight_log()[name][-1] for name, _ in FLIGHT_CHANNELS] == list(reading[READ_WIDTH:])
+
+
+def test_the_plant_reads_the_fdm_now_when_it_was_run_around_advance(f16):
+    from jsbadapt.jsbsim_plant import STATE_PROPERTIES
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    plant.apply(np.radians([3.0, -2.0, 1.0]))
+    plant.advance(0.001)
+    fdm = plant.fdm
+    for _ in range(50):         # the FDM driven by hand, not by advance()
+        fdm.run()
+    assert np.array_equal(plant.state(), [fdm[p] for p in STATE_PROPERTIES])
+    assert np.array_equal(plant.surface_positions(), [fdm[s.position_property] for s in f16.surfaces])
+    assert plant.V_fps() == fdm["velocities/vt-fps"]
+
+
+def test_a_jsbsim_flight_records_every_reading_s_flight_channels(f16):
+    from jsbadapt.case import Case
+    from jsbadapt.jsbsim_plant import FLIGHT_CHANNELS
+    from jsbadapt.record import READ_WIDTH
+    from jsbadapt.runner import start
+    flight, _ = start(Case(maneuver="f16-fig1", duration_s=0.05))
+    readings = [flight.plant.reading()]
+    while flight.step():        # each step but the last advances the plant
+        readings.append(flight.plant.reading())
+    result = flight.result()
+    assert len(readings) == len(result.t) == 51
+    assert list(result.flight) == [name for name, _ in FLIGHT_CHANNELS]
+    assert np.array_equal(np.column_stack(list(result.flight.values())), np.array(readings)[:, READ_WIDTH:])
