@@ -213,8 +213,6 @@ class JSBSimPlant:
         self.inertia = ((izz - iyy) / ixx, (izz - ixx) / iyy, (iyy - ixx) / izz)
         self.g0 = fdm["accelerations/gravity-ft_sec2"]
         self.autothrottle = Autothrottle(self.trim["V_fps"], self.trim["throttle"]) if self.use_autothrottle else None
-        self._throttle_every = max(1, int(round(self.rate_hz / Autothrottle.RATE_HZ)))
-        self._throttle_in = 0
         self._known = known(*self.inertia, self.trim["alpha_rad"], self.trim["theta_rad"], self.g0 / self.trim["V_fps"])
         # property nodes: a node's get and set cost a tenth of fdm[name] (the loop runs at 1 kHz)
         node = fdm.get_property_manager().get_node
@@ -227,8 +225,41 @@ class JSBSimPlant:
         engines = fdm.get_propulsion().get_num_engines()
         self._set_throttles = [node(f"fcs/throttle-cmd-norm[{i}]").set_double_value for i in range(engines)]
         self._run = fdm.run
-        self._reading = self._read()        # the last step's, whose speed the autothrottle holds
+        self._step = self._step_closure()
         return self.state()
+
+    def _step_closure(self):
+        """:meth:`stepper`'s function, the plant's step a closure: its state (the autothrottle's
+        countdown, the last reading) and its callables in cells, no attribute lookups (the loop
+        calls it a thousand times a simulated second)."""
+        set_da, set_dr, set_de = self._set_da, self._set_dr, self._set_de
+        u0_da, u0_dr, u0_de = self._u0
+        run = self._run if self._one_run else self._run_steps
+        read, autothrottle, set_throttles = self._read, self.autothrottle, self._set_throttles
+        every = max(1, int(round(self.rate_hz / Autothrottle.RATE_HZ)))
+        throttle_dt = self._dt * every
+        countdown, last = 0, read()
+
+        def step(u) -> tuple:
+            nonlocal countdown, last
+            if u is not None:
+                da, dr, de = u.tolist()     # floats: numpy scalars would cost twice as much to add and to set
+                set_da(u0_da + da)
+                set_dr(u0_dr + dr)
+                set_de(u0_de + de)
+            if autothrottle is not None:
+                countdown -= 1
+                if countdown <= 0:
+                    countdown = every
+                    throttle = autothrottle(last[READ_V], throttle_dt)
+                    for set_throttle in set_throttles:
+                        set_throttle(throttle)
+            run()       # the command holds over the law's step
+            # no reading kept beyond the last (the loop records them): an object kept a step would
+            # wake the garbage collector every 700 steps, and its full collections (0.1 s) in a long run
+            last = read()
+            return last
+        return step
 
     def reading(self) -> tuple:
         """The plant read now (``record.READ_*`` then :data:`FLIGHT_CHANNELS`; phi is unwrapped):
@@ -260,22 +291,15 @@ class JSBSimPlant:
         """Advance the law's step ``dt`` (s) with the command held; the plant's :meth:`reading` after it."""
         if dt != self._dt and abs(dt * self.rate_hz - 1.0) > 1e-9:
             raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
-        if self.autothrottle is not None:
-            self._throttle_in -= 1
-            if self._throttle_in <= 0:
-                self._throttle_in = self._throttle_every
-                throttle = self.autothrottle(self._reading[READ_V], dt * self._throttle_every)
-                for set_throttle in self._set_throttles:
-                    set_throttle(throttle)
-        # the command written by apply() holds over the law's step
-        if self._one_run:
-            self._run()
-        else:
-            self._run_steps()
-        # no reading kept beyond the last (the loop records them): an object kept a step would wake
-        # the garbage collector every 700 steps, and its full collections (0.1 s) in a long run
-        reading = self._reading = self._read()
-        return reading
+        return self._step(None)
+
+    def stepper(self, dt: float):
+        """:meth:`apply` and :meth:`advance` as one function of u (3,) from trim, or None to hold the
+        command, that returns the reading after the law's step ``dt`` (s): the loop's one call
+        into the plant a step."""
+        if dt != self._dt and abs(dt * self.rate_hz - 1.0) > 1e-9:
+            raise ValueError(f"the JSBSim plant steps at {self.rate_hz:g} Hz, not dt = {dt}")
+        return self._step
 
     def _run_steps(self) -> None:
         """The law's step in JSBSim's steps, the gust fired on its step, paced to the wall clock."""

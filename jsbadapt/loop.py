@@ -5,8 +5,10 @@ The plant protocol: ``reset() -> x0`` (trimmed state), ``state() -> x``, ``known
 (the law's constants, g0/V from the measured speed), ``V_fps()``, ``apply(u)`` (the law's u, rad,
 deflection from trim), ``advance(dt)`` (it returns the plant's reading after the step),
 ``reading()`` (the tuple of :mod:`jsbadapt.record`'s READ_ layout: x, the surfaces' positions, V,
-the height above ground, then the plant's own channels; the sampled loop's one read of the plant
-a step), ``surface_positions()`` (rad, absolute), ``trim_u`` (rad, the trim deflections). A
+the height above ground, then the plant's own channels, named by ``channels`` where it has them;
+the sampled loop's one read of the plant a step), ``surface_positions()`` (rad, absolute),
+``trim_u`` (rad, the trim deflections); optionally ``stepper(dt)``, a function of u that applies
+it and advances ``dt``, returning the reading (the loop's one call into the plant a step). A
 continuous plant (``continuous = True``) also has
 ``xdot(x, u)``: plant, law and command generator are then integrated together by classical RK4
 at the loop step (1 ms by default). Otherwise (or with ``sampled=True``) the law runs as a
@@ -166,6 +168,8 @@ class Flight:
         self.u = u
         # methods looked up once
         apply, surfaces, V_fps, advance = plant.apply, plant.surface_positions, plant.V_fps, plant.advance
+        # apply() and advance() in one call, where the plant has it
+        step_under = plant.stepper(dt) if hasattr(plant, "stepper") else None
         continuous, sensed = self.continuous, self.sensed
         # a plant whose surfaces follow the command at once (the continuous surrogate flown sampled)
         # has them recorded after apply(); the others' are in the reading
@@ -196,17 +200,20 @@ class Flight:
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                     return
-                if sent is None:
-                    apply(u)
-                else:
+                commanded = u
+                if sent is not None:
                     added, instead = sent
-                    apply(instead if instead is not None else u + added)
-                if instant:
-                    s = surfaces()
-                    R[n, S0], R[n, S0 + 1], R[n, S0 + 2] = s[0], s[1], s[2]
-                if n == n_steps:
-                    return
-                reading = advance(dt)
+                    commanded = instead if instead is not None else u + added
+                if step_under is not None and n < n_steps:
+                    reading = step_under(commanded)
+                else:
+                    apply(commanded)
+                    if instant:
+                        s = surfaces()
+                        R[n, S0], R[n, S0 + 1], R[n, S0 + 2] = s[0], s[1], s[2]
+                    if n == n_steps:
+                        return
+                    reading = advance(dt)
                 self.step_index = n + 1
                 sent = yield
         finally:
