@@ -1,7 +1,7 @@
 """Benchmarks, measured in one run on this machine (``jsbadapt bench`` or ``scripts/bench.py``).
 
-Prints the law's cost per step for each output set, JSBSim steps per second open loop and under
-the law over the same simulated time (and their ratio), the surrogate's real-time factor, and
+Prints the law's cost per step for each output set, JSBSim's CPU time a step open loop and under
+the laws (and their ratios: :func:`jsbsim_ratios`), the surrogate's real-time factor, and
 the batch surrogate's aircraft-steps per second for N cases in one compiled program, and the
 vectorised surrogate environment's steps per second; JSBSim's closed- over open-loop ratio and
 the environment's rate beside issue 15's targets. Figures
@@ -56,40 +56,53 @@ def initial_state_like(cfg, run) -> np.ndarray:
     return initial_state(run.xi[0, 19:26], 1.0, ls_p0=cfg.ls_p0 if cfg.adaptation == "ls" else None)
 
 
-def jsbsim_rates(sim_s: float = 16.0, repeats: int = 3) -> dict:
-    """Steps per second of the JSBSim F-16 at 1 kHz: open loop (surfaces held), under the law,
-    under the constraint-aware law and under the least-squares law (f16-fig1; the latter two from
-    the paper's 10 %, which they fly); and the closed- over open-loop ratio in CPU time too (the
-    wall clock's counts the other jobs of a shared machine)."""
+def jsbsim_ratios(sim_s: float = 16.0, chunk: int = 500) -> dict:
+    """Issue 15's measure: CPU time a step of the JSBSim F-16 at 1 kHz flying f16-fig1 under the
+    least-squares law (``jsbadapt fly``'s), the paper's law and the constraint-aware law (the
+    latter two from the paper's 10 %, which they fly), against the same F-16 open loop whose
+    surfaces move as under the least-squares law (its deflections of a first flight written
+    each step, then ``run()``: the surfaces' motion costs JSBSim work the law is not to be charged
+    for). The loops run in chunks of ``chunk`` steps, interleaved, their order rotated (the
+    machine is shared: its load moves within seconds); each figure is a median over the chunks:
+    ``{"open_us": ..., "<law>_us": ..., "<law>_ratio": closed over open}``."""
+    import collections
+    import functools
+    import itertools
     from .aircraft import load_aircraft
-    from .jsbsim_plant import JSBSimPlant
     from .case import Case, law_for
+    from .jsbsim_plant import JSBSimPlant
     from .runner import fly, start
-    n = int(sim_s * 1000)
-    paper_law = law_for("f16", False, {"adaptation": "lyapunov"}, rate_hz=1000.0)
-    ls_law = law_for("f16", False, {"adaptation": "ls"}, rate_hz=1000.0)
-    open_rates, closed_rates, cf_rates, ls_rates, cpu_ratios = [], [], [], [], []
-    for _ in range(repeats):
-        plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
-        plant.reset()
-        run = plant.fdm.run
-        t0, c0 = time.perf_counter(), time.process_time()
-        for _ in range(n):
+    cases = {"ls": Case(maneuver="f16-fig1", duration_s=sim_s),
+             "paper": Case(maneuver="f16-fig1", duration_s=sim_s,
+                           law=law_for("f16", False, {"adaptation": "lyapunov"}, rate_hz=1000.0)),
+             "cf": Case(maneuver="f16-fig1", duration_s=sim_s, command_filter=True, initial_wu_fraction=0.1)}
+    u_ls = fly(cases["ls"])[0].u
+    plant = JSBSimPlant(load_aircraft("f16"), "FC1", 1000.0)
+    plant.reset()
+    apply, run = plant.apply, plant.fdm.run
+    loops = {name: start(case)[0]._run for name, case in cases.items()}
+
+    def open_loop(us):
+        for u in us:
+            apply(u)
             run()
-        open_rates.append(n / (time.perf_counter() - t0))
-        open_cpu = (time.process_time() - c0) / n
-        flight, _ = start(Case(maneuver="f16-fig1", duration_s=sim_s, law=paper_law))
-        c0 = time.process_time()
-        flight.run()
-        cpu_ratios.append((time.process_time() - c0) / (flight.steps + 1) / open_cpu)
-        closed_rates.append((flight.steps + 1) / flight.loop_s)
-        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, command_filter=True, initial_wu_fraction=0.1))
-        cf_rates.append(len(result.t) / result.loop_wall_s)
-        result, _ = fly(Case(maneuver="f16-fig1", duration_s=sim_s, law=ls_law))
-        ls_rates.append(len(result.t) / result.loop_wall_s)
-    o, c, f = statistics.median(open_rates), statistics.median(closed_rates), statistics.median(cf_rates)
-    return {"open_steps_s": o, "closed_steps_s": c, "ratio": o / c, "cpu_ratio": statistics.median(cpu_ratios),
-            "cf_steps_s": f, "ls_steps_s": statistics.median(ls_rates)}
+    times: dict = {"open": [], **{name: [] for name in loops}}
+    clock = time.process_time
+    for c in range(int(sim_s * 1000) // chunk):
+        # a closed loop's chunk driven from C, as Flight.run() drives it
+        jobs = [("open", functools.partial(open_loop, u_ls[c * chunk:(c + 1) * chunk]))]
+        jobs += [(name, functools.partial(collections.deque, itertools.islice(loop, chunk), maxlen=0))
+                 for name, loop in loops.items()]
+        for name, job in jobs[c % len(jobs):] + jobs[:c % len(jobs)]:
+            c0 = clock()
+            job()
+            times[name].append((clock() - c0) / chunk * 1e6)
+    median = statistics.median
+    result = {"open_us": median(times["open"]), "chunks": len(times["open"]), "chunk": chunk}
+    for name in loops:
+        result[f"{name}_us"] = median(times[name])
+        result[f"{name}_ratio"] = median(c / o for c, o in zip(times[name], times["open"]))
+    return result
 
 
 def surrogate_rtf(repeats: int = 3) -> float:
@@ -161,15 +174,14 @@ def main() -> int:
         law_name = "the paper's law" if adaptation == "lyapunov" else "least-squares law"
         ratio = "" if adaptation == "lyapunov" else f"   {med / costs[(name, 'lyapunov')][0]:.2f} x the paper's law's"
         print(f"  law step, {law_name:<17} {name:<15} median {med:6.2f} us   p90 {p90:6.2f} us{ratio}")
-    j = jsbsim_rates()
-    print(f"  JSBSim F-16 at 1 kHz, 16 s: open loop {j['open_steps_s']:9.0f} steps/s "
-          f"({1e6 / j['open_steps_s']:.1f} us/step), under the law {j['closed_steps_s']:9.0f} steps/s "
-          f"({1e6 / j['closed_steps_s']:.1f} us/step), ratio {j['ratio']:.2f} (target <= {TARGET_CLOSED_OVER_OPEN:g}; "
-          f"{j['cpu_ratio']:.2f} in CPU time)")
-    print(f"  ... under the constraint-aware law {j['cf_steps_s']:9.0f} steps/s ({1e6 / j['cf_steps_s']:.1f} us/step), "
-          f"{j['closed_steps_s'] / j['cf_steps_s']:.2f} x the paper's law's step")
-    print(f"  ... under the least-squares law {j['ls_steps_s']:9.0f} steps/s ({1e6 / j['ls_steps_s']:.1f} us/step), "
-          f"{j['closed_steps_s'] / j['ls_steps_s']:.2f} x the paper's law's step")
+    j = jsbsim_ratios()
+    print(f"  JSBSim F-16 at 1 kHz, f16-fig1, CPU time a step (medians of {j['chunks']} chunks of {j['chunk']} steps, "
+          "interleaved):")
+    print(f"    open loop, the surfaces moving as under the least-squares law  {j['open_us']:6.2f} us")
+    for name, label in (("ls", "under the least-squares law (jsbadapt fly's)"), ("paper", "under the paper's law"),
+                        ("cf", "under the constraint-aware law")):
+        target = f"   (target <= {TARGET_CLOSED_OVER_OPEN:g})" if name == "ls" else ""
+        print(f"    {label:<62} {j[name + '_us']:6.2f} us   {j[name + '_ratio']:.2f} x open loop{target}")
     print(f"  surrogate paper-fig1 (RK4 at 1 ms): real-time factor {surrogate_rtf():.1f}")
     for N, (rate, duration) in batch_rates().items():
         print(f"  batch surrogate N = {N:5d} ({duration:g} s each): {rate:10.3g} aircraft-steps/s")
