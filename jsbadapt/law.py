@@ -977,11 +977,15 @@ def project_estimates(xi, gains):
     g = gains[0]
     rows, L3 = g.constraints, g.L[16:23]
     for j in range(g.n_constraints):
-        slack, norm = -rows[j, 7], 0.0
+        slack = -rows[j, 7]
         for i in range(7):
             slack += rows[j, i] * xi[WUH.start + i]
+        if not slack < 0.0:
+            continue        # the constraint holds (or NaN): its norm's 7 divisions, a step, are saved
+        norm = 0.0
+        for i in range(7):
             norm += rows[j, i] * rows[j, i] / L3[i]
-        if slack < 0.0 and norm > 0.0:
+        if norm > 0.0:
             for i in range(7):
                 xi[WUH.start + i] -= slack * rows[j, i] / L3[i] / norm
 
