@@ -98,10 +98,11 @@ def main(argv: list[str]) -> int:
     print(f"  the kernel (the law's step, recorded)   {per_call_us(law_step) - restore:6.2f} us")
     real_run = plant._run
     plant._run = lambda: None
+    step_less_run = plant._step_closure()        # the plant's step (its stepper) over a no-op run()
     u = np.array(f.u)
-    print(f"  plant.advance() less run()              {per_call_us(lambda: plant.advance(f.dt)):6.2f} us   "
-          "(its reading and log included)")
-    print(f"  the plant's reading (17 property reads) {per_call_us(plant._read):6.2f} us")
+    print(f"  the plant's step less run()             {per_call_us(lambda: step_less_run(u)):6.2f} us   "
+          "(apply, autothrottle, reading)")
+    print(f"  the plant's reading (20 property reads) {per_call_us(plant._read):6.2f} us")
     print(f"  plant.apply(u) (3 property writes)      {per_call_us(lambda: plant.apply(u)):6.2f} us")
     plant._run = real_run
     print(f"  run() mid-flight                        {per_call_us(real_run):6.2f} us")
