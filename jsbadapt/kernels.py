@@ -41,7 +41,7 @@ _BETA_LIM = math.radians(BETA_DEPARTURE_DEG)
 _XDOT, _ZDOT = 0, 7
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def departure_code(x):
     """0, or why this state ends a run: 3 non-finite, 4 alpha beyond 45 deg, 5 beta beyond 30 deg."""
     total = 0.0
@@ -56,7 +56,7 @@ def departure_code(x):
     return 0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def u_code(rows, row):
     """3 if the law's u in row ``row`` of ``rows`` is not finite."""
     return 0 if math.isfinite(rows[row, OUT_U] + rows[row, OUT_U + 1] + rows[row, OUT_U + 2]) else 3
@@ -125,7 +125,7 @@ SampledFlight = collections.namedtuple("SampledFlight", "x x_measured u command 
 _FIXED_SIZE = 7 + 7 + 3 + 9     # x, x_measured, u, command
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sampled_views(buffer, n_xi):
     """The :class:`SampledFlight` of ``buffer`` (:func:`sampled_buffer`) for a law state of ``n_xi``:
     its arrays in order, each a view of the buffer, the targets what is left after the rows."""
@@ -162,7 +162,7 @@ def known_from(values, g0_V):
     return Known(values[0], values[1], values[2], values[3], values[4], g0_V, values[6], values[7], values[8])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _record(record, step, t, x, command, rows, row, xi, gains, w_true, use_U2):
     """Row ``step`` of ``record`` from the state and the law's outputs in row ``row`` of ``rows``."""
     record[step, REC_T] = t
@@ -264,7 +264,7 @@ def continuous_step(record, step, t, x, xi, command, target, poles, output_set, 
     return 0, ratio
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def sampled_step(record, step, dt, x, x_measured, xi, command, u, target, command_map, output_set, known_values,
                  g0_V, gains, w_true, rows):
     """The law as a sampled controller: record step ``step`` (at ``step dt``) and, in place, set
