@@ -117,9 +117,9 @@ class Flight:
         """What has been flown so far."""
         return RunResult.from_record(
             self.record, self.recorded if self.stopped else self.step_index, self.options.w_true is not None,
-            channels=self.channels, plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs, diverged=bool(self.reason),
-            reason=self.reason, diverged_at_s=self.diverged_at_s, wall_time_s=time.perf_counter() - self.wall0,
-            loop_wall_s=self.loop_s, dt_s=self.dt, plant_known=self.known)
+            channels=self.channels, plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs,
+            diverged=bool(self.reason), reason=self.reason, diverged_at_s=self.diverged_at_s,
+            wall_time_s=time.perf_counter() - self.wall0, loop_wall_s=self.loop_s, dt_s=self.dt, plant_known=self.known)
 
     def _stop(self, reason: str, at_step: int, recorded: int) -> None:
         self.reason, self.diverged_at_s, self.recorded = reason, at_step * self.dt, recorded
