@@ -79,12 +79,12 @@ TESTS = {
 SLOW = {"tests/test_lyapunov.py"}
 # of a module only partly in the core, the definitions that are (top-level, or Class.method): the
 # JSBSim plant's step, command, surface positions, state and trim constants (not its gust,
-# turbulence, FlightGear stream or flight log), the pass-through's actuator channels and trim, the
+# turbulence or FlightGear stream), the pass-through's actuator channels and trim, the
 # campaign's resume and summary (not its loading, drawing or schedulers)
 SCOPE = {
     "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.reading", "JSBSimPlant.state",
                      "JSBSimPlant.known", "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant._run_steps",
-                     "JSBSimPlant.surface_positions"},
+                     "JSBSimPlant.surface_positions", "JSBSimPlant._step_closure", "JSBSimPlant.stepper"},
     "passthrough": {"_passthrough_channel", "trim_level"},
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
 }
