@@ -5,8 +5,10 @@ The plant protocol: ``reset() -> x0`` (trimmed state), ``state() -> x``, ``known
 (the law's constants, g0/V from the measured speed), ``V_fps()``, ``apply(u)`` (the law's u, rad,
 deflection from trim), ``advance(dt)`` (it returns the plant's reading after the step),
 ``reading()`` (the tuple of :mod:`jsbadapt.record`'s READ_ layout: x, the surfaces' positions, V,
-the height above ground, then the plant's own channels; the sampled loop's one read of the plant
-a step), ``surface_positions()`` (rad, absolute), ``trim_u`` (rad, the trim deflections). A
+the height above ground, then the plant's own channels, named by ``channels`` where it has them;
+the sampled loop's one read of the plant a step), ``surface_positions()`` (rad, absolute),
+``trim_u`` (rad, the trim deflections); optionally ``stepper(dt)``, a function of u that applies
+it and advances ``dt``, returning the reading (the loop's one call into the plant a step). A
 continuous plant (``continuous = True``) also has
 ``xdot(x, u)``: plant, law and command generator are then integrated together by classical RK4
 at the loop step (1 ms by default). Otherwise (or with ``sampled=True``) the law runs as a
@@ -25,7 +27,7 @@ import numpy as np
 
 from . import command, sensor
 from .errors import InputError
-from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_arrays,
+from .kernels import (continuous_step, departure_reason, entry, flight_constants, read_step, sampled_buffer,
                       step_targets, workspace)
 from .law import OUT_U, LawConfig
 from .maneuvers import Maneuver
@@ -77,7 +79,9 @@ class Flight:
         self.sensed = options.sensor_noise is not None or options.sensor_delay_steps > 0
         if self.sensed and self.continuous:
             raise InputError("sensor noise and delay need the law sampled: fly the surrogate with --sampled")
-        self.record = np.zeros((self.steps + 1, RECORD_WIDTH))
+        # the plant's own channels (its reading's last values) in the record's last columns
+        self.channels = tuple(getattr(plant, "channels", ()))
+        self.record = np.zeros((self.steps + 1, RECORD_WIDTH + len(self.channels)))
         self.reason, self.diverged_at_s, self.recorded = "", None, self.steps + 1
         self.stopped = False
         self.loop_s = 0.0
@@ -114,9 +118,9 @@ class Flight:
         """What has been flown so far."""
         return RunResult.from_record(
             self.record, self.recorded if self.stopped else self.step_index, self.options.w_true is not None,
-            plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs, diverged=bool(self.reason),
-            reason=self.reason, diverged_at_s=self.diverged_at_s, wall_time_s=time.perf_counter() - self.wall0,
-            loop_wall_s=self.loop_s, dt_s=self.dt, plant_known=self.known)
+            channels=self.channels, plant=self.plant.name, maneuver=self.maneuver, outputs=self.outputs,
+            diverged=bool(self.reason), reason=self.reason, diverged_at_s=self.diverged_at_s,
+            wall_time_s=time.perf_counter() - self.wall0, loop_wall_s=self.loop_s, dt_s=self.dt, plant_known=self.known)
 
     def _stop(self, reason: str, at_step: int, recorded: int) -> None:
         self.reason, self.diverged_at_s, self.recorded = reason, at_step * self.dt, recorded
@@ -151,19 +155,21 @@ class Flight:
             step = entry(continuous_step, R, 0, 0.0, x, xi, zc, ystars[0], poles, out_id, kv, gains, *pw, dt, w_true,
                          use_U2, *ws)
         else:
-            # the flight's arrays become views of the kernel's one buffer
-            arrays, x, xm, u, zc_view, xi_view = sampled_arrays(len(xi), np.asarray(targets, float))
-            x[:], zc_view[:], xi_view[:] = self._x, zc, xi
-            self._x, zc, xi = x, zc_view, xi_view
-            self.command, self.xi = zc, xi
+            # the flight's arrays become views of the kernel's one buffer, by name
+            buffer, views = sampled_buffer(len(xi), np.asarray(targets, float))
+            views.x[:], views.command[:], views.xi[:] = self._x, zc, xi
+            x, xm, u, zc, xi = views.x, views.x_measured, views.u, views.command, views.xi
+            self._x, self.command, self.xi = x, zc, xi
             reading = plant.reading()
             AB = np.column_stack(command.discretised(poles, dt))
             flight = flight_constants(k, k.g0_V * reading[READ_V], dt, AB, out_id, w_true if use_U2 else None,
                                       len(xi), self.sensed)
-            step = entry(read_step, R, 0, reading, arrays, 0, flight, gains)
+            step = entry(read_step, R, 0, reading, buffer, 0, flight, gains)
         self.u = u
         # methods looked up once
         apply, surfaces, V_fps, advance = plant.apply, plant.surface_positions, plant.V_fps, plant.advance
+        # apply() and advance() in one call, where the plant has it
+        step_under = plant.stepper(dt) if hasattr(plant, "stepper") else None
         continuous, sensed = self.continuous, self.sensed
         # a plant whose surfaces follow the command at once (the continuous surrogate flown sampled)
         # has them recorded after apply(); the others' are in the reading
@@ -189,21 +195,24 @@ class Flight:
                 if sensed:
                     x[:] = reading[READ_X:READ_X + 7]
                     measure_into(past, n, x, noise, rng.standard_normal(7), xm)
-                status, ratio = step(R, n, reading, arrays, segment[n], flight, gains)
+                status, ratio = step(R, n, reading, buffer, segment[n], flight, gains)
                 if status:
                     self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
                     return
-                if sent is None:
-                    apply(u)
-                else:
+                commanded = u
+                if sent is not None:
                     added, instead = sent
-                    apply(instead if instead is not None else u + added)
-                if instant:
-                    s = surfaces()
-                    R[n, S0], R[n, S0 + 1], R[n, S0 + 2] = s[0], s[1], s[2]
-                if n == n_steps:
-                    return
-                reading = advance(dt)
+                    commanded = instead if instead is not None else u + added
+                if step_under is not None and n < n_steps:
+                    reading = step_under(commanded)
+                else:
+                    apply(commanded)
+                    if instant:
+                        s = surfaces()
+                        R[n, S0], R[n, S0 + 1], R[n, S0 + 2] = s[0], s[1], s[2]
+                    if n == n_steps:
+                        return
+                    reading = advance(dt)
                 self.step_index = n + 1
                 sent = yield
         finally:
