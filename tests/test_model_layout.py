@@ -133,3 +133,9 @@ def test_the_small_products_are_numpys(shape, rng):
         assert got_v.shape == (shape[0],) and got_w.shape == (shape[1],)
         np.testing.assert_allclose(got_v, A @ v, rtol=1e-13, atol=1e-14)
         np.testing.assert_allclose(got_w, A.T @ w, rtol=1e-13, atol=1e-14)
+
+
+def test_an_unknown_output_set_is_bad_input_naming_the_known_ones():
+    from jsbadapt.errors import InputError
+    with pytest.raises(InputError, match="unknown output set 'phi-psi-beta' .known: phi-alpha-beta, phi-theta-beta"):
+        output_set("phi-psi-beta")
