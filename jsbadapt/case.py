@@ -17,7 +17,7 @@ from . import maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
-from .law import W1H, W2H, WUH, LawConfig, initial_state, modular_gains, project_estimates
+from .law import W1H, W2H, WUH, LawConfig, identification_input, initial_state, modular_gains, project_estimates
 from .maneuvers import Maneuver
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -25,6 +25,8 @@ from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
+# the least-squares law's identification input (law.identification_input) unless a case names it
+IDENTIFICATION_INPUT = False
 FLIGHTGEAR_RATE_HZ = 60.0   # FlightGear's own frame rate: faster would only fill its socket
 MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
 LAW_KEYS = set(schemas.LawFile.model_fields)     # a --law file's keys
@@ -101,13 +103,19 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     actuators and its reference condition's control power, with the identifier's residual cancelled
     (``ls_residual`` 1), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
-    times its FC1's)."""
+    times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
+    :func:`jsbadapt.law.identification_input`'s at the loop rate."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
     if values.get("adaptation") is None:
         values["adaptation"] = default_adaptation(plant, command_filter)
     noise = values.pop("design_noise_deg", 0.0)
+    named = values.pop("identification_input", None)
+    if named is not None and not isinstance(named, bool):
+        raise InputError(f"identification_input must be true or false, got {named!r}")
+    if named and values.get("adaptation") != "ls":
+        raise InputError("the identification input (identification_input) serves the least-squares adaptation")
     if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not (math.isfinite(noise) and noise >= 0):
         raise InputError(f"design_noise_deg must be a non-negative number, got {noise!r}")
     if values.get("adaptation") == "ls":
@@ -123,6 +131,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
         z_range = tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf)
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range, **rule}
+        if IDENTIFICATION_INPUT if named is None else named:
+            defaults = {**defaults, **identification_input(rate_hz, ac.rate_limits().min(axis=0))}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]

@@ -230,6 +230,12 @@ class LawFile(Table):
     ls_pmax: Positive | None = Field(None, description="least squares: covariance ceiling")
     excitation_deg: _per(NonNegative, 3) | None = Field(None, description="least squares: identification input, deg")
     excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")
+    excitation_hz: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(None, description="least squares: identification input's "
+                                                                      "frequencies (aileron, rudder, elevator), Hz")
+    identification_input: bool | None = Field(None, description="least squares: the rule's identification input "
+                                                                "(law.identification_input; off by default)")
+    notch_hz: NonNegative | None = Field(None, description="least squares: the residual compensation's notch, Hz "
+                                                           "(the identification input's frequency; 0: none)")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
