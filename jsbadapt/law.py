@@ -62,13 +62,12 @@ LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
-                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("notch", F8, 6)])
+                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_NOTCH = _field(XI_LS, "notch")
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -90,7 +89,7 @@ GAINS = np.dtype([
     ("allocation_weights", F8, 3),
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
-    ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("notch_hz", F8), ("predict_s", F8),
+    ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
     ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
@@ -98,12 +97,15 @@ GAINS = np.dtype([
 # one frequency, the aileron's sine and the rudder's cosine orthogonal, the elevator on its own axis)
 EXCITATION_HZ = (9.0, 9.0, 9.0)
 # the rule's input: its frequency (Hz), the least number of loop samples a period, the share of each
-# surface's rate limit its amplitude takes, its window (s) and the identifier's high-pass (rad/s)
+# surface's rate limit its amplitude takes, its window (s); the identifier's high-pass (rad/s), P0
+# and normalisation (s) with it
 IDENTIFICATION_HZ = 9.0
 IDENTIFICATION_SAMPLES = 11.0
 IDENTIFICATION_RATE_SHARE = 0.9
 IDENTIFICATION_S = 3.0
 IDENTIFICATION_HIGHPASS = 20.0
+IDENTIFICATION_P0 = 1e10
+IDENTIFICATION_KAPPA = 0.02
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
 # the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
@@ -202,7 +204,6 @@ class LawConfig:
     excitation_deg: np.ndarray = field(default=0.0)
     excitation_s: float = 2.0
     excitation_hz: tuple = EXCITATION_HZ
-    notch_hz: float = 0.0
     predict_s: float = 0.0
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
@@ -261,9 +262,9 @@ class LawConfig:
         exc_hz = np.asarray(self.excitation_hz, float)
         if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
                 and self.excitation_s > 0 and exc_hz.shape == (3,) and np.all(np.isfinite(exc_hz))
-                and np.all(exc_hz > 0) and math.isfinite(self.notch_hz) and self.notch_hz >= 0):
+                and np.all(exc_hz > 0)):
             raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0, "
-                             "excitation_hz 3 frequencies > 0, notch_hz >= 0")
+                             "excitation_hz 3 frequencies > 0")
         tau = self.predict_s
         if not (math.isfinite(tau) and 0.0 <= tau <= 0.1):
             raise InputError(f"predict_s must be between 0 and 0.1 s, got {tau!r}")
@@ -304,7 +305,7 @@ class LawConfig:
                             ("ls_kappa", self.ls_kappa), ("ls_forgetting", self.ls_forgetting),
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
-                            ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("notch_hz", self.notch_hz), ("predict_s", tau),
+                            ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
                             ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)),
@@ -529,8 +530,6 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         return 2, math.sqrt(ratio2)
     if g.least_squares and adapt and g.ls_residual > 0.0:
         d = _residual(xm, xi, g)    # what the identified model misses of omega_dot, cancelled
-        if g.notch_hz > 0.0:
-            d = _notched(d, xi, g, rows, row, OUT_XID)
         v = (v[0] - g.ls_residual * d[0], v[1] - g.ls_residual * d[1], v[2] - g.ls_residual * d[2])
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
     if g.least_squares:
@@ -643,29 +642,6 @@ def _residual(x, xi, g):
     stays slow (a fast filter shrinks the filtered regressors, so the identifier's information)."""
     return (_residual_axis(x, xi, g, 0, 0), _residual_axis(x, xi, g, 1, LS_SIZES[0]),
             _residual_axis(x, xi, g, 2, LS_SIZES[0] + LS_SIZES[1]))
-
-
-# the notch's damping: its stop band spans about +-NOTCH_ZETA of its frequency
-NOTCH_ZETA = 0.5
-
-
-@njit(cache=True, error_model="numpy")
-def _notched(d, xi, g, out, r, xd):
-    """The residual ``d`` (3,) through a notch at the identification input's frequency
-    ``g.notch_hz``: ``N(s) = 1 - 2 zeta w s / (s^2 + 2 zeta w s + w^2)``, per axis a band-pass
-    ``(z1, z2)`` (xi's ``notch``) whose output ``z2`` is taken off. Until the estimates are learnt
-    the identification input's moment is mostly unexplained, so the residual compensation, at 10 %
-    estimates a loop of gain about 9 at that frequency, would cancel the input it needs (measured:
-    f16-fig1 at 1 kHz, the elevator's 7 Hz motion 0.08 deg of 0.7 injected, 0.34 without the
-    compensation). Writes the notch's state rates into row ``r`` of ``out`` (from column ``xd``)."""
-    w = 2.0 * math.pi * g.notch_hz
-    res = np.empty(3)
-    for a in range(3):
-        z1, z2 = xi[LS_NOTCH + 2 * a], xi[LS_NOTCH + 2 * a + 1]
-        out[r, xd + LS_NOTCH + 2 * a] = z2
-        out[r, xd + LS_NOTCH + 2 * a + 1] = -w * w * z1 - 2.0 * NOTCH_ZETA * w * z2 + d[a]
-        res[a] = d[a] - 2.0 * NOTCH_ZETA * w * z2
-    return (res[0], res[1], res[2])
 
 
 @njit(cache=True, error_model="numpy")
@@ -1089,23 +1065,28 @@ def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
     """The identification input's options at a loop rate of ``rate_hz`` (``rate_limits_rad_s`` (3,):
     aileron, rudder, elevator), or ``{}`` where the rate is too low for it.
 
-    Above the loop's bandwidth (12-15 rad/s, about 2 Hz) the law hardly fights an input and the
+    Above the loop's bandwidth (12-15 rad/s, about 2 Hz) the law fights an input less and the
     outputs answer it as 1/omega^2, the rates (what the identifier fits) as 1/omega: one frequency,
     ``IDENTIFICATION_HZ`` (9 Hz, 57 rad/s), the aileron's sine and the rudder's cosine (orthogonal
     over a period, so the identifier tells the two lateral surfaces apart at one frequency) and the
     elevator's sine; each amplitude ``IDENTIFICATION_RATE_SHARE R_i / (2 pi f)`` (0.9 of its rate
-    limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s. The
-    residual compensation takes a notch at that frequency (:func:`_notched`) and the identifier's
-    high-pass rises to ``IDENTIFICATION_HIGHPASS`` (20 rad/s, so the slow maneuver, where elevator,
-    alpha and pitch rate move together, weighs less against the input). At least
-    ``IDENTIFICATION_SAMPLES`` (11) loop samples a period: from 99 Hz; off below (measured at 50 Hz
-    with 4.5 Hz: f16-fig1's alpha e_max 0.154 deg against 0.080 without)."""
+    limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s.
+    The identifier with it: its high-pass at ``IDENTIFICATION_HIGHPASS`` (20 rad/s: the slow
+    maneuver, where Eq. 28's misfit biases the directions elevator, alpha and pitch rate share,
+    weighs less against the input), ``ls_p0`` ``IDENTIFICATION_P0`` (1e10: a degree of input through
+    1/(s + 10) at 57 rad/s is a regressor of 3e-4, so 3 s of it is information of about 1e-7, and at
+    1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
+    ``IDENTIFICATION_KAPPA`` (0.02 s). Measured on JSBSim (f16-fig1, paper-fig3 from 10 %): at P0 1e8
+    and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10 with the high-pass at 1 rad/s
+    one flight in light turbulence with noise diverged. At least ``IDENTIFICATION_SAMPLES`` (11) loop
+    samples a period: from 99 Hz; off below."""
     if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
         return {}
     f = IDENTIFICATION_HZ
     amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / (2.0 * math.pi * f)
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
-            "notch_hz": f, "ls_highpass": IDENTIFICATION_HIGHPASS}
+            "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0,
+            "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

@@ -234,8 +234,6 @@ class LawFile(Table):
                                                                       "frequencies (aileron, rudder, elevator), Hz")
     identification_input: bool | None = Field(None, description="least squares: the rule's identification input "
                                                                 "(law.identification_input; off by default)")
-    notch_hz: NonNegative | None = Field(None, description="least squares: the residual compensation's notch, Hz "
-                                                           "(the identification input's frequency; 0: none)")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "

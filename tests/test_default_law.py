@@ -150,8 +150,8 @@ def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_paper
     """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
     errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
     f16-fig1 0.031, 0.051, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
-    against 0.078, 0.048, 0.022), with the identification input too (0.058, 0.074, 0.014 and
-    0.049, 0.028, 0.014)."""
+    against 0.078, 0.048, 0.022), with the identification input too (0.018, 0.052, 0.015 and
+    0.026, 0.015, 0.014)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.runner import fly
     case = Case(maneuver=maneuver, rate_hz=100.0,
@@ -198,39 +198,23 @@ def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
 EXCITED_WU = [0, 2, 3, 4, 6]
 
 
-@pytest.mark.parametrize("maneuver", ["f16-fig1", "paper-fig3"])
-@pytest.mark.parametrize("identification", [True, False])
-def test_the_identification_input_teaches_the_control_derivatives_by_3_s_at_100_hz(f16_sets, maneuver,
-                                                                                  identification):
+@pytest.mark.parametrize("maneuver,rate,identification", [("f16-fig1", 100.0, True), ("paper-fig3", 100.0, True),
+                                                        ("f16-fig1", 1000.0, True), ("f16-fig1", 100.0, False),
+                                                        ("paper-fig3", 100.0, False)])
+def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_sets, maneuver, rate, identification):
     """Issue 12's bound: from the paper's 10 %, within 20 % of the identified set by 3 s. With the
     rule's identification input (law.identification_input) the five excited control derivatives
-    meet it at 100 Hz (measured: f16-fig1 -8, +4, -3, +9, +2 %; paper-fig3 -18, -6, -8, -7, -6 %);
-    without it m_delta_e and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -55 %)."""
+    meet it at 100 Hz (measured: f16-fig1 -1, +15, +9, +11, +2 %; paper-fig3 -3, +5, -8, -15, -5 %)
+    and in f16-fig1 at 1 kHz (+1, +9, +10, 0, -4 %; paper-fig3's n_delta_a there is -36 %); without
+    it m_delta_e and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -55 %)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.params import WU_NAMES
     from jsbadapt.runner import fly
-    case = Case(maneuver=maneuver, rate_hz=100.0, duration_s=3.0,
-                law=law_for("f16", False, {"identification_input": identification}, rate_hz=100.0))
+    case = Case(maneuver=maneuver, rate_hz=rate, duration_s=3.0,
+                law=law_for("f16", False, {"identification_input": identification}, rate_hz=rate))
     res, s = fly(case, prepare(case))
     truth = f16_sets[prepare(case).fc].wu
     wu = np.array([res.columns()[n + "_hat"][-1] for n in WU_NAMES])
     rel = np.abs(wu[EXCITED_WU] / truth[EXCITED_WU] - 1.0)
     assert (rel.max() < 0.2) == identification, rel
 
-
-@pytest.mark.parametrize("notch", [True, False])
-def test_the_residuals_notch_lets_the_identifier_learn_the_lateral_surfaces_at_1_khz(f16_sets, notch):
-    """At 1 kHz the residual compensation, at 10 % estimates a loop of gain about 9 at the input's
-    9 Hz, cancels the identification input unless its notch stops that frequency: f16-fig1 by
-    3 s, l_delta_r, n_delta_a, n_delta_r within 20 % of the identified set with the notch (measured
-    +5, -16, -14 %), not without (+22, -38, -33 %)."""
-    from jsbadapt.case import Case, law_for, prepare
-    from jsbadapt.params import WU_NAMES
-    from jsbadapt.runner import fly
-    values = {"identification_input": True} | ({} if notch else {"notch_hz": 0.0})
-    case = Case(maneuver="f16-fig1", rate_hz=1000.0, duration_s=3.0, law=law_for("f16", False, values))
-    res = fly(case, prepare(case))[0]
-    lateral = [2, 4, 6]
-    wu = np.array([res.columns()[n + "_hat"][-1] for n in WU_NAMES])
-    rel = np.abs(wu[lateral] / f16_sets["FC1"].wu[lateral] - 1.0)
-    assert (rel.max() < 0.2) == notch, rel

@@ -282,10 +282,9 @@ def test_law_options_out_of_their_range_are_refused(options, message):
 
 def test_the_identifiers_state_layout_and_start():
     # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
-    # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states),
-    # the residual's notch (2 a axis)
+    # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states)
     from jsbadapt.law import LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 6
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)
@@ -314,29 +313,10 @@ def test_the_identification_rule_takes_a_share_of_each_rate_limit_and_stops_belo
     R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
     rule = identification_input(100.0, R)
     f = np.array(rule["excitation_hz"])
-    assert np.all(f == IDENTIFICATION_HZ) and rule["notch_hz"] == IDENTIFICATION_HZ
+    assert np.all(f == IDENTIFICATION_HZ)
     # the sine's peak rate a 2 pi f is 0.9 of each limit
     np.testing.assert_allclose(np.radians(rule["excitation_deg"]) * 2 * math.pi * f, 0.9 * R, rtol=1e-12)
     assert identification_input(98.0, R) == {} and identification_input(99.0, R) != {}
-
-
-@pytest.mark.parametrize("hz,gain", [(9.0, 0.0), (0.5, 1.0)])
-def test_the_residuals_notch_stops_the_identification_frequency_and_passes_the_slow(hz, gain):
-    """A residual sine through :func:`_notched` (9 Hz notch, Euler at 10 kHz): after 2 s of
-    settling the 9 Hz sine is gone (under 2 % left) and a 0.5 Hz one passes (within 3 %: the notch's
-    gain there is 0.9985)."""
-    import math
-    from jsbadapt.law import OUT_XID, XI_LS_SIZE, LS_NOTCH, LawConfig, _notched
-    g = LawConfig(adaptation="ls", notch_hz=9.0).gains[0]
-    xi, out, h = np.zeros(XI_LS_SIZE), np.zeros((1, OUT_XID + XI_LS_SIZE)), 1e-4
-    peak = 0.0
-    for n in range(40000):
-        t = n * h
-        y = _notched((math.sin(2 * math.pi * hz * t), 0.0, 0.0), xi, g, out, 0, OUT_XID)[0]
-        if t > 2.0:
-            peak = max(peak, abs(y))
-        xi[LS_NOTCH:LS_NOTCH + 6] += h * out[0, OUT_XID + LS_NOTCH:OUT_XID + LS_NOTCH + 6]
-    assert abs(peak - gain) < (0.02 if gain == 0.0 else 0.03), peak
 
 
 def test_the_design_noise_rule_holds_the_noise_to_half_an_actuator_step():

@@ -69,11 +69,9 @@ def test_the_identifiers_lyapunov_function_never_rises_on_the_design_model(f16, 
     # it learns: the five control derivatives the maneuver excites from 90 % off to under 20 % in
     # 2 s (measured 3-16 %: the prior P0 still weighs; l_alpha_delta_a and n_alpha_delta_a need
     # aileron at a changed alpha, which the roll only starts to give)
-    # (with the input's 20 rad/s high-pass m_delta_e is 25 % off at 2 s: on the design model the slow
-    # maneuver is information, not bias, and the high-pass takes it away)
     main = [0, 2, 3, 4, 6]
     rel = np.abs(xi[19:26][main] - truth.wu[main]) / np.abs(truth.wu[main])
-    assert identification or rel.max() < 0.2, rel
+    assert rel.max() < 0.2, rel
 
 
 def test_the_controller_is_input_to_state_stable_in_the_parameter_error(f16_sets):
@@ -142,9 +140,10 @@ def test_bad_adaptation_options(cli, tmp_path, argv):
     assert rc == 2 and err.count("\n") == 1, err
 
 
-def test_excitation_without_least_squares_is_bad_input(cli, tmp_path):
+@pytest.mark.parametrize("line", ["excitation_deg = 1.0", "identification_input = true"])
+def test_excitation_without_least_squares_is_bad_input(cli, tmp_path, line):
     law_file = tmp_path / "law.toml"
-    law_file.write_text("adaptation = \"lyapunov\"\nexcitation_deg = 1.0\n")
+    law_file.write_text("adaptation = \"lyapunov\"\n" + line + "\n")
     rc, out, err = cli("fly", "--law", law_file, "--out", tmp_path / "r")
     assert rc == 2 and "least-squares" in err and err.count("\n") == 1, err
 
