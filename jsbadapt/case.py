@@ -131,8 +131,13 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
         z_range = tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf)
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range, **rule}
-        if IDENTIFICATION_INPUT if named is None else named:
-            defaults = {**defaults, **identification_input(rate_hz, ac.rate_limits().min(axis=0))}
+        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0)) \
+            if (IDENTIFICATION_INPUT if named is None else named) else {}
+        if ident:
+            # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
+            keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],
+                    "ls_w1_highpass": LawConfig.ls_highpass}
+            defaults = {**defaults, **keep, **ident}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]
@@ -164,7 +169,7 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
     xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
-                        cfg.ls_p0 if cfg.adaptation == "ls" else None)
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")

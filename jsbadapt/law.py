@@ -90,7 +90,8 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("w1_kappa", F8), ("w1_highpass", F8),
+    ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
 ], align=True)
 # the identification input's frequencies, aileron, rudder, elevator (the rule's, identification_input:
@@ -209,6 +210,9 @@ class LawConfig:
     ls_highpass: float = 1.0
     ls_residual_wn: float = 0.0
     ls_w1: bool = False
+    ls_w1_p0: float | None = None
+    ls_w1_kappa: float | None = None
+    ls_w1_highpass: float | None = None
     z_alpha_range: tuple = (-np.inf, np.inf)
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
@@ -277,6 +281,10 @@ class LawConfig:
         za_lo, za_hi = (float(v) for v in self.z_alpha_range)
         if not za_lo < za_hi:       # (false for a NaN bound too)
             raise InputError(f"z_alpha_range: a lower and a higher bound, got {self.z_alpha_range!r}")
+        w1_own = [getattr(self, n) for n in ("ls_w1_p0", "ls_w1_kappa", "ls_w1_highpass")]
+        if not all(v is None or (math.isfinite(v) and v >= 0) for v in w1_own) or w1_own[0] == 0 or w1_own[1] == 0:
+            raise InputError("z_alpha's identifier: ls_w1_p0, ls_w1_kappa > 0, ls_w1_highpass >= 0 (none: the "
+                             "moments' identifier's)")
         if self.ls_w1 and self.adaptation != "ls":
             raise InputError("ls_w1 (w1 from the identifier) serves the least-squares adaptation")
         if self.ls_residual > 0 and self.adaptation != "ls":
@@ -307,7 +315,10 @@ class LawConfig:
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
-                            ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
+                            ("ls_w1", self.ls_w1),
+                            ("w1_kappa", self.ls_kappa if self.ls_w1_kappa is None else self.ls_w1_kappa),
+                            ("w1_highpass", self.ls_highpass if self.ls_w1_highpass is None else self.ls_w1_highpass),
+                            ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
@@ -342,16 +353,17 @@ class LawOutput(NamedTuple):
 
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
-                  ls_p0: float | None = None) -> np.ndarray:
+                  ls_p0: float | None = None, ls_w1_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
-    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I``."""
+    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
+    ``ls_w1_p0`` where given)."""
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
-        xi[LS_W1P] = ls_p0
+        xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
     return xi
 
 
@@ -659,7 +671,10 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     """z_alpha from the identifier (``ls_w1``): Eq. 28's angle of attack equation
     ``alpha_dot = f0_alpha + z_alpha dalpha`` (f0 :func:`jsbadapt.model.F0_t`), filtered and
     high-passed as :func:`_ls_into` does the moments and fitted by the same normalised least
-    squares. Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
+    squares, with its own ``ls_w1_kappa``, ``ls_w1_highpass`` and ``ls_w1_p0`` where given (the
+    identification input's rule keeps them at the law's defaults: its fast settings on z_alpha
+    read vertical gusts as lift, f16-fig1 in light turbulence with noise at 100 Hz, alpha e_max
+    0.57-0.60 deg against 0.47 and 0.30, seeds 14 and 5). Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
     ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
     a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
     near 0; 0.051 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
@@ -669,7 +684,7 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
     slope) in the first half second and the pitch loop departed at 6.3 s; with 0.05 to 5 times, one
     of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s)."""
-    lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
+    lam, kap, mu, beta_f, pmax = g.ls_filter, g.w1_kappa, g.w1_highpass, g.ls_forgetting, g.ls_pmax
     h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
     out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
     out[r, xd + LS_W1PHI] = -lam * pf + dal
@@ -1071,7 +1086,8 @@ def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
     over a period, so the identifier tells the two lateral surfaces apart at one frequency) and the
     elevator's sine; each amplitude ``IDENTIFICATION_RATE_SHARE R_i / (2 pi f)`` (0.9 of its rate
     limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s.
-    The identifier with it: its high-pass at ``IDENTIFICATION_HIGHPASS`` (20 rad/s: the slow
+    The moments' identifier with it (z_alpha's keeps its own settings: :func:`_ls_w1_into`): its
+    high-pass at ``IDENTIFICATION_HIGHPASS`` (20 rad/s: the slow
     maneuver, where Eq. 28's misfit biases the directions elevator, alpha and pitch rate share,
     weighs less against the input), ``ls_p0`` ``IDENTIFICATION_P0`` (1e10: a degree of input through
     1/(s + 10) at 57 rad/s is a regressor of 3e-4, so 3 s of it is information of about 1e-7, and at

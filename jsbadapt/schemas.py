@@ -240,6 +240,12 @@ class LawFile(Table):
                                                                  "bandwidth, rad/s (0: the identifier's filter)")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
+    ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "
+                                                        "(none: ls_p0)")
+    ls_w1_kappa: Positive | None = Field(None, description="least squares: z_alpha's identifier's normalisation "
+                                                           "(none: ls_kappa)")
+    ls_w1_highpass: NonNegative | None = Field(None, description="least squares: z_alpha's identifier's high-pass, "
+                                                                 "rad/s (none: ls_highpass)")
     z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
         None, description="least squares: the bounds z_alpha's estimate is held within (ls_w1)")
     ls_residual: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(

@@ -150,7 +150,7 @@ def test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_paper
     """Issue 12's target at a 100 Hz flight computer: e_max within 3 e_m (the paper's published
     errors) in every output, from the paper's 10 % estimates (measured at the commit that set it:
     f16-fig1 0.031, 0.051, 0.015 deg against 0.78, 0.33, 0.039; paper-fig3 0.055, 0.019, 0.011
-    against 0.078, 0.048, 0.022), with the identification input too (0.018, 0.052, 0.015 and
+    against 0.078, 0.048, 0.022), with the identification input too (0.018, 0.046, 0.015 and
     0.026, 0.015, 0.014)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.runner import fly
@@ -204,8 +204,8 @@ EXCITED_WU = [0, 2, 3, 4, 6]
 def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_sets, maneuver, rate, identification):
     """Issue 12's bound: from the paper's 10 %, within 20 % of the identified set by 3 s. With the
     rule's identification input (law.identification_input) the five excited control derivatives
-    meet it at 100 Hz (measured: f16-fig1 -1, +15, +9, +11, +2 %; paper-fig3 -3, +5, -8, -15, -5 %)
-    and in f16-fig1 at 1 kHz (+1, +9, +10, 0, -4 %; paper-fig3's n_delta_a there is -36 %); without
+    meet it at 100 Hz (measured: f16-fig1 -1, +16, +9, +12, +4 %; paper-fig3 -3, +4, -8, -15, -5 %)
+    and in f16-fig1 at 1 kHz (+1, +8, +10, +1, +4 %; paper-fig3's n_delta_a there is -36 %); without
     it m_delta_e and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -55 %)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.params import WU_NAMES
@@ -218,3 +218,21 @@ def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_set
     rel = np.abs(wu[EXCITED_WU] / truth[EXCITED_WU] - 1.0)
     assert (rel.max() < 0.2) == identification, rel
 
+
+
+@pytest.mark.parametrize("own_settings", [True, False])
+def test_with_the_identification_input_z_alpha_keeps_its_identifiers_settings_in_turbulence(own_settings):
+    """The input's fast identifier (P0 1e10, 0.02 s, 20 rad/s) on z_alpha too reads vertical gusts
+    as lift: f16-fig1 at 100 Hz in light turbulence (seed 5) with the issue's noise and 10 ms of
+    delay, alpha e_max 0.60 deg, over the issue's 0.5; with z_alpha's identifier at the law's
+    defaults (the rule's) 0.30 (measured)."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.law import IDENTIFICATION_HIGHPASS, IDENTIFICATION_KAPPA, IDENTIFICATION_P0
+    from jsbadapt.runner import fly
+    values = {"identification_input": True} | ({} if own_settings else {
+        "ls_w1_p0": IDENTIFICATION_P0, "ls_w1_kappa": IDENTIFICATION_KAPPA, "ls_w1_highpass": IDENTIFICATION_HIGHPASS})
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, turbulence="light", turbulence_seed=5,
+                sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=1,
+                law=law_for("f16", False, values, rate_hz=100.0))
+    s = fly(case, prepare(case))[1]
+    assert not s["diverged"] and (s["e_max_deg"][1] < 0.5) == own_settings, s["e_max_deg"]
