@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from . import model
 from .params import Known, ParameterSet
@@ -20,6 +21,48 @@ def bounds(limits, rates: bool = False) -> np.ndarray:
     upper) or, with ``rates``, rates (decreasing = increasing, both > 0)."""
     a = np.asarray(limits, float)
     return np.array([a if rates else -a, a]) if a.shape == (3,) else a
+
+
+def actuator_bounds(limits_rad, rate_limits_rad_s) -> tuple:
+    """:func:`actuate_into`'s ``limits`` and ``rate_limits`` from :func:`bounds`' (2, 3) or None (none)."""
+    none = np.zeros((0, 3))
+    return (none if limits_rad is None else np.ascontiguousarray(limits_rad, float),
+            none if rate_limits_rad_s is None else np.ascontiguousarray(rate_limits_rad_s, float))
+
+
+@njit(cache=True, error_model="numpy", inline="always")      # inlined into the vectorised step
+def actuate_into(u, command, trim_u, limits, rate_limits, dt):
+    """The surfaces' move over a step of ``dt`` s, in place (JSBSim's actuator: the rate limit, then
+    the position limit): their positions ``u`` (3,) rad from the trim deflections ``trim_u`` (3,)
+    towards ``command`` (3,) rad from trim, by at most ``rate_limits`` (2, 3: decreasing, increasing,
+    rad/s) times dt, within ``limits`` (2, 3: lower, upper, rad, absolute); a bound of 0 rows is none."""
+    for i in range(3):
+        pos, cmd = trim_u[i] + u[i], trim_u[i] + command[i]
+        if rate_limits.shape[0]:
+            cmd = pos + min(max(cmd - pos, -rate_limits[0, i] * dt), rate_limits[1, i] * dt)
+        if limits.shape[0]:
+            cmd = min(max(cmd, limits[0, i]), limits[1, i])
+        u[i] = cmd - trim_u[i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")      # inlined into the vectorised step
+def advance_into(x, u, w1, w2, wu, plant_only, known, dt, n_sub, stage, xs):
+    """Eq. 28 (parameters ``w1`` (2,), ``w2`` (14,), ``wu`` (7,), ``plant_only`` (3,), constants
+    ``known``) advanced ``dt`` s in place from ``x`` (7,: rad/s, rad) under the deflections ``u``
+    (3,, rad from trim) held: ``n_sub`` classical RK4 steps, ``stage`` (4, 7) and ``xs`` (7,) their
+    scratch. A state gone non-finite is all NaN (the run reports it diverged)."""
+    h = dt / n_sub
+    for _ in range(n_sub):
+        for s in range(4):
+            c = 0.0 if s == 0 else (h if s == 3 else 0.5 * h)
+            for i in range(7):
+                xs[i] = x[i] + (c * stage[s - 1, i] if s > 0 else 0.0)
+            model.xdot_into(xs, (u[0], u[1], u[2]), w1, w2, wu, plant_only, known, stage, s, 0,
+                            model.trig_t(xs, known))
+        for i in range(7):
+            x[i] += h / 6.0 * (stage[0, i] + 2.0 * stage[1, i] + 2.0 * stage[2, i] + stage[3, i])
+    if not math.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + x[6]):
+        x[:] = math.nan
 
 
 class SurrogatePlant:
@@ -43,6 +86,8 @@ class SurrogatePlant:
         self.limits_rad = None if limits_rad is None else bounds(limits_rad)
         self.rate_limits_rad_s = None if rate_limits_rad_s is None else bounds(rate_limits_rad_s, rates=True)
         self.continuous = self.limits_rad is None and self.rate_limits_rad_s is None
+        self._limits, self._rate_limits = actuator_bounds(self.limits_rad, self.rate_limits_rad_s)
+        self._stage, self._xs = np.zeros((4, 7)), np.zeros(7)      # advance_into's scratch
         self.command = np.zeros(3)
 
     # the plant protocol
@@ -68,14 +113,10 @@ class SurrogatePlant:
             self.u = self.command
 
     def _actuate(self, dt: float) -> None:
-        """The surfaces' move this step (JSBSim's actuator: rate limit, then position limit)."""
-        pos, cmd = self.trim_u + self.u, self.trim_u + self.command
-        if self.rate_limits_rad_s is not None:
-            decr, incr = self.rate_limits_rad_s
-            cmd = pos + np.clip(cmd - pos, -decr * dt, incr * dt)
-        if self.limits_rad is not None:
-            cmd = np.clip(cmd, *self.limits_rad)
-        self.u = cmd - self.trim_u
+        """The surfaces' move this step (:func:`actuate_into`)."""
+        u = self.u.copy()
+        actuate_into(u, self.command, self.trim_u, self._limits, self._rate_limits, dt)
+        self.u = u
 
     def advance(self, dt: float) -> tuple:
         """``dt`` s with the surfaces held: RK4 in substeps of at most ``max_step_s``. With
@@ -91,22 +132,14 @@ class SurrogatePlant:
         """x, the surfaces' positions, V and no ground (``record.READ_*``), as a tuple of floats."""
         return (*self.x.tolist(), *self.surface_positions().tolist(), float(self.V_fps()), math.inf)
 
+    def substeps(self, dt: float) -> int:
+        """The RK4 steps of :meth:`advance` over ``dt`` s: each at most ``max_step_s``."""
+        return max(1, math.ceil(dt / self.max_step_s - 1e-9))
+
     def _integrate(self, dt: float) -> None:
-        n = max(1, math.ceil(dt / self.max_step_s - 1e-9))
-        h = dt / n
-        x, u = self.x, self.u
-        try:
-            with np.errstate(all="ignore"):
-                for _ in range(n):
-                    k1 = self.xdot(x, u)
-                    k2 = self.xdot(x + 0.5 * h * k1, u)
-                    k3 = self.xdot(x + 0.5 * h * k2, u)
-                    k4 = self.xdot(x + h * k3, u)
-                    x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-                    if not np.all(np.isfinite(x)):
-                        raise OverflowError
-        except (OverflowError, ValueError):   # diverged (math.cos of inf): the runner reports it
-            x = np.full(7, np.nan)
+        x, p = self.x.copy(), self.params
+        advance_into(x, np.asarray(self.u, float), p.w1, p.w2, p.wu, p.plant_only, self.k, dt, self.substeps(dt),
+                     self._stage, self._xs)
         self.x = x
 
     def surface_positions(self) -> np.ndarray:
