@@ -17,7 +17,7 @@ from . import maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
-from .law import W1H, W2H, WUH, LawConfig, initial_state, modular_gains, project_estimates
+from .law import W1H, W2H, WUH, LawConfig, identification_input, initial_state, modular_gains, project_estimates
 from .maneuvers import Maneuver
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -25,6 +25,8 @@ from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
+# the least-squares law's identification input (law.identification_input) unless a case names it
+IDENTIFICATION_INPUT = False
 FLIGHTGEAR_RATE_HZ = 60.0   # FlightGear's own frame rate: faster would only fill its socket
 MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
 LAW_KEYS = set(schemas.LawFile.model_fields)     # a --law file's keys
@@ -102,13 +104,19 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     (``ls_residual`` 1) and, without a design noise, the sideslip equation's in the virtual control
     (``ls_output_residual`` (0, 1)), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
-    times its FC1's)."""
+    times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
+    :func:`jsbadapt.law.identification_input`'s at the loop rate."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
     if values.get("adaptation") is None:
         values["adaptation"] = default_adaptation(plant, command_filter)
     noise = values.pop("design_noise_deg", 0.0)
+    named = values.pop("identification_input", None)
+    if named is not None and not isinstance(named, bool):
+        raise InputError(f"identification_input must be true or false, got {named!r}")
+    if named and values.get("adaptation") != "ls":
+        raise InputError("the identification input (identification_input) serves the least-squares adaptation")
     if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not (math.isfinite(noise) and noise >= 0):
         raise InputError(f"design_noise_deg must be a non-negative number, got {noise!r}")
     if values.get("adaptation") == "ls":
@@ -127,6 +135,13 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         ores = {} if noise else {"ls_output_residual": [0.0, 1.0]}
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
+        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0)) \
+            if (IDENTIFICATION_INPUT if named is None else named) else {}
+        if ident:
+            # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
+            keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],
+                    "ls_w1_highpass": LawConfig.ls_highpass}
+            defaults = {**defaults, **keep, **ident}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]
@@ -158,7 +173,7 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
     xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
-                        cfg.ls_p0 if cfg.adaptation == "ls" else None)
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")

@@ -92,13 +92,24 @@ GAINS = np.dtype([
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
-    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("z_alpha_range", F8, 2),
+    ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("w1_kappa", F8), ("w1_highpass", F8),
+    ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
 ], align=True)
-# the identification input's frequencies, aileron, rudder, elevator: distinct (so the identifier
-# tells the surfaces apart), within the loop's bandwidth and under the rate limits at a degree
-EXCITATION_HZ = (2.0, 1.4, 1.7)
+# the identification input's frequencies, aileron, rudder, elevator (the rule's, identification_input:
+# one frequency, the aileron's sine and the rudder's cosine orthogonal, the elevator on its own axis)
+EXCITATION_HZ = (9.0, 9.0, 9.0)
+# the rule's input: its frequency (Hz), the least number of loop samples a period, the share of each
+# surface's rate limit its amplitude takes, its window (s); the identifier's high-pass (rad/s), P0
+# and normalisation (s) with it
+IDENTIFICATION_HZ = 9.0
+IDENTIFICATION_SAMPLES = 11.0
+IDENTIFICATION_RATE_SHARE = 0.9
+IDENTIFICATION_S = 3.0
+IDENTIFICATION_HIGHPASS = 20.0
+IDENTIFICATION_P0 = 1e10
+IDENTIFICATION_KAPPA = 0.02
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
 # the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
@@ -209,11 +220,15 @@ class LawConfig:
     ls_ramp: float = 0.0
     excitation_deg: np.ndarray = field(default=0.0)
     excitation_s: float = 2.0
+    excitation_hz: tuple = EXCITATION_HZ
     predict_s: float = 0.0
     ls_residual: float = 0.0
     ls_highpass: float = 1.0
     ls_residual_wn: float = 0.0
     ls_w1: bool = False
+    ls_w1_p0: float | None = None
+    ls_w1_kappa: float | None = None
+    ls_w1_highpass: float | None = None
     z_alpha_range: tuple = (-np.inf, np.inf)
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
@@ -267,9 +282,12 @@ class LawConfig:
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
         exc = np.broadcast_to(np.asarray(self.excitation_deg, float), (3,)).copy()
+        exc_hz = np.asarray(self.excitation_hz, float)
         if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
-                and self.excitation_s > 0):
-            raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0")
+                and self.excitation_s > 0 and exc_hz.shape == (3,) and np.all(np.isfinite(exc_hz))
+                and np.all(exc_hz > 0)):
+            raise InputError("identification input: excitation_deg 1 or 3 amplitudes >= 0, excitation_s > 0, "
+                             "excitation_hz 3 frequencies > 0")
         tau = self.predict_s
         if not (math.isfinite(tau) and 0.0 <= tau <= 0.1):
             raise InputError(f"predict_s must be between 0 and 0.1 s, got {tau!r}")
@@ -282,6 +300,10 @@ class LawConfig:
         za_lo, za_hi = (float(v) for v in self.z_alpha_range)
         if not za_lo < za_hi:       # (false for a NaN bound too)
             raise InputError(f"z_alpha_range: a lower and a higher bound, got {self.z_alpha_range!r}")
+        w1_own = [getattr(self, n) for n in ("ls_w1_p0", "ls_w1_kappa", "ls_w1_highpass")]
+        if not all(v is None or (math.isfinite(v) and v >= 0) for v in w1_own) or w1_own[0] == 0 or w1_own[1] == 0:
+            raise InputError("z_alpha's identifier: ls_w1_p0, ls_w1_kappa > 0, ls_w1_highpass >= 0 (none: the "
+                             "moments' identifier's)")
         if self.ls_w1 and self.adaptation != "ls":
             raise InputError("ls_w1 (w1 from the identifier) serves the least-squares adaptation")
         if self.ls_residual > 0 and self.adaptation != "ls":
@@ -320,9 +342,12 @@ class LawConfig:
                             ("ls_kappa", self.ls_kappa), ("ls_forgetting", self.ls_forgetting),
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
-                            ("excitation_rad", np.radians(exc)), ("excitation_hz", EXCITATION_HZ), ("predict_s", tau),
+                            ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
-                            ("ls_w1", self.ls_w1), ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
+                            ("ls_w1", self.ls_w1),
+                            ("w1_kappa", self.ls_kappa if self.ls_w1_kappa is None else self.ls_w1_kappa),
+                            ("w1_highpass", self.ls_highpass if self.ls_w1_highpass is None else self.ls_w1_highpass),
+                            ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
                             ("output_residual_max", np.radians(ocap)),
@@ -359,16 +384,17 @@ class LawOutput(NamedTuple):
 
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
-                  ls_p0: float | None = None) -> np.ndarray:
+                  ls_p0: float | None = None, ls_w1_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
-    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I``."""
+    identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
+    ``ls_w1_p0`` where given)."""
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
-        xi[LS_W1P] = ls_p0
+        xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
     return xi
 
 
@@ -636,7 +662,8 @@ def _predicted(x, xi, k, g, trig):
 def _excited(u, t, g):
     """``u`` plus the identification input at the law's time ``t`` (s): on each surface
     ``a_i sin(2 pi f_i t) sin^2(pi t / T)`` for ``t < T`` (the window starts and ends it smoothly),
-    amplitudes ``a_i`` (rad) and frequencies ``f_i`` :data:`EXCITATION_HZ`. It gives the identifier
+    the rudder's a cosine (orthogonal to the aileron's sine at one frequency), amplitudes ``a_i``
+    (rad) and frequencies ``f_i`` (``excitation_hz``; :func:`identification_input`). It gives the identifier
     what a smooth maneuver does not: in a steady roll roll damping and aileron move together, in a
     slow pull the elevator and alpha (m_delta_e and m_alpha are then one regressor direction)."""
     T = g.excitation_s
@@ -645,7 +672,7 @@ def _excited(u, t, g):
     w = math.sin(math.pi * t / T) ** 2
     a, f = g.excitation_rad, g.excitation_hz
     return (u[0] + a[0] * math.sin(2.0 * math.pi * f[0] * t) * w,
-            u[1] + a[1] * math.sin(2.0 * math.pi * f[1] * t) * w,
+            u[1] + a[1] * math.cos(2.0 * math.pi * f[1] * t) * w,
             u[2] + a[2] * math.sin(2.0 * math.pi * f[2] * t) * w)
 
 
@@ -716,7 +743,10 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     """z_alpha from the identifier (``ls_w1``): Eq. 28's angle of attack equation
     ``alpha_dot = f0_alpha + z_alpha dalpha`` (f0 :func:`jsbadapt.model.F0_t`), filtered and
     high-passed as :func:`_ls_into` does the moments and fitted by the same normalised least
-    squares. Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
+    squares, with its own ``ls_w1_kappa``, ``ls_w1_highpass`` and ``ls_w1_p0`` where given (the
+    identification input's rule keeps them at the law's defaults: its fast settings on z_alpha
+    read vertical gusts as lift, f16-fig1 in light turbulence with noise at 100 Hz, alpha e_max
+    0.57-0.60 deg against 0.47 and 0.30, seeds 14 and 5). Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
     ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
     a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
     near 0; 0.051 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
@@ -726,7 +756,7 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
     slope) in the first half second and the pitch loop departed at 6.3 s; with 0.05 to 5 times, one
     of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s)."""
-    lam, kap, mu, beta_f, pmax = g.ls_filter, g.ls_kappa, g.ls_highpass, g.ls_forgetting, g.ls_pmax
+    lam, kap, mu, beta_f, pmax = g.ls_filter, g.w1_kappa, g.w1_highpass, g.ls_forgetting, g.ls_pmax
     h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
     out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
     out[r, xd + LS_W1PHI] = -lam * pf + dal
@@ -1134,6 +1164,35 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))
     return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22}
+
+
+def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
+    """The identification input's options at a loop rate of ``rate_hz`` (``rate_limits_rad_s`` (3,):
+    aileron, rudder, elevator), or ``{}`` where the rate is too low for it.
+
+    Above the loop's bandwidth (12-15 rad/s, about 2 Hz) the law fights an input less and the
+    outputs answer it as 1/omega^2, the rates (what the identifier fits) as 1/omega: one frequency,
+    ``IDENTIFICATION_HZ`` (9 Hz, 57 rad/s), the aileron's sine and the rudder's cosine (orthogonal
+    over a period, so the identifier tells the two lateral surfaces apart at one frequency) and the
+    elevator's sine; each amplitude ``IDENTIFICATION_RATE_SHARE R_i / (2 pi f)`` (0.9 of its rate
+    limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s.
+    The moments' identifier with it (z_alpha's keeps its own settings: :func:`_ls_w1_into`): its
+    high-pass at ``IDENTIFICATION_HIGHPASS`` (20 rad/s: the slow
+    maneuver, where Eq. 28's misfit biases the directions elevator, alpha and pitch rate share,
+    weighs less against the input), ``ls_p0`` ``IDENTIFICATION_P0`` (1e10: a degree of input through
+    1/(s + 10) at 57 rad/s is a regressor of 3e-4, so 3 s of it is information of about 1e-7, and at
+    1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
+    ``IDENTIFICATION_KAPPA`` (0.02 s). Measured on JSBSim (f16-fig1, paper-fig3 from 10 %): at P0 1e8
+    and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10 with the high-pass at 1 rad/s
+    one flight in light turbulence with noise diverged. At least ``IDENTIFICATION_SAMPLES`` (11) loop
+    samples a period: from 99 Hz; off below."""
+    if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
+        return {}
+    f = IDENTIFICATION_HZ
+    amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / (2.0 * math.pi * f)
+    return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
+            "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0,
+            "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

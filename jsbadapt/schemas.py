@@ -230,6 +230,10 @@ class LawFile(Table):
     ls_pmax: Positive | None = Field(None, description="least squares: covariance ceiling")
     excitation_deg: _per(NonNegative, 3) | None = Field(None, description="least squares: identification input, deg")
     excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")
+    excitation_hz: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(None, description="least squares: identification input's "
+                                                                      "frequencies (aileron, rudder, elevator), Hz")
+    identification_input: bool | None = Field(None, description="least squares: the rule's identification input "
+                                                                "(law.identification_input; off by default)")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
@@ -242,6 +246,12 @@ class LawFile(Table):
                                                                      "estimator's bandwidth, rad/s")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
+    ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "
+                                                        "(none: ls_p0)")
+    ls_w1_kappa: Positive | None = Field(None, description="least squares: z_alpha's identifier's normalisation "
+                                                           "(none: ls_kappa)")
+    ls_w1_highpass: NonNegative | None = Field(None, description="least squares: z_alpha's identifier's high-pass, "
+                                                                 "rad/s (none: ls_highpass)")
     z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
         None, description="least squares: the bounds z_alpha's estimate is held within (ls_w1)")
     ls_residual: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(

@@ -328,15 +328,29 @@ def test_the_identifiers_state_layout_and_start():
     assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES) + 1  # the filters at rest, only P's diagonals
 
 
-def test_the_identification_input_is_a_windowed_sine_per_surface():
-    # a_i sin(2 pi f_i t) sin^2(pi t / T) for t < T, nothing after
+def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_cosine():
+    # a_i sin(2 pi f_i t) sin^2(pi t / T) for t < T (the rudder's cos), nothing after
     import math
-    from jsbadapt.law import EXCITATION_HZ, LawConfig, _excited
-    g = LawConfig(adaptation="ls", excitation_deg=[1.0, 2.0, 3.0], excitation_s=2.0).gains[0]
+    from jsbadapt.law import LawConfig, _excited
+    f = np.array([9.0, 7.0, 5.0])
+    g = LawConfig(adaptation="ls", excitation_deg=[1.0, 2.0, 3.0], excitation_s=2.0, excitation_hz=f).gains[0]
     for t in (0.01, 0.37, 1.5):
-        want = np.radians([1.0, 2.0, 3.0]) * np.sin(2 * np.pi * np.array(EXCITATION_HZ) * t) * math.sin(math.pi * t / 2) ** 2
+        wave = np.array([np.sin(2 * np.pi * f[0] * t), np.cos(2 * np.pi * f[1] * t), np.sin(2 * np.pi * f[2] * t)])
+        want = np.radians([1.0, 2.0, 3.0]) * wave * math.sin(math.pi * t / 2) ** 2
         np.testing.assert_allclose(_excited((0.1, 0.2, 0.3), t, g), np.array([0.1, 0.2, 0.3]) + want, rtol=1e-12)
     assert _excited((0.1, 0.2, 0.3), 2.0, g) == (0.1, 0.2, 0.3)
+
+
+def test_the_identification_rule_takes_a_share_of_each_rate_limit_and_stops_below_eleven_samples():
+    import math
+    from jsbadapt.law import IDENTIFICATION_HZ, identification_input
+    R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
+    rule = identification_input(100.0, R)
+    f = np.array(rule["excitation_hz"])
+    assert np.all(f == IDENTIFICATION_HZ)
+    # the sine's peak rate a 2 pi f is 0.9 of each limit
+    np.testing.assert_allclose(np.radians(rule["excitation_deg"]) * 2 * math.pi * f, 0.9 * R, rtol=1e-12)
+    assert identification_input(98.0, R) == {} and identification_input(99.0, R) != {}
 
 
 def test_the_design_noise_rule_holds_the_noise_to_half_an_actuator_step():
