@@ -26,7 +26,7 @@ from .params import W1_NAMES, W2_NAMES, WU_NAMES
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 # the least-squares law's identification input (law.identification_input) unless a case names it
-IDENTIFICATION_INPUT = False
+IDENTIFICATION_INPUT = True
 FLIGHTGEAR_RATE_HZ = 60.0   # FlightGear's own frame rate: faster would only fill its socket
 MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
 LAW_KEYS = set(schemas.LawFile.model_fields)     # a --law file's keys

@@ -263,3 +263,14 @@ def test_with_the_identification_input_z_alpha_keeps_its_identifiers_settings_in
                 law=law_for("f16", False, values, rate_hz=100.0))
     s = fly(case, prepare(case))[1]
     assert not s["diverged"] and (s["e_max_deg"][1] < 0.5) == own_settings, s["e_max_deg"]
+
+
+@pytest.mark.parametrize("rate, named, excited", [(100.0, None, True), (1000.0, None, True), (50.0, None, False),
+                                                  (100.0, False, False)])
+def test_the_default_law_carries_the_identification_input_where_the_rate_allows(rate, named, excited):
+    """`jsbadapt fly`'s least-squares law flies the rule's identification input unless a law file
+    turns it off (``identification_input = false``) or the loop is too slow for it (below 99 Hz)."""
+    from jsbadapt.case import law_for
+    values = {} if named is None else {"identification_input": named}
+    law_ = law_for("f16", False, {"adaptation": "ls", **values}, rate_hz=rate)
+    assert bool(np.any(np.asarray(law_.excitation_deg) > 0)) == excited
