@@ -233,7 +233,7 @@ class LawFile(Table):
     excitation_hz: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(None, description="least squares: identification input's "
                                                                       "frequencies (aileron, rudder, elevator), Hz")
     identification_input: bool | None = Field(None, description="least squares: the rule's identification input "
-                                                                "(law.identification_input; off by default)")
+                                                                "(law.identification_input; on by default at 99 Hz and above)")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "
