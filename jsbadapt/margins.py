@@ -51,7 +51,9 @@ def sampled_loop(truth, outputs: str, cfg, rate_hz: float, fdm_steps: int):
     k = truth.known
     out = output_set(outputs)
     x0 = model.trim_state(truth)
-    xi0 = np.zeros(26)
+    # the law's whole state under cfg (the least-squares law reads its filters and clock past the
+    # estimates), at rest at t = 0, where the identification input is still zero
+    xi0 = np.zeros(cfg.xi_size)
     xi0[3:26] = truth.w
     zc = np.zeros((3, 3))
     zc[0] = out.y(x0)

@@ -35,3 +35,22 @@ def test_margins_command(cli):
     assert "stable but for the zero dynamics" in out
     rc, out, err = cli("margins", "--rate", "100", "--fdm-rate", "150")
     assert rc == 2 and err.count("\n") == 1
+
+
+def test_the_least_squares_law_is_linearised_on_its_whole_state():
+    """The default least-squares law (its identification input on) reads its clock and filters
+    beyond the estimates: linearised on a state of the estimates alone, compiled code reads past
+    the array's end unchecked. With numba's JIT off an index past the end raises, so the margins of
+    the default law computed in plain Python show that every read is within the law's state."""
+    import os
+    import subprocess
+    import sys
+    code = ("from jsbadapt import params; from jsbadapt.aircraft import load_aircraft; "
+            "from jsbadapt.case import law_for; from jsbadapt.margins import sampled_loop; "
+            "ac = load_aircraft('f16'); truth = params.load(ac.params_path('FC1')); "
+            "cfg = law_for('f16', False, {'adaptation': 'ls'}, adapt=False, rate_hz=100.0); "
+            "assert cfg.excitation_deg is not None and max(cfg.excitation_deg) > 0; "
+            "A, B, K = sampled_loop(truth, 'phi-alpha-beta', cfg, 100.0, 10); print(K.shape)")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "(3, 13)" in done.stdout, done.stderr[-2000:]
