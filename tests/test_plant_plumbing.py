@@ -173,6 +173,13 @@ def test_the_jsbsim_plant_refuses_half_the_laws_step(jsbsim_f16):
         jsbsim_f16.advance(0.5 * DT)
 
 
+@pytest.mark.parametrize("dt", [2 * DT, 0.5 * DT])
+def test_the_jsbsim_plants_stepper_refuses_a_step_that_is_not_the_laws(jsbsim_f16, dt):
+    # the loop's one call into the plant a step checks the step as advance() does
+    with pytest.raises(ValueError, match="1000 Hz"):
+        jsbsim_f16.stepper(dt)
+
+
 def test_the_autothrottle_acts_at_its_own_rate(f16):
     # Autothrottle.RATE_HZ = 100: at a 1 kHz law the throttle command changes at most every tenth step
     plant = JSBSimPlant(f16, "FC1", 1000.0)
