@@ -97,13 +97,13 @@ GAINS = np.dtype([
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
 ], align=True)
-# the identification input's frequencies, aileron, rudder, elevator (the rule's, identification_input:
-# one frequency, the aileron's sine and the rudder's cosine orthogonal, the elevator on its own axis)
-EXCITATION_HZ = (9.0, 9.0, 9.0)
-# the rule's input: its frequency (Hz), the least number of loop samples a period, the share of each
-# surface's rate limit its amplitude takes, its window (s); the identifier's high-pass (rad/s), P0
-# and normalisation (s) with it
+# the rule's identification input (identification_input): its frequency (Hz), the least number of
+# loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
+# the identifier's high-pass (rad/s), P0 and normalisation (s) with it
 IDENTIFICATION_HZ = 9.0
+# the identification input's frequencies, aileron, rudder, elevator: the rule's one frequency (the
+# aileron's sine and the rudder's cosine orthogonal, the elevator on its own axis)
+EXCITATION_HZ = (IDENTIFICATION_HZ,) * 3
 IDENTIFICATION_SAMPLES = 11.0
 IDENTIFICATION_RATE_SHARE = 0.9
 IDENTIFICATION_S = 3.0
