@@ -101,8 +101,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     least-squares adaptation (``adaptation = "ls"``) :func:`jsbadapt.law.modular_gains` at the
     loop rate ``rate_hz``, for the sensors' ``design_noise_deg`` (0 by default), the aircraft's
     actuators and its reference condition's control power, with the identifier's residual cancelled
-    (``ls_residual`` 1) and, without a design noise, the sideslip equation's in the virtual control
-    (``ls_output_residual`` (0, 1)), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
+    (``ls_residual`` 1) and, without a design noise, the angle of attack's and the sideslip equations'
+    in the virtual control (``ls_output_residual`` (1, 1)), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
     times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
     :func:`jsbadapt.law.identification_input`'s at the loop rate."""
@@ -131,8 +131,8 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
             rule = {k: v for k, v in rule.items() if k not in ("c11_large", "s_knee_deg")}
         z_alpha = ref.w1[W1_NAMES.index("z_alpha")]
         z_range = tuple(sorted((0.5 * z_alpha, 2.0 * z_alpha))) if z_alpha else (-math.inf, math.inf)
-        # the sideslip equation's residual with the control-power rule, whose bound it carries
-        ores = {} if noise else {"ls_output_residual": [0.0, 1.0]}
+        # the output equations' residuals with the control-power rule, whose bounds it carries
+        ores = {} if noise else {"ls_output_residual": [1.0, 1.0]}
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
         ident = identification_input(rate_hz, ac.rate_limits().min(axis=0)) \

@@ -118,10 +118,10 @@ SIDESLIP_RATE_LOOP = 15.0
 SIDESLIP_KNEE_DEG = 0.1
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
-# the output residual estimator's bandwidth (rad/s, at most 0.1 x the sample rate) and the bound
-# of the sideslip residual it cancels (deg/s; modular_gains)
+# the output residual estimator's bandwidth (rad/s, at most 0.1 x the sample rate) and the bounds
+# of the angle of attack's and the sideslip's residuals it cancels (deg/s; modular_gains)
 OUTPUT_RESIDUAL_WN = 10.0
-OUTPUT_RESIDUAL_MAX_DEG_S = 0.2
+OUTPUT_RESIDUAL_MAX_DEG_S = (1.0, 0.2)
 # the law's first seconds over which the output residual's cancellation rises from 0 to its share
 # (_output_residual)
 OUTPUT_RESIDUAL_RAMP_S = 0.5
@@ -1114,18 +1114,21 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
     The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
     the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
-    stays at 10 rad/s, which learns faster. The sideslip equation's residual (cancelled by
-    :func:`jsbadapt.case.law_for`: ``ls_output_residual`` (0, 1), beta's, not alpha's) is estimated
+    stays at 10 rad/s, which learns faster. The output equations' residuals (cancelled by
+    :func:`jsbadapt.case.law_for`: ``ls_output_residual`` (1, 1)) are estimated
     at ``min(10, 0.1 rate_hz)`` rad/s and cancelled within
-    :data:`OUTPUT_RESIDUAL_MAX_DEG_S` (0.2 deg/s of beta_dot): f16-fig1's roll reversal needs up to
+    :data:`OUTPUT_RESIDUAL_MAX_DEG_S`, 1 deg/s of alpha_dot and 0.2 of beta_dot. Sideslip's:
+    f16-fig1's roll reversal needs up to
     0.27 deg/s in calm air, and through the rate loop the bound asks for at most ``c22 0.2 deg/s /
     b`` (1 deg) of rudder, so turbulence's sideslip rates, which the bound clips, move the rudder
     little. Measured on JSBSim (law_comparison.toml's 172 least-squares flights): bounded at 0.3
     deg/s one of the 20 flights with every disturbance together diverged (B singular at 9.5 s); at
     1.5 deg/s (what the knee's high gain supplies) 6 of them, 1 of 20 in moderate turbulence and 1
-    of 20 in light turbulence with noise; alpha's residual cancelled too (unbounded) halved
-    f16-fig1's alpha e_max in calm air (0.019 deg against 0.041) but 6 of 20 flights with every
-    disturbance and 5 of 20 in moderate turbulence diverged. On the F-16 (FC1 control power) at
+    of 20 in light turbulence with noise. Alpha's: unbounded it halved f16-fig1's alpha e_max in
+    calm air (0.019 deg against 0.041) but 6 of 20 flights with every disturbance and 5 of 20 in
+    moderate turbulence diverged; within 1 deg/s (about 0.7 deg of the F-16's elevator through the
+    rate loop) none of the 172 diverge, f16-fig1's calm alpha is 0.026 deg at 1 kHz, and the T-38's
+    fig1 at FC1 0.088 deg against 0.30 (0.27 within 0.2 deg/s). On the F-16 (FC1 control power) at
     100 Hz and 1 kHz:
     roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
     beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
@@ -1159,7 +1162,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
-                "ls_output_residual_max_deg_s": OUTPUT_RESIDUAL_MAX_DEG_S}
+                "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S)}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

@@ -46,26 +46,29 @@ def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
 
 def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16_sets):
     """With the identifier's residual d_hat subtracted from the rate loop's demand, z_alpha
-    from the identifier (y_beta Eq. 21's) and the sideslip equation's residual estimate b_hat
-    cancelled in the virtual control, the controller's
+    from the identifier (y_beta Eq. 21's) and the output equations' residual estimates a_hat
+    (alpha's) and b_hat (sideslip's) cancelled in the virtual control, the controller's
     Uc = (s's + L1_y y_beta_t^2 + omega_t' omega_t) / 2 has
     Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t)
+             - a_hat (s_alpha + psi1d_a' omega_t / dalpha) + a_hat_dot omega_t' B^-1 e_alpha
              - b_hat (s_beta + psi1d_b' omega_t / beta) + b_hat_dot omega_t' B^-1 e_beta,
     d = psi1 w2t + Psi_u(x, u) wut (sigma: the output loop's feedback, nonlinear in sideslip beyond
     its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d;
-    psi1d_b / beta: how beta's rate enters omega_d's derivative, b_hat_dot the part of it the law
-    takes as zero): the parameter errors and the residual estimates enter as bounded inputs (b_hat
-    is bounded by construction). Integrated by RK4 on the design model, Uc follows that balance;
-    leaving d_hat, z_alpha's or b_hat's input out breaks it (so the check can tell)."""
+    psi1d_a / dalpha, psi1d_b / beta: how the residuals enter omega_d's derivative, a_hat_dot and
+    b_hat_dot the part of it the law takes as zero): the parameter errors and the residual estimates
+    enter as bounded inputs (a_hat and b_hat are bounded by construction). Integrated by RK4 on the
+    design model, Uc follows that balance; leaving d_hat, z_alpha's, a_hat's or b_hat's input out
+    breaks it (so the check can tell)."""
     m = maneuvers.load("paper-fig1").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
     # the sideslip knee at 0.002 deg: the design model's 1.5 s of paper-fig1 runs past it
-    # and the sideslip residual unbounded: on the design model it is y_beta's error times beta, small
+    # and the output residuals unbounded: on the design model they are z_alpha's and y_beta's errors
+    # times dalpha and beta, small
     gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002],
              "ls_output_residual_max_deg_s": np.inf}
-    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, ls_output_residual=(0.0, 1.0), **gains)
+    cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, ls_output_residual=(1.0, 1.0), **gains)
     g = cfg.gains[0]
     c22 = np.asarray(cfg.c22)
 
@@ -73,7 +76,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         return sum(si * _sigma(si, g["c11"][i], g["c11_large"][i], g["s_knee"][i])[0] for i, si in enumerate(s))
     x = plant.reset()
     xi = initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0)
-    xi[4] = truth.w1[1] - 3.0       # y_beta_hat 3 /s off: beta's equation then has a residual to cancel
+    xi[4] = truth.w1[1] - 10.0      # y_beta_hat 10 /s off: beta's equation then has a residual to cancel
     z = command.at_rest(out.y(x))
     starts, targets = m.schedule(out.trim_y(k))
     a = m.command_coefficients
@@ -89,27 +92,32 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
         za = w1t[0] * (Phi_of(out.id, x, k)[:, 0] @ lo.s + lo.psi1d[:, 0] @ lo.omega_t)
-        bh = _output_residual(x, xi, k, cfg.gains[0])[1]
+        ah, bh = _output_residual(x, xi, k, cfg.gains[0])
+        dalpha = x[3] - k.alpha0
+        aterm = -ah * (lo.s[1] + (lo.psi1d[:, 0] @ lo.omega_t / dalpha if dalpha else 0.0))
         bterm = -bh * (lo.s[2] + (lo.psi1d[:, 1] @ lo.omega_t / x[4] if x[4] else 0.0))
+        Binv = np.linalg.inv(out.B(x, k))
         rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
                      -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za,
-                     bh, bterm, lo.omega_t @ np.linalg.inv(out.B(x, k))[:, 2]))
+                     ah, aterm, lo.omega_t @ Binv[:, 1], bh, bterm, lo.omega_t @ Binv[:, 2]))
         k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
         k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
         k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
         x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
-    Uc, own, s_beta, dterm, dhterm, zaterm, bh, bterm, binv = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm, zaterm, ah, aterm, ainv, bh, bterm, binv = np.array(rows).T
     assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
+    aterm = aterm + np.gradient(ah, h) * ainv
     bterm = bterm + np.gradient(bh, h) * binv
 
     def integral(rate):
         return np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
     scale = np.abs(own).sum() * h
     assert np.abs(dhterm).sum() * h > 0.05 * scale             # the residual term is not negligible
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + bterm)).max() < 2e-3 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm + bterm)).max() > 0.05 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm)).max() > 1e-2 * scale   # b_hat's input
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm + bterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + aterm + bterm)).max() < 2e-3 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm + aterm + bterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + bterm)).max() > 0.05 * scale   # a_hat's input
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + aterm)).max() > 1e-2 * scale   # b_hat's input
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm + aterm + bterm)).max() > 0.05 * scale
 
 
 @pytest.mark.parametrize("adaptation,diverges", [("ls", False), ("lyapunov", True)])
