@@ -135,7 +135,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         ores = {} if noise else {"ls_output_residual": [1.0, 1.0]}
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
-        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0)) \
+        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) \
             if (IDENTIFICATION_INPUT if named is None else named) else {}
         if ident:
             # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)

@@ -106,6 +106,9 @@ IDENTIFICATION_HZ = 9.0
 EXCITATION_HZ = (IDENTIFICATION_HZ,) * 3
 IDENTIFICATION_SAMPLES = 11.0
 IDENTIFICATION_RATE_SHARE = 0.9
+# the most the input may move each output (phi, alpha|theta, beta; deg): 15 % of the paper's Fig. 1
+# e_m, which the F-16's rate-limited amplitudes stay within (0.0081, 0.0047, 0.0018 deg at FC1)
+IDENTIFICATION_RESPONSE_DEG = (0.039, 0.0165, 0.00195)
 IDENTIFICATION_S = 3.0
 IDENTIFICATION_HIGHPASS = 20.0
 IDENTIFICATION_P0 = 1e10
@@ -1169,16 +1172,23 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22}
 
 
-def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
+def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) -> dict:
     """The identification input's options at a loop rate of ``rate_hz`` (``rate_limits_rad_s`` (3,):
-    aileron, rudder, elevator), or ``{}`` where the rate is too low for it.
+    aileron, rudder, elevator; ``control_power`` (3,) as :func:`modular_gains` takes it: |l_delta_a|,
+    |m_delta_e|, |n_delta_r|, per rad s^2 of surface), or ``{}`` where the rate is too low for it.
 
     Above the loop's bandwidth (12-15 rad/s, about 2 Hz) the law fights an input less and the
     outputs answer it as 1/omega^2, the rates (what the identifier fits) as 1/omega: one frequency,
     ``IDENTIFICATION_HZ`` (9 Hz, 57 rad/s), the aileron's sine and the rudder's cosine (orthogonal
     over a period, so the identifier tells the two lateral surfaces apart at one frequency) and the
     elevator's sine; each amplitude ``IDENTIFICATION_RATE_SHARE R_i / (2 pi f)`` (0.9 of its rate
-    limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s.
+    limit R_i: on the F-16 1.27, 1.91, 0.95 deg), windowed over the first ``IDENTIFICATION_S`` s;
+    where ``control_power`` b_i makes that move its output by more than
+    :data:`IDENTIFICATION_RESPONSE_DEG` (the output answers about ``b_i A_i / (2 pi f)^2``), the
+    amplitude that moves it by that much: the A-4's rudder (n_delta_r 19.7 per rad s^2 at FC1,
+    the F-16's 3.0), at 0.9 of its rate limit 2.13 deg, moved its sideslip by 0.013 deg, the
+    paper's whole e_m (measured: the A-4's four maneuvers from 10 % at 0.013-0.020 deg of
+    sideslip e_max, at the capped 0.32 deg 0.0003-0.0012).
     The moments' identifier with it (z_alpha's keeps its own settings: :func:`_ls_w1_into`): its
     high-pass at ``IDENTIFICATION_HIGHPASS`` (20 rad/s: the slow
     maneuver, where Eq. 28's misfit biases the directions elevator, alpha and pitch rate share,
@@ -1192,7 +1202,12 @@ def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
     if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
         return {}
     f = IDENTIFICATION_HZ
-    amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / (2.0 * math.pi * f)
+    w = 2.0 * math.pi * f
+    amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / w
+    if control_power is not None:
+        b = np.abs(np.asarray(control_power, float))[[0, 2, 1]]     # aileron rolls, rudder yaws, elevator pitches
+        response = np.asarray(IDENTIFICATION_RESPONSE_DEG)[[0, 2, 1]]
+        amp = np.minimum(amp, np.divide(response * w * w, b, out=np.full(3, np.inf), where=b > 0))
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
             "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0,
             "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}

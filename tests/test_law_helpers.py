@@ -353,6 +353,24 @@ def test_the_identification_rule_takes_a_share_of_each_rate_limit_and_stops_belo
     assert identification_input(98.0, R) == {} and identification_input(99.0, R) != {}
 
 
+def test_the_identification_rule_moves_no_output_by_more_than_its_response_bound(f16_sets):
+    import math
+    from jsbadapt.law import IDENTIFICATION_HZ, IDENTIFICATION_RESPONSE_DEG, identification_input
+    R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
+    w = 2 * math.pi * IDENTIFICATION_HZ
+    # the F-16's control power: every amplitude the rate limit's, as without it
+    f16 = f16_sets["FC1"].wu[[0, 3, 6]]
+    assert identification_input(100.0, R, f16)["excitation_deg"] == identification_input(100.0, R)["excitation_deg"]
+    # a rudder six times as strong (the A-4's): its amplitude moves sideslip by the bound, the others
+    # keep the rate limit's
+    strong = f16 * np.array([1.0, 1.0, 6.0])                     # l_delta_a, m_delta_e, n_delta_r
+    got = np.array(identification_input(100.0, R, strong)["excitation_deg"])
+    free = np.array(identification_input(100.0, R)["excitation_deg"])
+    assert got[1] < free[1]
+    assert abs(strong[2]) * got[1] / w ** 2 == pytest.approx(IDENTIFICATION_RESPONSE_DEG[2], rel=1e-12)
+    np.testing.assert_array_equal(got[[0, 2]], free[[0, 2]])
+
+
 def test_the_design_noise_rule_holds_the_noise_to_half_an_actuator_step():
     # (c11 + K0) c22 sigma / b = share x R / f, share 0.5 by default, where the rate-term cap does not bind
     import math
