@@ -144,6 +144,10 @@ def derived_xml(ac: Aircraft, rate_limited: bool = True) -> str:
             index = list(root).index(el)
             root.remove(el)
             root.insert(index, holder)
+    # the stock model's own logging (the Global 5000's CSV at 60 Hz) and sockets (the 737's TCP and
+    # UDP ports): a flight writes only the outputs it asks for and opens no port
+    for el in [el for el in root if el.tag in ("input", "output")]:
+        root.remove(el)
     fc = root.find("flight_control")
     if fc is None:
         fc = ET.SubElement(root, "flight_control", name=CHANNEL_NAME)

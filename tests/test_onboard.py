@@ -117,9 +117,9 @@ def test_t38_pass_through_drives_both_ailerons_and_every_engine(t38):
     assert np.ptp(throttles[:, 1]) > 1e-3
 
 
-def test_t38_flies_its_fig1_at_fc2_within_the_papers_e_m_under_the_papers_law(t38, cli, tmp_path):
+def test_t38_flies_its_fig1_at_fc2_within_the_papers_e_m_under_the_default_law(t38, cli, tmp_path):
     rc, out, err = cli("fly", "--aircraft", t38.directory, "--maneuver", t38.directory / "maneuvers" / "fig1-FC2.toml",
-                       "--adaptation", "lyapunov", "--no-plots", "--out", tmp_path / "r")
+                       "--no-plots", "--out", tmp_path / "r")
     assert rc == 0, err
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["surface_units"] == ["norm", "norm", "norm"]
@@ -176,6 +176,20 @@ def f15_aircraft(tmp_path_factory):
     d.mkdir()
     (d / "aircraft.toml").write_text(aircraft_text(r, "f15", {"FC1": (0.9, 20000.0)}, "test"))
     return load_aircraft(str(d))
+
+
+@pytest.mark.parametrize("model,tag", [("737", "input"), ("global5000", "output")])
+def test_the_pass_through_drops_the_stock_models_sockets_and_logs(tmp_path, model, tag):
+    # the stock 737 listens on TCP and UDP ports 5137 and 5139, the Global 5000 logs a CSV at 60 Hz
+    import xml.etree.ElementTree as ET
+    from jsbadapt.passthrough import _source_model_file, derived_xml
+    d = tmp_path / model
+    d.mkdir()
+    (d / "aircraft.toml").write_text(aircraft_text(read_model(model), model, {"FC1": (0.9, 20000.0)}, "test"))
+    ac = load_aircraft(str(d))
+    assert ET.parse(_source_model_file(ac)).getroot().find(tag) is not None
+    root = ET.fromstring(derived_xml(ac))
+    assert root.find("input") is None and root.find("output") is None
 
 
 def test_f15_elevator_limits_and_rates_are_asymmetric_as_the_model(f15_aircraft):
