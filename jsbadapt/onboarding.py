@@ -13,8 +13,10 @@ keep their value at zero commands, as constants.
 Then it trims at each flight condition (the nearest trimmable Mach where it cannot, with the
 reason), identifies the Eq. 28 set there, derives ``[control_signs]`` from the sets, and writes the
 paper's Fig. 1 and Fig. 3 maneuvers with the command generator's poles scaled to the identified
-roll and pitch authority, each flown once on JSBSim with the paper's law and slowed where that
-law does not fly it (a short tuning run: the authority alone does not say what the law can follow).
+roll and pitch authority, each flown on JSBSim with ``jsbadapt fly``'s default law and slowed where
+that law does not fly it (a short tuning run: the authority alone does not say what the law can
+follow). Where the ground ends a maneuver's slowdowns before one flies (the paper's Fig. 1 pull held
+through a slow roll at sea level), the condition is trimmed higher, with the reason.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from .command import PAPER_POLES
 from .errors import InputError, TrimError
 from .identification import POORLY_EXCITED, JSBSimEvaluator, identify
+from .kernels import DEPARTURE_REASONS, GROUND_CONTACT
 
 AXES = ("roll", "yaw", "pitch")      # the law's u = (da, dr, de)
 AXIS_WORDS = {"roll": "aileron", "yaw": "rudder", "pitch": "elevator"}
@@ -60,9 +63,9 @@ FCS_PROPERTY = re.compile(r"fcs/[A-Za-z0-9_\-\[\]]+")     # a flight-control pro
 # a maneuver the default law does not fly (diverged, or beyond the paper's Fig. 1 e_m): its poles
 # this much slower, at most this many times
 SLOWER, SLOWDOWNS = 0.8, 5
-# the law the maneuvers are sized with: the paper's, the law whose e_m they are judged by (the
-# least-squares law, jsbadapt fly's default on JSBSim, is not that precise at any speed)
-SIZING_LAW = "lyapunov"
+# a condition where a maneuver's path meets the ground at every pole speed: trimmed this much
+# higher, at most this high (ft)
+CLIMB_FT, CLIMB_MAX_FT = 5000.0, 15000.0
 
 
 @dataclass
@@ -560,7 +563,7 @@ def maneuver_text(kind: str, fc: str, scale: float, name: str, command: str, slo
     segment as long as the slower generator needs (the paper's 5 s at scale 1)."""
     outputs, targets, fig, paper = FIG_TARGETS[kind]
     segment = max(PAPER_SEGMENT_S, math.ceil(0.8 * PAPER_SEGMENT_S / scale))
-    why = f", then {slowed} x {SLOWER:g} slower for the paper's law to fly it" if slowed else ""
+    why = f", then {slowed} x {SLOWER:g} slower for the default law to fly it" if slowed else ""
     head = {"name": f"{name}-{kind}-{fc}",
             "description": f"the paper's {fig} targets on {name} at {fc}, its command poles x {scale:.3g} "
                            f"({paper}'s scaled to {name}'s roll and pitch authority{why})",
@@ -580,20 +583,39 @@ def flies(summary: dict) -> bool:
                                                                   FIG_REFERENCE["fig1"]["e_max_deg"]))
 
 
-def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str, command: str) -> tuple[float, dict]:
-    """Write the maneuver at ``path`` with the poles x ``scale``; fly it on JSBSim with the
-    :data:`SIZING_LAW` from its default start; slow the poles by :data:`SLOWER` while it does not
-    :func:`flies`, at most :data:`SLOWDOWNS` times. Returns the scale kept and the last flight's summary."""
+def grounded(summary: dict) -> bool:
+    """Whether a flight ended with the aircraft on the ground: the maneuver's path, not the law's tracking."""
+    return summary["diverged"] and summary["reason"] == DEPARTURE_REASONS[GROUND_CONTACT]
+
+
+def _shortfall(summary: dict) -> tuple:
+    """How far a flight is from :func:`flies`: a divergence first, then its worst e_max over e_m."""
+    return (summary["diverged"], max(e / m for e, m in zip(summary["e_max_deg"], FIG_REFERENCE["fig1"]["e_max_deg"])))
+
+
+def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str, command: str) -> tuple[float, dict, bool]:
+    """Write the maneuver at ``path`` with the poles x ``scale``; fly it on JSBSim with ``jsbadapt
+    fly``'s default law from its default start, the law a user flies it with; slow the poles by
+    :data:`SLOWER` while it does not :func:`flies`, at most :data:`SLOWDOWNS` times and not past a
+    ground contact (a slower roll holds the pull longer: the path only dives further). Keeps the
+    first that flies, else the nearest to it (:func:`_shortfall`). Returns the scale kept, its
+    flight's summary and whether the ground ended the search before a pole speed flew."""
     from .case import law_for
     from .runner import Case, fly
     aircraft = str(path.parent.parent)
-    law = law_for(aircraft, False, {"adaptation": SIZING_LAW})
+    law = law_for(aircraft, False)
+    tried = []
     for attempt in range(SLOWDOWNS + 1):
         path.write_text(maneuver_text(kind, fc, scale, name, command, attempt))
         _, summary = fly(Case(aircraft=aircraft, fc=fc, maneuver=str(path), law=law))
-        if flies(summary) or attempt == SLOWDOWNS:
-            return scale, summary
+        tried.append((_shortfall(summary), attempt, scale, summary))
+        if flies(summary) or grounded(summary):
+            break
         scale *= SLOWER
+    cut = grounded(tried[-1][3])
+    _, attempt, scale, summary = min(tried, key=lambda t: t[0])
+    path.write_text(maneuver_text(kind, fc, scale, name, command, attempt))
+    return scale, summary, cut
 
 
 def trim_nearest(ac, fc: str, mach: float):
@@ -617,6 +639,29 @@ def trim_nearest(ac, fc: str, mach: float):
     raise TrimError(f"{why}; nor at any Mach within {MACH_SEARCH:g} of {mach:g}")
 
 
+def _identified(ac, fc: str, mach: float, out: Path, name: str, command: str, n_samples: int, seed: int):
+    """Trim ``ac`` at ``fc`` (:func:`trim_nearest`), identify its Eq. 28 set and save it as
+    ``out/<fc>.toml``: (set, Mach trimmed at, why the asked Mach failed or ""); TrimError where it trims nowhere."""
+    ev, got, why = trim_nearest(ac, fc, mach)
+    ps = identify(ev, n_samples, seed)
+    params_mod.save(ps, out / f"{fc}.toml",
+                    f"Eq. 28 parameters of {name} at {fc}, identified from JSBSim by\n  {command}\n"
+                    f"({n_samples} samples, seed {seed}); [trim] holds the deflections at trim: the model's "
+                    "u is measured from them.")
+    return ps, got, why
+
+
+def _signed(r: ModelReading, out: Path, name: str, trimmed: dict, command: str, notes: dict, sets: dict, say):
+    """``[control_signs]`` from the sets, written with the rest of ``aircraft.toml``; the aircraft loaded."""
+    signs, why = control_signs(sets)
+    if signs is None:
+        say(f"  no [control_signs]: {why}")
+    elif why:
+        say(f"  [control_signs] without a cross derivative's sign: {why}")
+    (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
+    return signs, load_aircraft(str(out))
+
+
 def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed: int = 0, rate_limits=None,
             name: str | None = None, command: str = "jsbadapt onboard", say=print, shown: Path | None = None) -> dict:
     """Write the aircraft folder ``out`` for ``model`` (see the module's docstring; ``shown``: the folder
@@ -637,7 +682,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     sets, notes, trimmed = {}, {}, {}
     for fc, (mach, alt) in conditions.items():
         try:
-            ev, got, why = trim_nearest(ac, fc, mach)
+            sets[fc], got, why = _identified(ac, fc, mach, out, name, command, n_samples, seed)
         except TrimError as exc:
             say(f"  {fc}: not onboarded: {exc}")
             notes[fc] = f"untrimmable: {exc}"
@@ -646,41 +691,59 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             notes[fc] = f"asked M {mach:g}: {why}; the nearest trimmable is M {got:g}"
             say(f"  {fc}: {why}: trimmed at M {got:g} instead")
         trimmed[fc] = (got, alt)
-        ps = identify(ev, n_samples, seed)
-        params_mod.save(ps, out / f"{fc}.toml",
-                        f"Eq. 28 parameters of {name} at {fc}, identified from JSBSim by\n  {command}\n"
-                        f"({n_samples} samples, seed {seed}); [trim] holds the deflections at trim: the model's "
-                        "u is measured from them.")
-        sets[fc] = ps
     if not sets:
         raise InputError(f"{r.name}: trims at none of the conditions " + "; ".join(notes.values()))
-    signs, why = control_signs(sets)
-    if signs is None:
-        say(f"  no [control_signs]: {why}")
-    elif why:
-        say(f"  [control_signs] without a cross derivative's sign: {why}")
-    (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
-    ac = load_aircraft(str(out))
+    signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
     (out / "maneuvers").mkdir(exist_ok=True)
-    written, report = [], {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "flights": {}}
-    for fc, ps in sets.items():
-        q = ps.identification["equations"]
-        auth = authority(ps, ac)
-        report["authority"][fc] = auth
-        say(f"  {fc}: M {ps.fc.mach:g}, {ps.fc.altitude_ft:g} ft: V {ps.fc.V_fps:.0f} ft/s, alpha0 "
-            f"{ps.fc.alpha0_deg:.2f} deg, throttle {ps.throttle:.2f}; R^2 "
-            + " ".join(f"{eq} {v['R2']:.4f}" for eq, v in q.items())
-            + f"; full-aileron p {math.degrees(auth['p_full_rad_s']):.0f} deg/s, elevator qdot "
-              f"{math.degrees(auth['qdot_full_rad_s2']):.0f} deg/s^2")
-        for kind in FIG_TARGETS:
-            path = out / "maneuvers" / f"{kind}-{fc}.toml"
-            scale, flown = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name, command)
-            report["scales"][(kind, fc)] = scale
-            report["flights"][(kind, fc)] = flown
-            e = "diverged at {diverged_at_s:.1f} s".format(**flown) if flown["diverged"] else \
-                "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg"
-            say(f"    {path.name}: poles x {scale:.3g}: {e}")
-            written.append(path)
+    report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "flights": {}}
+    for fc in list(sets):
+        while True:
+            ps = sets[fc]
+            q = ps.identification["equations"]
+            auth = authority(ps, ac)
+            report["authority"][fc] = auth
+            say(f"  {fc}: M {ps.fc.mach:g}, {ps.fc.altitude_ft:g} ft: V {ps.fc.V_fps:.0f} ft/s, alpha0 "
+                f"{ps.fc.alpha0_deg:.2f} deg, throttle {ps.throttle:.2f}; R^2 "
+                + " ".join(f"{eq} {v['R2']:.4f}" for eq, v in q.items())
+                + f"; full-aileron p {math.degrees(auth['p_full_rad_s']):.0f} deg/s, elevator qdot "
+                  f"{math.degrees(auth['qdot_full_rad_s2']):.0f} deg/s^2")
+            landed = []
+            for kind in FIG_TARGETS:
+                path = out / "maneuvers" / f"{kind}-{fc}.toml"
+                scale, flown, cut = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name,
+                                                  command)
+                report["scales"][(kind, fc)] = scale
+                report["flights"][(kind, fc)] = flown
+                e = "{reason} at {diverged_at_s:.1f} s".format(**flown) if flown["diverged"] else \
+                    "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg"
+                say(f"    {path.name}: poles x {scale:.3g}: {e}")
+                if cut:
+                    landed.append(kind)
+            mach, alt = trimmed[fc]
+            if not landed or alt + CLIMB_FT > CLIMB_MAX_FT:
+                break
+            # a test point higher, as a flight-test engineer would fly it: the same Mach, thinner air
+            # (a smaller load factor at the pull's angle of attack) and more height to the ground
+            asked = conditions[fc][0]
+            why = (f"at {alt:g} ft {' and '.join(landed)} met the ground before a pole speed flew it within "
+                   "the paper's e_m (the maneuver's path: its pull held through a slow roll)")
+            say(f"  {fc}: {why}: trimmed {CLIMB_FT:g} ft higher")
+            trimmed[fc] = (asked, alt + CLIMB_FT)
+            (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
+            try:
+                sets[fc], got, moved = _identified(load_aircraft(str(out)), fc, asked, out, name, command,
+                                                   n_samples, seed)
+            except TrimError as exc:
+                trimmed[fc] = (mach, alt)
+                say(f"  {fc}: not at {alt + CLIMB_FT:g} ft either: {exc}")
+                (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
+                break
+            trimmed[fc] = (got, alt + CLIMB_FT)
+            notes[fc] = "; ".join([f"asked {conditions[fc][1]:g} ft: {why}"]
+                                  + ([f"asked M {asked:g}: {moved}; the nearest trimmable is M {got:g}"] if moved else []))
+            signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
+            report["signs"] = signs
+    written = sorted((out / "maneuvers").glob("*.toml"))
     say(f"wrote {shown or out}/aircraft.toml, " + ", ".join(f"{fc}.toml" for fc in sets) + ", maneuvers/"
         + ", ".join(p.name for p in written))
     return report

@@ -1,9 +1,9 @@
 """Fly every maneuver `jsbadapt onboard` wrote for each aircraft named, at each of its conditions, with
-the paper's law (or the least-squares law) from its default start, and print the README's table per
-aircraft (markdown).
+`jsbadapt fly`'s default law (the least-squares law; or the paper's) from its default start, and print
+the README's table per aircraft (markdown).
 
     python scripts/onboard_table.py f15 A4 T38      # aircraft found on the search path (./aircraft/...)
-    python scripts/onboard_table.py --adaptation ls f15 A4 T38
+    python scripts/onboard_table.py --adaptation lyapunov f15 A4 T38
 """
 
 import argparse
@@ -42,7 +42,7 @@ def main(names, adaptation: str) -> None:
                 # summary.json's u_max_deg is degrees of the surface's units: a normalised one's back to them
                 u = ", ".join(f"{v:.3g} deg" if unit == "rad" else f"{math.radians(v):.3g} norm"
                               for v, unit in zip(s["u_max_deg"], ac.units))
-                flown = (f"{'least-squares' if adaptation == 'ls' else 'paper'}'s, wuh(0) {s['initial_wu_fraction']:g}, "
+                flown = (f"{'least-squares' if law.adaptation == 'ls' else 'paper'}'s, wuh(0) {s['initial_wu_fraction']:g}, "
                          f"projection {'on' if s['projection'] else 'off'}")
                 print(f"| {fc} | M {ps.fc.mach:g}, {ps.fc.altitude_ft:g} ft, alpha0 {ps.fc.alpha0_deg:.2f} deg, "
                       f"throttle {ps.throttle:.2f} | {r2:.4f} | p {math.degrees(auth['p_full_rad_s']):.0f} deg/s, "
@@ -52,6 +52,7 @@ def main(names, adaptation: str) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("aircraft", nargs="+")
-    parser.add_argument("--adaptation", choices=("lyapunov", "ls"), default="lyapunov")
+    parser.add_argument("--adaptation", choices=("lyapunov", "ls"), default=None,
+                        help="the law (default: jsbadapt fly's on JSBSim, the least-squares law)")
     args = parser.parse_args()
     main(args.aircraft, args.adaptation)
