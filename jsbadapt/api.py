@@ -10,6 +10,7 @@ figures (``plot()``). The command line (:mod:`jsbadapt.cli`) is a thin layer ove
 from __future__ import annotations
 
 import csv
+import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -397,13 +398,15 @@ class Onboarding:
     """An aircraft folder written for a JSBSim model (``dir``, the aircraft ``name``): the Eq. 28 sets
     identified at each flight condition it trims at (``sets``, :class:`jsbadapt.params.ParameterSet`
     by name), its ``[control_signs]`` (None where the sets do not agree on them) and each maneuver
-    it sized (``maneuvers``: ``{(kind, fc): (pole scale, the sizing flight's summary)}``)."""
+    it sized (``maneuvers``: ``{(kind, fc): (pole scale, the sizing flight's summary)}``) and, where
+    asked, the constraint-aware law's gain search (``command_filter``, :class:`jsbadapt.tuning.Search`)."""
 
     dir: Path
     name: str
     sets: dict
     signs: dict | None
     maneuvers: dict
+    command_filter: object = None
 
     @property
     def aircraft(self):
@@ -437,13 +440,15 @@ class Onboarding:
 
 
 def onboard(model: str, *, out=None, name: str | None = None, fc=None, samples: int = 3000, rate_limits=None,
-            progress: bool = False) -> Onboarding:
+            tune_command_filter: float | None = None, progress: bool = False) -> Onboarding:
     """Write an aircraft folder for a JSBSim ``model`` (a stock model's name or a model folder), as
     ``jsbadapt onboard`` does: ``out`` the folder (default ``aircraft/<name>``), ``name`` the
     aircraft's (default the folder's), ``fc`` flight conditions as ``"NAME=MACH@ALT_FT"`` strings
     (default the paper's FC1 and FC2), ``samples`` states per identification, ``rate_limits`` the
     roll, yaw and pitch surfaces' rate limits (3,: deg/s, or 1/s for a normalised surface) where the
-    model's are not the aircraft's; ``progress`` prints what it finds and flies, as the command does."""
+    model's are not the aircraft's; ``tune_command_filter`` seconds of search for the constraint-aware
+    law's gains after the maneuvers (``[command_filtered_law]``; None: no search, 0: the start
+    alone); ``progress`` prints what it finds and flies, as the command does."""
     from .onboarding import model_file, onboard as onboard_model, parse_condition
     conditions = [parse_condition(t) for t in fc] if fc else None
     if conditions and len({c[0] for c in conditions}) != len(conditions):
@@ -453,13 +458,18 @@ def onboard(model: str, *, out=None, name: str | None = None, fc=None, samples: 
     rates = None if rate_limits is None else options.gain_list(rate_limits)
     if rates is not None and (not isinstance(rates, list) or len(rates) != 3):
         raise InputError(f"--rate-limits: three rates (the roll, yaw and pitch surfaces'), got {rates!r}")
+    budget = tune_command_filter
+    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, (int, float))
+                               or not (math.isfinite(budget) and budget >= 0)):
+        raise InputError(f"--tune-command-filter: a non-negative number of seconds, got {budget!r}")
     name = name or (Path(out).name if out else model_file(model)[1])
     out = files.check_output_dir(Path(out) if out else Path("aircraft") / name)
     command = "jsbadapt onboard " + " ".join([model] + [f"--fc {t}" for t in fc or []]
                                              + ([f"--rate-limits {','.join(f'{v:g}' for v in rates)}"] if rates else [])
-                                             + ([f"--samples {samples}"] if samples != 3000 else []))
+                                             + ([f"--samples {samples}"] if samples != 3000 else [])
+                                             + ([f"--tune-command-filter {budget:g}"] if budget is not None else []))
     with files.written_whole(out) as tmp:
         report = onboard_model(model, tmp, conditions, samples, 0, rates, name, command,
-                               say=print if progress else (lambda *_: None), shown=out)
+                               say=print if progress else (lambda *_: None), shown=out, tune_budget_s=budget)
     maneuvers = {key: (report["scales"][key], report["flights"][key]) for key in report["flights"]}
-    return Onboarding(out, name, report["sets"], report["signs"], maneuvers)
+    return Onboarding(out, name, report["sets"], report["signs"], maneuvers, report.get("command_filter"))

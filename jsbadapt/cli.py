@@ -15,6 +15,7 @@ from . import __version__, api, files, options
 from .errors import InputError
 from .case import JSBSIM_WU_FRACTION, LAW_KEYS, PAPER_WU_FRACTION
 from .make_aircraft import DEFAULT_IXX_SLUG_FT2, DEFAULT_WEIGHT_LBS
+from .tuning import BUDGET_S
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:       # one line, exit 2
@@ -165,7 +166,7 @@ def cmd_make_aircraft(args) -> int:
 
 def cmd_onboard(args) -> int:
     api.onboard(args.model, out=args.out, name=args.name, fc=args.fc, samples=args.samples,
-                rate_limits=args.rate_limits, progress=True)
+                rate_limits=args.rate_limits, tune_command_filter=args.tune_command_filter, progress=True)
     return 0
 
 
@@ -366,6 +367,10 @@ def build_parser() -> argparse.ArgumentParser:
     ob.add_argument("--rate-limits", metavar="R,Y,P", type=_gain_list,
                     help="the roll, yaw and pitch surfaces' rate limits (deg/s, or 1/s for a normalised one) "
                          "where the model's are not the aircraft's")
+    ob.add_argument("--tune-command-filter", nargs="?", type=float, const=BUDGET_S, metavar="SECONDS",
+                    help="after the maneuvers, search the constraint-aware law's gains for SECONDS (default "
+                         f"{BUDGET_S:g}; 0: the F-16's table alone, the start) and write the best "
+                         "[command_filtered_law] where it flies every maneuver")
     ob.set_defaults(func=cmd_onboard)
 
     lst = sub.add_parser("list", help="the aircraft and maneuvers found, and the folders searched for them")

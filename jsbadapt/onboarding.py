@@ -662,10 +662,32 @@ def _signed(r: ModelReading, out: Path, name: str, trimmed: dict, command: str, 
     return signs, load_aircraft(str(out))
 
 
+def tune_command_filter(out: Path, budget_s: float, command: str, say=print):
+    """The constraint-aware law's gains searched on the aircraft's maneuvers (:func:`jsbadapt.tuning.search`
+    for ``budget_s`` s), appended to ``out/aircraft.toml`` as its ``[command_filtered_law]`` where the
+    best flies every case; returns the :class:`~jsbadapt.tuning.Search`."""
+    from . import tuning
+    cases = tuning.onboarded_cases(out)
+    say(f"  constraint-aware law: searching its gains for {budget_s:g} s over {len(cases)} cases "
+        "(its maneuvers at 1 kHz and 100 Hz, from the paper's 10 %)")
+    result = tuning.search(str(out), cases, budget_s=budget_s)
+    if result.best.complete and math.isfinite(result.best.score):
+        with open(out / "aircraft.toml", "a") as f:
+            f.write(tuning.table_text(result, command))
+        say(f"    [command_filtered_law]: {tuning.described(result.best)} (the start's: "
+            f"{tuning.described(result.start)}), {result.configs} configurations in {result.elapsed_s:.0f} s")
+    else:
+        say(f"    no [command_filtered_law] written: none of {result.configs} configurations flew every case "
+            f"(the best {tuning.described(result.best)})")
+    return result
+
+
 def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed: int = 0, rate_limits=None,
-            name: str | None = None, command: str = "jsbadapt onboard", say=print, shown: Path | None = None) -> dict:
+            name: str | None = None, command: str = "jsbadapt onboard", say=print, shown: Path | None = None,
+            tune_budget_s: float | None = None) -> dict:
     """Write the aircraft folder ``out`` for ``model`` (see the module's docstring; ``shown``: the folder
-    as the user names it, when ``out`` is a temporary one); returns what it found."""
+    as the user names it, when ``out`` is a temporary one; ``tune_budget_s``: where given, the
+    constraint-aware law's gains searched for that long, :func:`tune_command_filter`); returns what it found."""
     r = read_model(model, rate_limits)
     name = name or out.name
     conditions = {n: (m, a) for n, m, a in (conditions or PAPER_CONDITIONS)}
@@ -743,6 +765,8 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
                                   + ([f"asked M {asked:g}: {moved}; the nearest trimmable is M {got:g}"] if moved else []))
             signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
             report["signs"] = signs
+    if tune_budget_s is not None:
+        report["command_filter"] = tune_command_filter(out, tune_budget_s, command, say)
     written = sorted((out / "maneuvers").glob("*.toml"))
     say(f"wrote {shown or out}/aircraft.toml, " + ", ".join(f"{fc}.toml" for fc in sets) + ", maneuvers/"
         + ", ".join(p.name for p in written))

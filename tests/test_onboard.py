@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from jsbadapt import params
+from jsbadapt import params, tuning
 from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
+from jsbadapt.case import law_config, law_for
 from jsbadapt.errors import InputError
 from jsbadapt.jsbsim_plant import JSBSimPlant
 from jsbadapt.onboarding import aircraft_text, control_signs, read_model
@@ -78,11 +79,51 @@ def test_onboard_f16_sizes_fig1_as_f16_fig1(f16_onboarded):
 @pytest.fixture(scope="module")
 def t38(tmp_path_factory):
     """The T-38 onboarded at FC2 only, from a small sample (its aerodynamics reads normalised
-    surfaces, the right aileron a negated copy; two engines)."""
+    surfaces, the right aileron a negated copy; two engines), with the constraint-aware law's
+    search given no time: the start's table written, the F-16's, where it flies every maneuver."""
     from jsbadapt.cli import main
     out = tmp_path_factory.mktemp("onboard") / "T38"
-    assert main(["onboard", "T38", "--fc", "FC2=0.7@0", "--samples", "600", "--out", str(out)]) == 0
+    assert main(["onboard", "T38", "--fc", "FC2=0.7@0", "--samples", "600", "--tune-command-filter", "0",
+                 "--out", str(out)]) == 0
     return load_aircraft(str(out))
+
+
+def test_onboard_writes_the_constraint_aware_table_law_for_flies(t38, f16):
+    text = (t38.directory / "aircraft.toml").read_text()
+    assert "by: jsbadapt onboard T38 --fc FC2=0.7@0 --samples 600 --tune-command-filter 0" in text
+    assert t38.command_filtered_law == f16.command_filtered_law
+    law = law_for(str(t38.directory), True)
+    for name, value in t38.command_filtered_law.items():
+        np.testing.assert_array_equal(getattr(law, name), value)
+
+
+def _cf_flight(aircraft, maneuver, law=None):
+    _, s = fly(Case(aircraft=str(aircraft), maneuver=str(maneuver), rate_hz=100.0, command_filter=True, law=law))
+    return s
+
+
+def test_the_written_table_flies_fig1_at_fc2_where_the_papers_gains_do_not(t38):
+    maneuver = t38.directory / "maneuvers" / "fig1-FC2.toml"
+    tuned = _cf_flight(t38.directory, maneuver)
+    paper = _cf_flight(t38.directory, maneuver, law_config({}))
+    assert not tuned["diverged"] and (paper["diverged"] or max(paper["e_max_deg"]) > 10 * max(tuned["e_max_deg"])), \
+        (tuned["e_max_deg"], paper["e_max_deg"], paper["reason"])
+
+
+TABLE_HEAD = "\n# The constraint-aware law's gains"
+
+
+def test_a_searched_table_flies_its_case_to_the_score_the_search_found(t38, tmp_path):
+    d = tmp_path / "T38"
+    shutil.copytree(t38.directory, d)
+    text = (d / "aircraft.toml").read_text()
+    (d / "aircraft.toml").write_text(text[:text.index(TABLE_HEAD)])
+    case = dict(maneuver=str(d / "maneuvers" / "fig3-FC2.toml"), fc="FC2", rate_hz=100.0, duration_s=3.0)
+    result = tuning.search(str(d), [case], budget_s=math.inf, max_configs=4, seed=0)
+    with open(d / "aircraft.toml", "a") as f:
+        f.write(tuning.table_text(result, "a test"))
+    _, again = fly(Case(aircraft=str(d), command_filter=True, **case))
+    assert result.configs == 4 and max(again["e_max_deg"]) == result.best.score <= result.start.score
 
 
 # the stock T38.xml's aerosurface_scale ranges of each aileron (the right one reads -roll)
@@ -275,6 +316,7 @@ def test_a_derived_property_with_a_gain(f16, tmp_path):
     (["onboard", "no-such-model"], "unknown JSBSim model 'no-such-model'"),
     (["onboard", "f16", "--fc", "FC1=fast"], "--fc 'FC1=fast': NAME=MACH@ALT_FT"),
     (["onboard", "f16", "--rate-limits", "80,120"], "--rate-limits: three rates"),
+    (["onboard", "f16", "--tune-command-filter", "-1"], "--tune-command-filter: a non-negative number of seconds"),
 ])
 def test_onboard_bad_input_is_one_line(cli, tmp_path, argv, message):
     rc, out, err = cli(*argv, "--out", tmp_path / "ac")
