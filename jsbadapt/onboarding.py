@@ -697,6 +697,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     (out / "maneuvers").mkdir(exist_ok=True)
     report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "flights": {}}
     for fc in list(sets):
+        grounded_at = []        # the altitudes (ft) where a maneuver met the ground before it flew
         while True:
             ps = sets[fc]
             q = ps.identification["equations"]
@@ -739,8 +740,11 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
                 (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
                 break
             trimmed[fc] = (got, alt + CLIMB_FT)
-            notes[fc] = "; ".join([f"asked {conditions[fc][1]:g} ft: {why}"]
-                                  + ([f"asked M {asked:g}: {moved}; the nearest trimmable is M {got:g}"] if moved else []))
+            grounded_at.append(f"{alt:g}")
+            notes[fc] = "; ".join([f"asked M {asked:g} at {conditions[fc][1]:g} ft: {' and '.join(landed)} met the "
+                                   f"ground at {' and '.join(grounded_at)} ft before a pole speed flew it within the "
+                                   f"paper's e_m (its pull held through a slow roll): trimmed at {alt + CLIMB_FT:g} ft"]
+                                  + ([f"there {moved}; the nearest trimmable is M {got:g}"] if moved else []))
             signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
             report["signs"] = signs
     written = sorted((out / "maneuvers").glob("*.toml"))

@@ -330,3 +330,17 @@ def test_an_aircraft_names_where_identification_samples(f16, tmp_path):
     x, _ = sample_states(500, ev.k, ev.limits, ev.trim_u, 0, ev.envelope)
     assert np.max(np.abs(x[:, 0])) <= math.radians(90.0) < 1.05 * np.max(np.abs(x[:, 0]))
     assert math.radians(-10.0) <= x[:, 6].min() and x[:, 6].max() <= math.radians(20.0)
+
+
+def test_a_sea_level_condition_whose_fig1_meets_the_ground_is_trimmed_higher(tmp_path):
+    # the F-15 rolls slowly (full aileron holds 76 deg/s at M 0.7): at sea level fig1's 10 deg pull,
+    # held through the roll, dives it into the ground at the poles its authority allows
+    import jsbadapt
+    from jsbadapt.onboarding import grounded
+    got = jsbadapt.onboard("f15", out=tmp_path / "f15", fc=["FC2=0.7@0"], samples=600)
+    fc = got.aircraft.flight_conditions["FC2"]
+    assert fc.altitude_ft > 0.0
+    scale, flown = got.maneuvers[("fig1", "FC2")]
+    assert not grounded(flown) and got.sets["FC2"].fc.altitude_ft == fc.altitude_ft
+    text = (tmp_path / "f15" / "aircraft.toml").read_text()
+    assert "met the ground at 0" in text
