@@ -2,9 +2,10 @@
 
 :func:`search` flies gain configurations on JSBSim through a list of cases (:func:`onboarded_cases`:
 an onboarded aircraft's ``maneuvers/fig1-<FC>.toml`` and ``fig3-<FC>.toml`` at each condition, at
-1 kHz and 100 Hz) from the paper's 10 % estimates, the start the law's gains are tuned for. A
-configuration's score is the largest e_max (deg) over the cases, each case's channels weighted
-(1 unless it names ``weights``); a divergence, or gains the law refuses, disqualifies. It starts
+1 kHz and 100 Hz, and fig1 at 1 kHz in moderate turbulence, which must not diverge) from the
+paper's 10 % estimates, the start the law's gains are tuned for. A configuration's score is the
+largest e_max (deg) over the cases, each case's channels weighted (1 unless it names ``weights``;
+0: it only must not diverge); a divergence, or gains the law refuses, disqualifies. It starts
 from :func:`start_gains` and perturbs the best so far (each gain x exp(N(0, 0.25))), until a time
 budget ends; while nothing flies it draws from :data:`RANGES` instead. A configuration stops at its
 first case past the best score (the cases flown in the order the best did worst), so most cost one
@@ -30,6 +31,9 @@ RATES_HZ = (1000.0, 100.0)   # the loop rates an onboarded aircraft's cases fly 
 START_WU_FRACTION = 0.1      # the paper's initial estimates
 SIGNIFICANT = 4              # digits each gain is flown (and written) with
 BUDGET_S = 180.0
+# a case flown in turbulence that must not diverge, unscored: searched on calm air alone, the
+# high-gain tables found departed there (moderate, seed 1, fig1 at FC1: the F-15's, T-38's and A-4's)
+TURBULENCE_CHECK = dict(rate_hz=1000.0, turbulence="moderate", turbulence_seed=1, weights=(0.0, 0.0, 0.0))
 # the paper's gains as a start: None drops a gain to its LawConfig default over the aircraft's table
 PAPER_GAINS = dict.fromkeys(RANGES)
 
@@ -57,13 +61,16 @@ class Search:
 
 def onboarded_cases(aircraft_dir: str | Path) -> list[dict]:
     """An onboarded aircraft's cases: its ``maneuvers/fig1-<FC>.toml`` and ``fig3-<FC>.toml`` at each
-    of its flight conditions that has them, at each of :data:`RATES_HZ`."""
+    of its flight conditions that has them, at each of :data:`RATES_HZ`, and fig1 as
+    :data:`TURBULENCE_CHECK`."""
     from .aircraft import load_aircraft
     ac = load_aircraft(str(aircraft_dir))
     folder = Path(ac.directory) / "maneuvers"
     cases = [dict(maneuver=str(folder / f"{kind}-{fc}.toml"), fc=fc, rate_hz=hz)
              for fc in ac.flight_conditions for kind in ("fig1", "fig3") for hz in RATES_HZ
              if (folder / f"{kind}-{fc}.toml").is_file()]
+    cases += [dict(maneuver=str(folder / f"fig1-{fc}.toml"), fc=fc, **TURBULENCE_CHECK)
+              for fc in ac.flight_conditions if (folder / f"fig1-{fc}.toml").is_file()]
     if not cases:
         from .errors import InputError
         raise InputError(f"{ac.name}: no maneuvers/fig1-<FC>.toml or fig3-<FC>.toml to tune on (jsbadapt onboard writes them)")
@@ -203,8 +210,8 @@ def table_text(result: Search, command: str) -> str:
              f"# score {b.score:.4g} deg, the largest e_max over the cases below (the start's: {described(result.start)});",
              f"# {result.configs} configuration(s) in {result.elapsed_s:.0f} s"]
     for case, _, e, _ in sorted(b.flights, key=lambda f: label(f[0])):
-        lines.append(f"#   {label(case)}: e_max "
-                     + ", ".join(f"{v:.3g}" for v in e) + " deg")
+        unscored = " (not scored: it must not diverge)" if not any(case.get("weights", (1.0,))) else ""
+        lines.append(f"#   {label(case)}: e_max " + ", ".join(f"{v:.3g}" for v in e) + f" deg{unscored}")
     lines.append("[command_filtered_law]")
     lines += [f"{k} = {json.dumps(v)}" for k, v in b.gains.items() if v is not None]
     return "\n".join(lines) + "\n"

@@ -40,8 +40,8 @@ def main() -> None:
                            seed=args.seed, workers=args.workers, say=lambda line: print(line, flush=True))
     print(f"best: {tuning.described(result.best)}; {result.configs} configurations in {result.elapsed_s:.0f} s")
     if result.best.complete and result.best.score < float("inf"):
-        print(tuning.table_text(result, "python scripts/tune_command_filter.py " + f"--aircraft {args.aircraft} "
-                                f"--budget {args.budget:g} --seed {args.seed}"))
+        print(tuning.table_text(result, f"python scripts/tune_command_filter.py --aircraft {args.aircraft} "
+                                f"--budget {args.budget:g} --seed {args.seed}" + " --from-paper" * args.from_paper))
 
 
 if __name__ == "__main__":
