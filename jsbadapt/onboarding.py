@@ -669,7 +669,7 @@ def tune_command_filter(out: Path, budget_s: float, command: str, say=print):
     from . import tuning
     cases = tuning.onboarded_cases(out)
     say(f"  constraint-aware law: searching its gains for {budget_s:g} s over {len(cases)} cases "
-        "(its maneuvers at 1 kHz and 100 Hz, fig1 in turbulence, from the paper's 10 %)")
+        "(its maneuvers at 1 kHz and 100 Hz, fig1 in turbulence at a tenth, from the paper's 10 %)")
     result = tuning.search(str(out), cases, budget_s=budget_s)
     if result.best.complete and math.isfinite(result.best.score):
         with open(out / "aircraft.toml", "a") as f:

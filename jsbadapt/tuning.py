@@ -2,10 +2,10 @@
 
 :func:`search` flies gain configurations on JSBSim through a list of cases (:func:`onboarded_cases`:
 an onboarded aircraft's ``maneuvers/fig1-<FC>.toml`` and ``fig3-<FC>.toml`` at each condition, at
-1 kHz and 100 Hz, and fig1 at 1 kHz in moderate turbulence, which must not diverge) from the
+1 kHz and 100 Hz, and fig1 at 1 kHz in moderate turbulence, counted at a tenth) from the
 paper's 10 % estimates, the start the law's gains are tuned for. A configuration's score is the
-largest e_max (deg) over the cases, each case's channels weighted (1 unless it names ``weights``;
-0: it only must not diverge); a divergence, or gains the law refuses, disqualifies. It starts
+largest e_max (deg) over the cases, each case's channels weighted (1 unless it names ``weights``);
+a divergence, or gains the law refuses, disqualifies. It starts
 from :func:`start_gains` and perturbs the best so far (each gain x exp(N(0, 0.25))), until a time
 budget ends; while nothing flies it draws from :data:`RANGES` instead. A configuration stops at its
 first case past the best score (the cases flown in the order the best did worst), so most cost one
@@ -31,9 +31,11 @@ RATES_HZ = (1000.0, 100.0)   # the loop rates an onboarded aircraft's cases fly 
 START_WU_FRACTION = 0.1      # the paper's initial estimates
 SIGNIFICANT = 4              # digits each gain is flown (and written) with
 BUDGET_S = 180.0
-# a case flown in turbulence that must not diverge, unscored: searched on calm air alone, the
-# high-gain tables found departed there (moderate, seed 1, fig1 at FC1: the F-15's, T-38's and A-4's)
-TURBULENCE_CHECK = dict(rate_hz=1000.0, turbulence="moderate", turbulence_seed=1, weights=(0.0, 0.0, 0.0))
+# a case flown in turbulence, its e_max counted at a tenth (the gusts move the outputs by degrees no
+# gain removes: the F-16's table 1.2-2.3 deg on the F-15's fig1). Searched on calm air alone, the
+# high-gain tables found departed there (moderate, seed 1, fig1 at FC1: the F-15's, T-38's and A-4's);
+# only forbidding a divergence kept one that flew 400 deg off in roll there
+TURBULENCE_CHECK = dict(rate_hz=1000.0, turbulence="moderate", turbulence_seed=1, weights=(0.1, 0.1, 0.1))
 # the paper's gains as a start: None drops a gain to its LawConfig default over the aircraft's table
 PAPER_GAINS = dict.fromkeys(RANGES)
 
@@ -210,8 +212,9 @@ def table_text(result: Search, command: str) -> str:
              f"# score {b.score:.4g} deg, the largest e_max over the cases below (the start's: {described(result.start)});",
              f"# {result.configs} configuration(s) in {result.elapsed_s:.0f} s"]
     for case, _, e, _ in sorted(b.flights, key=lambda f: label(f[0])):
-        unscored = " (not scored: it must not diverge)" if not any(case.get("weights", (1.0,))) else ""
-        lines.append(f"#   {label(case)}: e_max " + ", ".join(f"{v:.3g}" for v in e) + f" deg{unscored}")
+        w = case.get("weights")
+        lines.append(f"#   {label(case)}: e_max " + ", ".join(f"{v:.3g}" for v in e) + " deg"
+                     + (f" (counted x {', '.join(f'{x:g}' for x in w)})" if w else ""))
     lines.append("[command_filtered_law]")
     lines += [f"{k} = {json.dumps(v)}" for k, v in b.gains.items() if v is not None]
     return "\n".join(lines) + "\n"
