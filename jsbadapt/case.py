@@ -173,7 +173,7 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
     xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
-                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0)
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0, cfg.ls_alpha_p0)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
@@ -316,7 +316,7 @@ def prepare(case: Case) -> Prepared:
             # the identifier's model of the actuators: N FDM steps a law step (1 on the surrogate)
             from .jsbsim_plant import fdm_rate_for
             n_fdm = round(fdm_rate_for(case.rate_hz, case.fdm_rate_hz) / case.rate_hz) if case.plant == "jsbsim" else 1
-            cfg = replace(cfg, ls_actuators=True, ls_ramp=(n_fdm - 1) / (2.0 * n_fdm))
+            cfg = replace(cfg, ls_actuators=True, ls_fdm_steps=float(n_fdm))
     if cfg.adaptation == "ls" and not cfg.predict_s and case.sensor_delay_s:
         # the flight computer knows its sensors' latency: the controller acts on the state now
         cfg = replace(cfg, predict_s=float(case.sensor_delay_s))

@@ -71,6 +71,9 @@ LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h"
                                                                         "w1_hp_phif"))
 LS_ORES = _field(XI_LS, "ores_h")
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
+# where l_alpha_delta_a and n_alpha_delta_a sit in their axis's parameters (LS_THETA's order; the
+# pitch axis has none)
+LS_ALPHA_PLACE = (7, -1, 6)
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
 # wuh the roll (3), pitch (1) and yaw (3) effectiveness
@@ -90,7 +93,7 @@ GAINS = np.dtype([
     ("omega_max", F8, 3), ("u_lower", F8, 3), ("u_upper", F8, 3), ("u_rate", F8, 3), ("omegadot_max", F8, 3),
     ("allocation_weights", F8, 3),
     ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
-    ("ls_actuators", np.bool_), ("ls_ramp", F8), ("ls_highpass", F8),
+    ("ls_actuators", np.bool_), ("ls_fdm_steps", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
     ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("w1_kappa", F8), ("w1_highpass", F8),
     ("z_alpha_range", F8, 2),
@@ -215,9 +218,10 @@ class LawConfig:
     ls_kappa: float = 0.02
     ls_forgetting: float = 0.0
     ls_p0: float = 1e8
+    ls_alpha_p0: float | None = None
     ls_pmax: float = 1.1e9
     ls_actuators: bool = False
-    ls_ramp: float = 0.0
+    ls_fdm_steps: float = 1.0
     excitation_deg: np.ndarray = field(default=0.0)
     excitation_s: float = 2.0
     excitation_hz: tuple = EXCITATION_HZ
@@ -281,6 +285,11 @@ class LawConfig:
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
+        if self.ls_alpha_p0 is not None and not (math.isfinite(self.ls_alpha_p0) and 0 < self.ls_alpha_p0 < self.ls_pmax):
+            raise InputError(f"ls_alpha_p0 must be a positive covariance below ls_pmax, got {self.ls_alpha_p0!r}")
+        if not (self.ls_fdm_steps >= 1 and float(self.ls_fdm_steps).is_integer()):
+            raise InputError(f"ls_fdm_steps must be a whole number of FDM steps a law step, at least 1, "
+                             f"got {self.ls_fdm_steps!r}")
         exc = np.broadcast_to(np.asarray(self.excitation_deg, float), (3,)).copy()
         exc_hz = np.asarray(self.excitation_hz, float)
         if not (np.all(np.isfinite(exc)) and np.all(exc >= 0) and math.isfinite(self.excitation_s)
@@ -340,7 +349,8 @@ class LawConfig:
                             ("filter_zeta", self.filter_zeta), ("actuator_wn", wa),
                             ("least_squares", self.adaptation == "ls"), ("ls_filter", self.ls_filter),
                             ("ls_kappa", self.ls_kappa), ("ls_forgetting", self.ls_forgetting),
-                            ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators), ("ls_ramp", self.ls_ramp),
+                            ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators),
+                            ("ls_fdm_steps", self.ls_fdm_steps),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
@@ -384,16 +394,21 @@ class LawOutput(NamedTuple):
 
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
-                  ls_p0: float | None = None, ls_w1_p0: float | None = None) -> np.ndarray:
+                  ls_p0: float | None = None, ls_w1_p0: float | None = None,
+                  ls_alpha_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
     identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
-    ``ls_w1_p0`` where given)."""
+    ``ls_w1_p0`` where given, l_alpha_delta_a's and n_alpha_delta_a's ``ls_alpha_p0``)."""
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
+        if ls_alpha_p0 is not None:
+            for n, o, j in zip(LS_SIZES, LS_P_OFF, LS_ALPHA_PLACE):
+                if j >= 0:
+                    xi[o + j * n + j] = ls_alpha_p0
         xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
     return xi
 
@@ -798,24 +813,22 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
     as a weak surface. With ``ls_actuators`` the identifier models the actuators as JSBSim moves
     them, the rate limiter ``ua_next = clip(ua + clip(u - ua, +-u_rate / actuator_wn), u_lower,
     u_upper)`` a law step (``actuator_wn`` the loop rate; its state ``ua``), and its regressor
-    deflection over the step is ``ua + ls_ramp (ua_next - ua)``: the mean position over the FDM
-    steps of a law step, where the first FDM step still moves the aircraft with the old position
-    (JSBSim's frame order) and the rest ramp, ``ls_ramp = (N - 1) / (2 N)`` for N FDM steps a law
-    step (0 at the FDM's rate: a command acts from the next step). Without, ``u`` itself (the
+    deflection over the step is ``ua + share (ua_next - ua)``: the mean position over the
+    ``ls_fdm_steps`` FDM steps of a law step (:func:`_held_share`). Without, ``u`` itself (the
     continuous surrogate's ideal surfaces).
     """
     lam, kap, beta, pmax = g.ls_filter, g.ls_kappa, g.ls_forgetting, g.ls_pmax
     pp, pq, pr = psi_rows
     out[r, xd + LS_T] = 1.0
     if g.ls_actuators:
-        wa, ramp = g.actuator_wn, g.ls_ramp
+        wa, nf = g.actuator_wn, g.ls_fdm_steps
         ur = np.empty(3)
         for i in range(3):
             ua = xi[LS_UA + i]
             step = min(max(u[i] - ua, -g.u_rate[i] / wa), g.u_rate[i] / wa)
             nxt = min(max(ua + step, g.u_lower[i]), g.u_upper[i])
             out[r, xd + LS_UA + i] = wa * (nxt - ua)
-            ur[i] = ua + ramp * (nxt - ua)
+            ur[i] = ua + _held_share(abs(nxt - ua) * wa * nf / g.u_rate[i], nf) * (nxt - ua)
         u = (ur[0], ur[1], ur[2])
     phi = np.empty(21)
     for i in range(6):
@@ -867,6 +880,24 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             for j in range(n):
                 out[r, xd + po + i * n + j] = forget * xi[po + i * n + j] - pf[i] * pf[j] / m2
         off += n
+
+
+@njit(cache=True, error_model="numpy")
+def _held_share(m, n):
+    """The share of a move of the surface over one law step that the aircraft meets on average over
+    its ``n`` FDM steps: JSBSim's rate limiter moves the surface at most ``u_rate`` a step, so a move
+    of ``m`` FDM steps' travel (``m <= n``) ramps over the first ``m`` updates and then holds, and the
+    first FDM step still flies the old position (JSBSim's frame order: the aerodynamics read the
+    surface before the actuator moves it). The aircraft meets ``min(k / m, 1)`` of the move in
+    step ``k + 1``: the mean over ``k = 0 .. n - 1`` is ``(j (j + 1) / (2 m) + n - 1 - j) / n``, ``j =
+    min(n - 1, floor(m))``: ``(n - 1) / (2 n)`` for a move at the rate limit all the step (m = n),
+    ``(n - 1) / n`` for a small one that the first update completes, 0 at the FDM's rate (n = 1: a
+    command acts from the next step). The full-rate share for every move modelled a small move 4.5
+    ms late at 100 Hz (n = 10), which a 9 Hz input's rudder turns into n_delta_a (13-16 % per ms)."""
+    if not m > 0.0:
+        return (n - 1.0) / n
+    j = min(n - 1.0, math.floor(m))
+    return (j * (j + 1.0) / (2.0 * m) + n - 1.0 - j) / n
 
 
 @njit(cache=True)
@@ -1184,14 +1215,20 @@ def identification_input(rate_hz: float, rate_limits_rad_s) -> dict:
     1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
     ``IDENTIFICATION_KAPPA`` (0.02 s). Measured on JSBSim (f16-fig1, paper-fig3 from 10 %): at P0 1e8
     and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10 with the high-pass at 1 rad/s
-    one flight in light turbulence with noise diverged. At least ``IDENTIFICATION_SAMPLES`` (11) loop
+    one flight in light turbulence with noise diverged. The two derivatives the input does not
+    excite, l_alpha_delta_a and n_alpha_delta_a (their regressor's part not along the aileron's is
+    3-6 % of it, so its information 1e-3 of the aileron's, about 1e-10: as much as the prior 1/P0
+    at 1e10, a hundredth of it at 1e8), keep the law's P0 (``ls_alpha_p0``), so that they stay near
+    their start rather than follow the misfit: at 1e10 it drove n_alpha_delta_a to -2 to +3
+    times the identified value and, through their covariance's correlation (-0.85), n_delta_a with
+    it (paper-fig3 at 1 kHz -37 % at 3 s; -20 % held). At least ``IDENTIFICATION_SAMPLES`` (11) loop
     samples a period: from 99 Hz; off below."""
     if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
         return {}
     f = IDENTIFICATION_HZ
     amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / (2.0 * math.pi * f)
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
-            "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0,
+            "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0, "ls_alpha_p0": LawConfig.ls_p0,
             "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}
 
 

@@ -226,14 +226,14 @@ EXCITED_WU = [0, 2, 3, 4, 6]
 
 
 @pytest.mark.parametrize("maneuver,rate,identification", [("f16-fig1", 100.0, True), ("paper-fig3", 100.0, True),
-                                                        ("f16-fig1", 1000.0, True), ("f16-fig1", 100.0, False),
-                                                        ("paper-fig3", 100.0, False)])
+                                                        ("f16-fig1", 1000.0, True), ("paper-fig3", 1000.0, True),
+                                                        ("f16-fig1", 100.0, False), ("paper-fig3", 100.0, False)])
 def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_sets, maneuver, rate, identification):
     """Issue 12's bound: from the paper's 10 %, within 20 % of the identified set by 3 s. With the
     rule's identification input (law.identification_input) the five excited control derivatives
-    meet it at 100 Hz (measured: f16-fig1 -1, +15, +9, +12, +4 %; paper-fig3 -3, +4, -8, -15, -5 %)
-    and in f16-fig1 at 1 kHz (+1, +9, +10, +1, +4 %; paper-fig3's n_delta_a there is -37 %); without
-    it m_delta_e and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -53 %)."""
+    meet it at 100 Hz and 1 kHz (measured at 3 s: f16-fig1 -1, +8, +9, +3, +6 % and +0, +10, +10,
+    +0, +4 %; paper-fig3 -10, -1, -7, -18, -2 % and -9, +0, -15, -20, -1 %); without it m_delta_e
+    and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -53 %)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.params import WU_NAMES
     from jsbadapt.runner import fly
@@ -245,6 +245,22 @@ def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_set
     rel = np.abs(wu[EXCITED_WU] / truth[EXCITED_WU] - 1.0)
     assert (rel.max() < 0.2) == identification, rel
 
+
+
+@pytest.mark.parametrize("own_prior", [True, False])
+def test_the_alpha_scaled_aileron_derivatives_prior_keeps_n_delta_a_learnt(f16_sets, own_prior):
+    """With the identification input the moments' identifier starts at P0 1e10, but l_alpha_delta_a
+    and n_alpha_delta_a, which the input does not excite, at the law's 1e8 (``ls_alpha_p0``): at 1e10
+    the misfit drove n_alpha_delta_a to +2.2 times the identified value (the wrong sign) and,
+    correlated with it, n_delta_a to -37 % at 3 s in paper-fig3 at 1 kHz; -20 % with the prior."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.law import IDENTIFICATION_P0
+    from jsbadapt.runner import fly
+    values = {} if own_prior else {"ls_alpha_p0": IDENTIFICATION_P0}
+    case = Case(maneuver="paper-fig3", rate_hz=1000.0, duration_s=3.0, law=law_for("f16", False, values))
+    res = fly(case, prepare(case))[0]
+    n_delta_a = res.columns()["n_delta_a_hat"][-1]
+    assert (abs(n_delta_a / f16_sets["FC2"].wu[4] - 1.0) < 0.2) == own_prior, n_delta_a
 
 
 @pytest.mark.parametrize("own_settings", [True, False])

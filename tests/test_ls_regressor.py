@@ -1,5 +1,5 @@
 """The least-squares identifier's regressor deflection with the actuator model (law._ls_into)
-against its docstring's formula, computed apart, and the modelled deflection's rate."""
+against a rate limiter stepped apart and against JSBSim's, and the modelled deflection's rate."""
 
 import numpy as np
 
@@ -7,20 +7,32 @@ from jsbadapt import model
 from jsbadapt.law import LS_PHI, LS_UA, LawConfig, _ls_into, initial_state
 
 
+def _seen_over_a_law_step(ua, u, travel, n):
+    """The positions the aircraft meets over the n FDM steps of a law step holding ``u``: a rate
+    limiter moving at most ``travel`` an FDM step, whose first step the aerodynamics fly at the
+    old position (JSBSim's frame order), stepped one FDM step at a time."""
+    pos, seen = np.array(ua, float), []
+    for _ in range(n):
+        seen.append(pos.copy())
+        pos = pos + np.clip(u - pos, -travel, travel)
+    return np.mean(seen, axis=0)
+
+
 def test_the_regressor_deflection_is_the_mean_position_over_the_laws_step(f16_sets, rng):
-    # with the actuator model, the identifier's regressors take ua + ls_ramp (ua_next - ua) for the
-    # deflection (ua_next: one law step of the rate limiter towards u); without it, u itself: the
-    # identifier without the model, given that deflection, must write the same regressor rates
+    # with the actuator model at 10 FDM steps a law step the identifier's regressors take the mean
+    # position the aircraft meets over the step, for a small move (the first update completes it),
+    # a part-rate and a full-rate one; without it, u itself: the identifier without the model, given
+    # that deflection (stepped apart, FDM step by FDM step), must write the same regressor rates
     ps = f16_sets["FC1"]
     k = ps.known
     x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
-    ua, u = np.array([0.01, -0.02, 0.015]), np.array([0.03, -0.01, -0.005])
-    ramp, wa, rate = 0.45, 100.0, 1.0                     # the rate limiter passes at most 0.01 rad a step
-    ua_next = ua + np.clip(u - ua, -rate / wa, rate / wa)
+    n, wa, rate = 10, 100.0, 1.0                 # the rate limiter passes 0.001 rad an FDM step
+    ua, u = np.array([0.01, -0.02, 0.015]), np.array([0.0104, -0.0255, -0.005])
+    seen = _seen_over_a_law_step(ua, u, rate / (wa * n), n)
     rates = {}
     for name, cfg, deflection in (         # u as the law passes it: a tuple
-            ("model", LawConfig(adaptation="ls", ls_actuators=True, ls_ramp=ramp, actuator_wn=wa, u_rate=rate), u),
-            ("plain", LawConfig(adaptation="ls"), ua + ramp * (ua_next - ua))):
+            ("model", LawConfig(adaptation="ls", ls_actuators=True, ls_fdm_steps=n, actuator_wn=wa, u_rate=rate), u),
+            ("plain", LawConfig(adaptation="ls"), seen)):
         xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
         xi[LS_UA:LS_UA + 3] = ua
         out = np.zeros((1, len(xi)))
@@ -28,6 +40,33 @@ def test_the_regressor_deflection_is_the_mean_position_over_the_laws_step(f16_se
                  cfg.gains[0], out, 0, 0)
         rates[name] = out[0, LS_PHI:LS_PHI + 21]
     np.testing.assert_allclose(rates["model"], rates["plain"], rtol=1e-12, atol=1e-15)
+
+
+def test_the_held_share_is_what_jsbsims_aileron_gives_the_roll_rate():
+    # the F-16 trimmed at FC2 in JSBSim at 1 kHz, the aileron commanded 0.06 and 0.5 deg (one and 6.25
+    # FDM steps of its 80 deg/s) and held
+    # for 10 FDM steps (a 100 Hz law step): the roll rate those steps build, against what the mean
+    # position of the identifier's model predicts (l_delta_a from the first FDM step's increment, so
+    # only the share is tested): the full-rate share 0.45 of the rule before is 2 times off for the
+    # small move (the surface is there after one update)
+    from jsbadapt import api
+    from jsbadapt.case import make_plant, prepare
+    from jsbadapt.law import _held_share
+    from jsbadapt.record import READ_X
+    c = api.case(maneuver="paper-fig3", fc="FC2", rate=1000)
+    p = prepare(c)
+    rate_step = p.law.u_rate[0] / 1000.0                # rad an FDM step
+    for move_deg in (0.06, 0.5):
+        plant = make_plant(c, p.aircraft, p.fc, p.truth)
+        plant.reset()
+        u = np.radians([move_deg, 0.0, 0.0])
+        dp = []
+        for _ in range(10):
+            plant.apply(u)
+            dp.append(plant.advance(0.001)[READ_X])
+        gain = dp[1] / min(u[0], rate_step)              # the first FDM step flies the old position
+        share = _held_share(u[0] / rate_step, 10.0)
+        np.testing.assert_allclose(dp[-1], gain * share * u[0] * 10, rtol=0.04)   # 0.884 and 0.628 of 0.9 and 0.636: the roll damping
 
 
 def test_the_modelled_deflection_moves_by_the_rate_limiters_step_over_one_law_step(f16_sets, rng):
@@ -39,7 +78,7 @@ def test_the_modelled_deflection_moves_by_the_rate_limiters_step_over_one_law_st
     x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
     ua, u = np.array([0.01, -0.02, 0.015]), np.array([0.3, -0.025, -0.2])
     wa, rate = 100.0, 1.0
-    cfg = LawConfig(adaptation="ls", ls_actuators=True, ls_ramp=0.45, actuator_wn=wa, u_rate=rate)
+    cfg = LawConfig(adaptation="ls", ls_actuators=True, ls_fdm_steps=10, actuator_wn=wa, u_rate=rate)
     xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
     xi[LS_UA:LS_UA + 3] = ua
     out = np.zeros((1, len(xi)))
