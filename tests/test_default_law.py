@@ -239,8 +239,8 @@ EXCITED_WU = [0, 2, 3, 4, 6]
 def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_sets, maneuver, rate, identification):
     """Issue 12's bound: from the paper's 10 %, within 20 % of the identified set by 3 s. With the
     rule's identification input (law.identification_input) the five excited control derivatives
-    meet it at 100 Hz and 1 kHz (measured at 3 s: f16-fig1 -1, +8, +9, +3, +6 % and +0, +10, +10,
-    +0, +4 %; paper-fig3 -10, -1, -7, -18, -2 % and -9, +0, -15, -20, -1 %); without it m_delta_e
+    meet it at 100 Hz and 1 kHz (measured at 3 s: f16-fig1 -1, +9, +9, +4, +5 % and +0, +10, +10,
+    +1, +1 %; paper-fig3 -10, -1, -7, -18, -2 % and -9, +1, -15, -20, -1 %); without it m_delta_e
     and n_delta_a stay 43-67 % off (f16-fig1 -43, -67 %; paper-fig3 -57, -53 %)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.params import WU_NAMES
