@@ -259,7 +259,7 @@ def test_the_identification_input_teaches_the_control_derivatives_by_3_s(f16_set
 def test_the_alpha_scaled_aileron_derivatives_prior_keeps_n_delta_a_learnt(f16_sets, own_prior):
     """With the identification input the moments' identifier starts at P0 1e10, but l_alpha_delta_a
     and n_alpha_delta_a, which the input does not excite, at the law's 1e8 (``ls_alpha_p0``): at 1e10
-    the misfit drove n_alpha_delta_a to +2.2 times the identified value (the wrong sign) and,
+    the misfit drove n_alpha_delta_a to +2.2 (the identified value -1.2) and,
     correlated with it, n_delta_a to -37 % at 3 s in paper-fig3 at 1 kHz; -20 % with the prior."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.law import IDENTIFICATION_P0
