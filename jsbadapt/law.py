@@ -1230,8 +1230,9 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10 with the high-pass at 1 rad/s
     one flight in light turbulence with noise diverged. The two derivatives the input does not
     excite, l_alpha_delta_a and n_alpha_delta_a (their regressor's part not along the aileron's is
-    3-6 % of it, so its information 1e-3 of the aileron's, about 1e-10: as much as the prior 1/P0
-    at 1e10, a hundredth of it at 1e8), keep the law's P0 (``ls_alpha_p0``), so that they stay near
+    3-6 % of it: the information on them by 3 s, from the covariance at 1e10, 4e-11 to 9e-10 against
+    the aileron's 3e-7 to 1e-6, about the prior 1/P0 at 1e10 and under a tenth of it at 1e8), keep the
+    law's P0 (``ls_alpha_p0``), so that they stay near
     their start rather than follow the misfit: at 1e10 it drove n_alpha_delta_a to -2 to +3
     times the identified value and, through their covariance's correlation (-0.85), n_delta_a with
     it (paper-fig3 at 1 kHz -37 % at 3 s; -20 % held). At least ``IDENTIFICATION_SAMPLES`` (11) loop
