@@ -250,6 +250,15 @@ def test_bad_law_files_name_the_key(cli, tmp_path, text, message):
     assert not (tmp_path / "r").exists()
 
 
+def test_an_alpha_scaled_covariance_past_the_ceiling_is_bad_input(cli, tmp_path):
+    # ls_alpha_p0 starts two of the identifier's covariances: above ls_pmax the covariance's bound
+    # would not hold from the first step
+    law = tmp_path / "law.toml"
+    law.write_text('adaptation = "ls"\nls_alpha_p0 = 1e12\n')
+    rc, out, err = cli("fly", "--plant", "surrogate", "--law", law, "--no-plots", "--out", tmp_path / "r")
+    assert rc == 2 and one_line(err) and "ls_alpha_p0 must be a positive covariance below ls_pmax" in err, err
+
+
 def test_an_option_past_the_loop_gain_bound_is_bad_input(cli, tmp_path):
     rc, out, err = cli("fly", "--plant", "surrogate", "--c11", "1e300", "--no-plots", "--out", tmp_path / "r")
     assert rc == 2 and one_line(err) and "gain c11 must be at most 10000" in err, err
