@@ -5,9 +5,9 @@ an onboarded aircraft's ``maneuvers/fig1-<FC>.toml`` and ``fig3-<FC>.toml`` at e
 1 kHz and 100 Hz, and fig1 at 1 kHz in moderate turbulence, counted at a tenth) from the
 paper's 10 % estimates, the start the law's gains are tuned for. A configuration's score is the
 largest e_max (deg) over the cases, each case's channels weighted (1 unless it names ``weights``);
-a divergence, or gains the law refuses, disqualifies. It starts
-from :func:`start_gains` and perturbs the best so far (each gain x exp(N(0, 0.25))), until a time
-budget ends; while nothing flies it draws from :data:`RANGES` instead. A configuration stops at its
+a divergence, or gains the law refuses, disqualifies. It starts from :func:`start_gains` and
+perturbs the best so far (each gain x exp(N(0, 0.25))) until a time budget ends; while nothing
+flies it draws from :data:`RANGES` instead. A configuration stops at its
 first case past the best score (the cases flown in the order the best did worst), so most cost one
 flight. :func:`table_text` writes the best as a commented ``[command_filtered_law]``.
 """
@@ -32,7 +32,7 @@ START_WU_FRACTION = 0.1      # the paper's initial estimates
 SIGNIFICANT = 4              # digits each gain is flown (and written) with
 BUDGET_S = 180.0
 # a case flown in turbulence, its e_max counted at a tenth (the gusts move the outputs by degrees no
-# gain removes: the F-16's table 1.2-2.3 deg on the F-15's fig1). Searched on calm air alone, the
+# gain removes: under the F-16's table the F-15's fig1 is 1.1-2.3 deg off in alpha and beta there). Searched on calm air alone, the
 # high-gain tables found departed there (moderate, seed 1, fig1 at FC1: the F-15's, T-38's and A-4's);
 # only forbidding a divergence kept one that flew 400 deg off in roll there
 TURBULENCE_CHECK = dict(rate_hz=1000.0, turbulence="moderate", turbulence_seed=1, weights=(0.1, 0.1, 0.1))
