@@ -11,7 +11,9 @@ on another aircraft (``--aircraft DIR``), its onboarded maneuvers (``tuning.onbo
 
 The F-16's committed gains came from an earlier form of this search (200 random configurations,
 then 150 perturbations of the six best, on 2 cores; score 4.29 deg on these cases after the
-anti-windup went into the law); the search now starts from the aircraft's own table.
+anti-windup went into the law); the search now starts from the aircraft's own table. From it,
+``--budget 180`` found 4.13 deg (the table 4.28 here, 297 configurations in 181 s on a shared
+core); the committed table stays, the one the README's F-16 figures were flown with.
 """
 
 from __future__ import annotations
