@@ -151,10 +151,17 @@ def derived_xml(ac: Aircraft, rate_limited: bool = True) -> str:
     fc = root.find("flight_control")
     if fc is None:
         fc = ET.SubElement(root, "flight_control", name=CHANNEL_NAME)
-    # a number in [derived_properties] is a constant the aerodynamics reads
+    # a number in [derived_properties] is a constant the aerodynamics reads; where the model declares
+    # the property already (the Concorde's fcs/aileron-surface), its declaration takes the value: a
+    # second one JSBSim ignores, its value with it ("already defined ... will not be overridden")
+    existing = {(el.text or "").strip(): el for holder in [fc] + [h for _, h in parts] for el in holder
+                if el.tag == "property"}
     position = sum(1 for el in fc if el.tag == "property")
     declared = [(p, v) for p, v in ac.derived_properties.items() if not isinstance(v, tuple)]
     for name, value in reversed(declared):
+        if name in existing:
+            existing[name].set("value", repr(value))
+            continue
         prop = ET.Element("property", value=repr(value))
         prop.text = name
         fc.insert(position, prop)

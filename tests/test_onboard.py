@@ -233,6 +233,18 @@ def test_the_pass_through_drops_the_stock_models_sockets_and_logs(tmp_path, mode
     assert root.find("input") is None and root.find("output") is None
 
 
+def test_a_constant_the_model_declares_already_takes_the_aircraft_files_value(tmp_path):
+    # the Concorde's FCS declares fcs/aileron-surface, the property its aerodynamics reads: a second
+    # declaration would be ignored by JSBSim, its value with it
+    from jsbadapt.passthrough import new_fdm
+    d = tmp_path / "Concorde"
+    d.mkdir()
+    text = aircraft_text(read_model("Concorde"), "Concorde", {"FC1": (0.9, 20000.0)}, "test")
+    assert '"fcs/aileron-surface" = 0.0' in text
+    (d / "aircraft.toml").write_text(text.replace('"fcs/aileron-surface" = 0.0', '"fcs/aileron-surface" = 0.25'))
+    assert new_fdm(load_aircraft(str(d)), 0.001)["fcs/aileron-surface"] == 0.25
+
+
 def test_f15_elevator_limits_and_rates_are_asymmetric_as_the_model(f15_aircraft):
     de = _surface(f15_aircraft, "elevator")
     # f15.xml: aerosurface_scale range -26 to 15 deg (gain 0.01745), after a kinematic of 0.6 s full travel
