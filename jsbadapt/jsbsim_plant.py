@@ -36,6 +36,14 @@ COSINE_GUST = "atmosphere/cosine-gust/"
 GUST_FRAME_LOCAL = 3
 
 
+def write_property(fdm, prop: str, value: float) -> None:
+    """Set JSBSim's ``prop``, which must exist: setting a misspelt name creates a new property that
+    nothing reads (the milspec turbulence's wind at 20 ft was set so, and sea-level air was calm)."""
+    if not fdm.get_property_manager().hasNode(prop):
+        raise RuntimeError(f"JSBSim has no property {prop!r}")
+    fdm[prop] = value
+
+
 def fdm_rate_for(rate_hz: float, fdm_rate_hz: float | None = None) -> float:
     """JSBSim's rate for a law sampled at ``rate_hz``: ``fdm_rate_hz`` when given (it must be a whole
     multiple of the law's rate, so that every sample falls on an FDM step), else the smallest whole
@@ -75,11 +83,11 @@ class Gust:
                             ("end-duration-sec", self.fall_s), ("magnitude-ft_sec", self.magnitude_fps),
                             ("frame", GUST_FRAME_LOCAL), ("X-velocity-ft_sec", self.direction_ned[0]),
                             ("Y-velocity-ft_sec", self.direction_ned[1]), ("Z-velocity-ft_sec", self.direction_ned[2])):
-            fdm[COSINE_GUST + name] = float(value)
+            write_property(fdm, COSINE_GUST + name, float(value))
 
     @staticmethod
     def fire(fdm) -> None:
-        fdm[COSINE_GUST + "start"] = 1.0
+        write_property(fdm, COSINE_GUST + "start", 1.0)
 
 # what an engineer looks at beside the law's state, logged by the plant at every step of the law
 FLIGHT_CHANNELS = (("lat_deg", "position/lat-geod-deg"), ("lon_deg", "position/long-gc-deg"),
@@ -194,13 +202,13 @@ class JSBSimPlant:
         # disturbances start after the trim, from the trimmed state
         for prop, value in zip(("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"),
                                self.wind_ned_fps):
-            fdm[prop] = value
+            write_property(fdm, prop, value)
         if self.turbulence:
             w20, severity = TURBULENCE[self.turbulence]
-            fdm["simulation/randomseed"] = self.turbulence_seed
-            fdm["atmosphere/turb-type"] = 3
-            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_fps"] = w20
-            fdm["atmosphere/turbulence/milspec/severity"] = severity
+            write_property(fdm, "simulation/randomseed", self.turbulence_seed)
+            write_property(fdm, "atmosphere/turb-type", 3)
+            write_property(fdm, "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps", w20)
+            write_property(fdm, "atmosphere/turbulence/milspec/severity", severity)
         if self.gust is not None:
             self.gust.arm(fdm)
         self._steps = 0

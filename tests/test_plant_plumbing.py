@@ -278,18 +278,35 @@ def test_moderate_turbulence_is_twice_as_strong_as_light(f16):
     # intensities follow the exceedance probability, about twice for moderate (1e-3) what they are
     # for light (1e-2), and from one seed the same white noise drives both. Another of JSBSim's
     # models (Culp's, type 2) ignores the severity and gives both the same.
-    def rms(severity):
-        plant = JSBSimPlant(f16, "FC1", 1000.0, turbulence=severity, turbulence_seed=1)
-        plant.reset()
-        v = []
-        for k in range(5000):
-            plant.advance(DT)
-            v.append([plant.fdm[f"atmosphere/turb-{a}-fps"] for a in ("north", "east", "down")])
-        return np.sqrt(np.mean(np.square(v), axis=0))
-
-    light, moderate = rms("light"), rms("moderate")
+    light, moderate = _turbulence_rms(f16, "FC1", "light"), _turbulence_rms(f16, "FC1", "moderate")
     assert np.all(light > 0.5)               # ft/s: light turbulence at 20,000 ft is several ft/s
     assert np.all(moderate / light > 1.5) and np.all(moderate / light < 3.0)
+
+
+def test_sea_level_turbulence_follows_the_wind_at_20_ft(f16):
+    # below 1,000 ft (JSBSim reads the altitude above sea level, the F-16's FC2 at 0 ft with the
+    # terrain 2,000 ft below) MIL-F-8785C's intensities scale with the wind at 20 ft: 25.3 ft/s for
+    # light, 50.6 for moderate (a misspelt property left it 0, and sea-level air calm)
+    light, moderate = _turbulence_rms(f16, "FC2", "light"), _turbulence_rms(f16, "FC2", "moderate")
+    assert np.all(light > 1.0)
+    np.testing.assert_allclose(moderate / light, 2.0, rtol=0.05)
+
+
+def test_a_property_jsbsim_does_not_have_is_not_written(jsbsim_f16):
+    from jsbadapt.jsbsim_plant import write_property
+    with pytest.raises(RuntimeError, match="no property 'atmosphere/turbulence/milspec/windspeed_at_20ft_fps'"):
+        write_property(jsbsim_f16.fdm, "atmosphere/turbulence/milspec/windspeed_at_20ft_fps", 25.3)
+
+
+def _turbulence_rms(f16, fc, severity):
+    """The rms of JSBSim's turbulence velocities (north, east, down; ft/s) over 5 s at ``fc``."""
+    plant = JSBSimPlant(f16, fc, 1000.0, turbulence=severity, turbulence_seed=1)
+    plant.reset()
+    v = []
+    for _ in range(5000):
+        plant.advance(DT)
+        v.append([plant.fdm[f"atmosphere/turb-{a}-fps"] for a in ("north", "east", "down")])
+    return np.sqrt(np.mean(np.square(v), axis=0))
 
 
 def test_a_gust_starts_on_its_fdm_step_whatever_the_laws_rate(f16):
