@@ -64,6 +64,17 @@ def _surface(s) -> Surface:
                    trim_inputs=tuple(s.trim_inputs), sign=s.sign)
 
 
+# the stock runway sits at sea level: a condition trimmed lower than this above it flies over
+# terrain lowered to this far below the trim
+TERRAIN_CLEARANCE_FT = 2000.0
+
+
+def terrain_below_ft(altitude_ft: float) -> float:
+    """The terrain elevation (ft) a condition at ``altitude_ft`` is flown over: sea level where that
+    leaves :data:`TERRAIN_CLEARANCE_FT`, else that far below it (sea-level air flown)."""
+    return min(0.0, altitude_ft - TERRAIN_CLEARANCE_FT)
+
+
 @dataclass(frozen=True)
 class FlightConditionSpec:
     """Where to trim: Mach and altitude, and the terrain below (ft)."""

@@ -20,6 +20,7 @@ import numpy as np
 import tomli_w
 
 from . import params as params_mod
+from .aircraft import terrain_below_ft
 from .errors import InputError
 from .params import PLANT_ONLY_NAMES, ParameterSet
 
@@ -223,7 +224,7 @@ def make_aircraft(params_path: str | Path, out_dir: str | Path, name: str | None
                      "sign": "as the parameter set's control derivatives"} for s, o, lim, rate in SURFACES],
         "initial_properties": {"propulsion/fuel_freeze": 1.0, "gear/gear-cmd-norm": 0.0},
         "flight_condition": {fcname: {"mach": ps.fc.mach, "altitude_ft": ps.fc.altitude_ft,
-                                      "terrain_elevation_ft": min(0.0, ps.fc.altitude_ft - 2000.0)}},
+                                      "terrain_elevation_ft": terrain_below_ft(ps.fc.altitude_ft)}},
     }
     (out / "aircraft.toml").write_text(
         f"# made by: jsbadapt make-aircraft {params_path} {out_dir}\n" + tomli_w.dumps(data))

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import params as params_mod
-from .aircraft import CONTROL_SIGN_NAMES, load_aircraft
+from .aircraft import CONTROL_SIGN_NAMES, load_aircraft, terrain_below_ft
 from .command import PAPER_POLES
 from .errors import InputError, TrimError
 from .identification import POORLY_EXCITED, JSBSimEvaluator, identify
@@ -469,9 +469,9 @@ def aircraft_text(r: ModelReading, name: str, conditions: dict, command: str,
         if notes and notes.get(fc):
             lines.append(f"# {notes[fc]}")
         lines += [f"mach = {mach!r}", f"altitude_ft = {alt!r}"]
-        if alt < 2000.0:
+        if terrain_below_ft(alt) < 0.0:
             lines += ["# the stock runway sits at sea level: lower the terrain so sea-level air can be flown",
-                      f"terrain_elevation_ft = {min(0.0, alt - 2000.0)!r}"]
+                      f"terrain_elevation_ft = {terrain_below_ft(alt)!r}"]
     if control_signs:
         lines += ["", "# The paper's Remark 1: the signs of the control derivatives, as every identified set here has "
                       "them."]
@@ -751,15 +751,13 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             why = (f"at {alt:g} ft {' and '.join(landed)} met the ground before a pole speed flew it within "
                    "the paper's e_m (the maneuver's path: its pull held through a slow roll)")
             say(f"  {fc}: {why}: trimmed {CLIMB_FT:g} ft higher")
-            trimmed[fc] = (asked, alt + CLIMB_FT)
-            (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
+            higher = replace(ac.flight_conditions[fc], mach=asked, altitude_ft=alt + CLIMB_FT,
+                             terrain_elevation_ft=terrain_below_ft(alt + CLIMB_FT))
             try:
-                sets[fc], got, moved = _identified(load_aircraft(str(out)), fc, asked, out, name, command,
-                                                   n_samples, seed)
+                sets[fc], got, moved = _identified(replace(ac, flight_conditions={**ac.flight_conditions, fc: higher}),
+                                                   fc, asked, out, name, command, n_samples, seed)
             except TrimError as exc:
-                trimmed[fc] = (mach, alt)
                 say(f"  {fc}: not at {alt + CLIMB_FT:g} ft either: {exc}")
-                (out / "aircraft.toml").write_text(aircraft_text(r, name, trimmed, command, signs, notes, sets))
                 break
             trimmed[fc] = (got, alt + CLIMB_FT)
             grounded_at.append(f"{alt:g}")
