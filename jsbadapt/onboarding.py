@@ -106,12 +106,15 @@ def model_file(model: str) -> tuple[Path, str, Path | None]:
     """(the model's XML file, its name, its folder when given as a path rather than a stock name)."""
     from .passthrough import stock_root
     candidate = Path(model)
-    if candidate.is_dir():
+    stock = stock_root() / "aircraft" / model / f"{model}.xml"
+    # a folder of that name that holds no model (an onboarded aircraft's, say) leaves a stock name its model
+    if candidate.is_dir() and not (stock.is_file() and candidate.name == model
+                                   and not (candidate / f"{model}.xml").is_file()):
         path = candidate / f"{candidate.name}.xml"
         if not path.is_file():
             raise InputError(f"{model}: a model folder holds <its name>.xml; no {path.name} there")
         return path, candidate.name, candidate.resolve()
-    path = stock_root() / "aircraft" / model / f"{model}.xml"
+    path = stock
     if not path.is_file():
         raise InputError(f"unknown JSBSim model {model!r}: no {path} (a stock model's name, or a model folder)")
     return path, model, None

@@ -398,3 +398,13 @@ def test_a_sea_level_condition_whose_fig1_meets_the_ground_is_trimmed_higher(tmp
     assert not grounded(flown) and got.sets["FC2"].fc.altitude_ft == fc.altitude_ft
     text = (tmp_path / "f15" / "aircraft.toml").read_text()
     assert "met the ground at 0" in text
+
+
+def test_a_stock_name_is_the_stock_model_beside_a_folder_of_that_name_without_one(tmp_path, monkeypatch):
+    # an onboarded aircraft's folder named as the model holds aircraft.toml, not T38.xml
+    from jsbadapt.onboarding import model_file
+    (tmp_path / "T38").mkdir()
+    (tmp_path / "T38" / "aircraft.toml").write_text("name = 'T38'\n")
+    monkeypatch.chdir(tmp_path)
+    path, name, folder = model_file("T38")
+    assert name == "T38" and folder is None and path.is_file() and path.parent.parent.name == "aircraft"
