@@ -58,18 +58,20 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # identification input's time), the high-pass filter's states of the measurement and regressors,
 # the residual estimator's own filters of them (``ls_residual_wn``), and the z_alpha identifier's
 # (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states; the
-# output residual estimator's model of dalpha and beta (``ls_output_residual``).
+# output residual estimator's model of dalpha and beta (``ls_output_residual``); the hedge's
+# compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``).
 LS_SIZES = (9, 4, 8)
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
-                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2)])
+                             ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2),
+                             ("chi1", F8, 3), ("chi2", F8, 3)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_ORES = _field(XI_LS, "ores_h")
+LS_ORES, LS_CHI1, LS_CHI2 = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where l_alpha_delta_a and n_alpha_delta_a sit in their axis's parameters (LS_THETA's order; the
 # pitch axis has none)
@@ -99,6 +101,7 @@ GAINS = np.dtype([
     ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
+    ("hedge_wn", F8, 3),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -131,6 +134,9 @@ OUTPUT_RESIDUAL_MAX_DEG_S = (1.0, 0.2)
 # the law's first seconds over which the output residual's cancellation rises from 0 to its share
 # (_output_residual)
 OUTPUT_RESIDUAL_RAMP_S = 0.5
+# the hedge's decay rate, a share of each channel's rate loop (modular_gains)
+HEDGE_SHARE = 0.3
+HEDGE_RAMP_S = 0.5
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -193,6 +199,11 @@ class LawConfig:
     (:func:`_output_residual`, bandwidth ``ls_output_residual_wn`` rad/s, bound
     ``ls_output_residual_max_deg_s``): the side force and the kinematics Eq. 28 leaves out, which
     the output loop otherwise meets only through its gain.
+
+    ``ls_hedge_wn`` (1 or 3 values, rad/s; 0: none) hedges the least-squares law against its
+    actuators' limits (:func:`_hedge_into`): the law tracks the error less ``chi1``, the part the
+    limits made, which it hands back to the loop at ``ls_hedge_wn``. Where no limit binds, the law
+    is the unhedged one.
     """
 
     c11: float | np.ndarray = 12.726
@@ -242,6 +253,7 @@ class LawConfig:
     ls_output_residual: float | np.ndarray = 0.0
     ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
+    ls_hedge_wn: float | np.ndarray = 0.0
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -338,6 +350,11 @@ class LawConfig:
             raise InputError("the output residual's bound ls_output_residual_max_deg_s: 1 or 2 values > 0 deg/s")
         if np.any(ores > 0) and self.adaptation != "ls":
             raise InputError("the output residual (ls_output_residual) serves the least-squares law")
+        hedge = np.broadcast_to(np.asarray(self.ls_hedge_wn, float), (3,)).copy()
+        if not (np.all(np.isfinite(hedge)) and np.all(hedge >= 0)):
+            raise InputError("the hedge's bandwidth ls_hedge_wn: 1 or 3 values >= 0 rad/s (0: no hedge)")
+        if np.any(hedge > 0) and self.adaptation != "ls":
+            raise InputError("the hedge (ls_hedge_wn) serves the least-squares law, whose actuator model it uses")
         if np.any(knee > 0) and self.command_filter:
             raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -363,7 +380,7 @@ class LawConfig:
                             ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
-                            ("output_residual_max", np.radians(ocap)),
+                            ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -515,7 +532,12 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         trig = model.trig_t(x, known)
     y = y_t(output_set, x)
     e = (y[0] - command[0, 0], y[1] - command[0, 1], y[2] - command[0, 2])
-    s = (e[0] + K0[0] * xi[0], e[1] + K0[1] * xi[1], e[2] + K0[2] * xi[2])
+    hedged = g.least_squares and g.ls_actuators and (g.hedge_wn[0] > 0.0 or g.hedge_wn[1] > 0.0
+                                                     or g.hedge_wn[2] > 0.0)
+    kh = g.hedge_wn
+    chi1 = (xi[LS_CHI1], xi[LS_CHI1 + 1], xi[LS_CHI1 + 2]) if hedged else (0.0, 0.0, 0.0)
+    ec = (e[0] - chi1[0], e[1] - chi1[1], e[2] - chi1[2])      # the error less what the limits made
+    s = (ec[0] + K0[0] * xi[0], ec[1] + K0[1] * xi[1], ec[2] + K0[2] * xi[2])
     k1 = (_sigma(s[0], c1[0], g.c11_large[0], g.s_knee[0]), _sigma(s[1], c1[1], g.c11_large[1], g.s_knee[1]),
           _sigma(s[2], c1[2], g.c11_large[2], g.s_knee[2]))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
@@ -533,9 +555,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
     out_res = g.least_squares and adapt and (g.ls_output_residual[0] > 0.0 or g.ls_output_residual[1] > 0.0)
     dya, dyb = _output_residual(xm, xi, known, g) if out_res else (0.0, 0.0)     # rad/s: dalpha's, beta's
-    a = (-k1[0][0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * e[0]),
-         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * e[1]) - (dya if pab else 0.0),
-         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * e[2]) - dyb)
+    a = (-k1[0][0] - Pw[0] - (P0[0] - command[1, 0] + K0[0] * ec[0]) - kh[0] * chi1[0],
+         -k1[1][0] - Pw[1] - (P0[1] - command[1, 1] + K0[1] * ec[1]) - (dya if pab else 0.0) - kh[1] * chi1[1],
+         -k1[2][0] - Pw[2] - (P0[2] - command[1, 2] + K0[2] * ec[2]) - dyb - kh[2] * chi1[2])
     od = _mv3(Binv, a)                                                              # Eq. 13
     if g.command_filter:
         return _cfb_into(x, xi, e, s, B, od, output_set, known, g, rows, row)
@@ -574,9 +596,13 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     gf0 = (G[0] * f0[0] + G[1] * f0[1] + G[2] * f0[2] + G[3] * f0[3],
            G[4] * f0[0] + G[5] * f0[1] + G[6] * f0[2] + G[7] * f0[3],
            G[8] * f0[0] + G[9] * f0[1] + G[10] * f0[2] + G[11] * f0[3])
-    rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * e[0] - Pwd[0] + command[2, 0],
-           gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * e[1] - Pwd[1] + command[2, 1],
-           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * e[2] - Pwd[2] + command[2, 2])
+    chi1d = (0.0, 0.0, 0.0)
+    if hedged:
+        Bc = _mv3(B, (xi[LS_CHI2], xi[LS_CHI2 + 1], xi[LS_CHI2 + 2]))
+        chi1d = (Bc[0] - kh[0] * chi1[0], Bc[1] - kh[1] * chi1[1], Bc[2] - kh[2] * chi1[2])
+    rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * ec[0] - Pwd[0] + command[2, 0] + (cK0 - kh[0]) * chi1d[0],
+           gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * ec[1] - Pwd[1] + command[2, 1] + (cK1 - kh[1]) * chi1d[1],
+           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * ec[2] - Pwd[2] + command[2, 2] + (cK2 - kh[2]) * chi1d[2])
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, known)
     psi_rows = model.psi_rows_t(x, known, trig)
@@ -605,7 +631,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
 
     xd = OUT_XID
     for i in range(3):
-        rows[row, xd + i] = e[i]
+        rows[row, xd + i] = ec[i]
     if not adapt:
         for i in range(3, n):
             rows[row, xd + i] = 0.0
@@ -635,7 +661,38 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
             _project_ls_rate(rows, row, xd, xi, g)
         else:
             _project_rate(rows, row, xd + WUH.start, xi, g)
+    if hedged:
+        _hedge_into(xi, u, Dh, chi1d, c2, g, rows, row, xd)
     return 0, 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
+    """The hedge's compensating signals' rates into row ``r`` of ``out`` (from column ``xd``):
+    ``chi2_dot = -c22 chi2 + Dh (u_r - u)``, ``u_r`` the deflections (rad from trim) the actuators
+    reach of ``u`` this law step (the identifier's rate-limiter model from its state ``ua``: within
+    ``u_rate / actuator_wn`` of it and the position limits), and ``chi1_dot`` (3,), the caller's
+    ``B chi2 - hedge_wn chi1``. The law tracks ``e - chi1``, the error less the part the actuators'
+    limits made, so that a demand the aileron cannot meet does not raise the demand further
+    (pseudo-control hedging, Johnson and Calise, JGCD 2003, in Farrell et al.'s compensated errors);
+    where the limits do not bind ``u_r = u`` and both signals decay to zero: the law is the
+    unhedged one. The shortfall's input rises over the law's first ``HEDGE_RAMP_S``: from 10 %
+    estimates ``Dh`` is ten times wrong, and the aircraft meets more of the demand than ``Dh u_r``
+    says. The command (row ``r``'s ``u``) is held within the surfaces' travel: a deflection past
+    it is not one the law sends (the rate limit is left to the actuators, whose position the
+    model only estimates)."""
+    du = np.empty(3)
+    for j in range(3):
+        ua = xi[LS_UA + j]
+        lo = max(g.u_lower[j], ua - g.u_rate[j] / g.actuator_wn)
+        hi = min(g.u_upper[j], ua + g.u_rate[j] / g.actuator_wn)
+        du[j] = min(max(u[j], lo), hi) - u[j]
+        out[r, OUT_U + j] = min(max(u[j], g.u_lower[j]), g.u_upper[j])     # the command within the travel
+    ramp = min(1.0, xi[LS_T] / HEDGE_RAMP_S)
+    short = _mv3(Dh, (ramp * du[0], ramp * du[1], ramp * du[2]))
+    for i in range(3):
+        out[r, xd + LS_CHI1 + i] = chi1d[i]
+        out[r, xd + LS_CHI2 + i] = -c22[i] * xi[LS_CHI2 + i] + short[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -1196,11 +1253,13 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
-                "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S)}
+                "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),
+                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist()}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))
-    return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22}
+    return {"c11": (total / 5.0).tolist(), "K0": (4.0 * total / 5.0).tolist(), "c22": c22,
+            "ls_hedge_wn": HEDGE_SHARE * c22}
 
 
 def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) -> dict:

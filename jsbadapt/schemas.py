@@ -246,6 +246,8 @@ class LawFile(Table):
         None, description="least squares: the bound of the output residual cancelled, deg/s (alpha, beta)")
     ls_output_residual_wn: Positive | None = Field(None, description="least squares: the output residual "
                                                                      "estimator's bandwidth, rad/s")
+    ls_hedge_wn: _per(NonNegative, 3) | None = Field(None, description="least squares: the hedge's decay rate "
+                                                                       "(phi, alpha|theta, beta), rad/s (0: off)")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
     ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "

@@ -77,10 +77,21 @@ def test_the_papers_law_flies_the_f16_maneuvers_with_its_defaults(cli, tmp_path,
 
 def test_papers_exact_fig1_tells_the_truth(cli, tmp_path, f16):
     # the paper's 360 deg roll at its own pace asks the F-16 for about 31 deg of aileron at FC1,
-    # beyond its 21.5 (README): no law tracks it, and the run must say it diverged, when and why
-    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path, "--no-plots")
-    s = json.loads((tmp_path / "summary.json").read_text())
-    rows = (tmp_path / "timeseries.csv").read_text().splitlines()
+    # beyond its 21.5 (README): no law tracks it. The default law, hedged against the limits, flies
+    # it through the saturation and reports the roll it could not make; unhedged, the run must say
+    # it diverged, when and why
+    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path / "h",
+                       "--no-plots")
+    s = json.loads((tmp_path / "h" / "summary.json").read_text())
+    assert rc == 0 and not s["diverged"], err
+    assert s["e_max_deg"][0] > 100 * s["reference"]["e_max_deg"][0]        # the roll it could not make
+    assert s["saturation"]["position"][0] > 0.2                             # the aileron at its stop
+    assert s["u_max_deg"][0] == pytest.approx(math.degrees(f16.surfaces[0].upper))   # commanded within it
+    (tmp_path / "law.toml").write_text("ls_hedge_wn = 0.0\n")
+    rc, out, err = cli("fly", "--maneuver", "paper-fig1", "--initial-wu-fraction", "0.1", "--out", tmp_path / "u",
+                       "--no-plots", "--law", tmp_path / "law.toml")
+    s = json.loads((tmp_path / "u" / "summary.json").read_text())
+    rows = (tmp_path / "u" / "timeseries.csv").read_text().splitlines()
     last_t = float(rows[-1].split(",")[0])
     assert s["diverged"] and rc == 1 and s["reason"] and "diverged" in err, (rc, s["reason"], err)
     assert last_t <= s["diverged_at_s"] < 10.0 and s["sim_time_s"] == pytest.approx(last_t)

@@ -13,7 +13,7 @@ def test_the_gain_margin_is_where_the_loop_meets_the_unit_circle(f16_sets, rate,
     the margins belong to the loop the law and the sampled aircraft make."""
     truth = f16_sets["FC1"]
     gains = modular_gains(rate, control_power=truth.wu[[0, 3, 6]]) if law == "ls" else {}
-    cfg = LawConfig(adapt=False, **gains)
+    cfg = LawConfig(adapt=False, adaptation="ls" if law == "ls" else "lyapunov", **gains)
     rows, pole = margins(truth, "phi-alpha-beta", cfg, rate, steps)
     assert pole < 1 + 1e-5                              # stable, but for theta's zero dynamics
     A, B, K = sampled_loop(truth, "phi-alpha-beta", cfg, rate, steps)
