@@ -101,7 +101,7 @@ GAINS = np.dtype([
     ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
-    ("hedge_wn", F8, 3),
+    ("hedge_wn", F8, 3), ("hedge_rate", np.bool_),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -203,7 +203,8 @@ class LawConfig:
     ``ls_hedge_wn`` (1 or 3 values, rad/s; 0: none) hedges the least-squares law against its
     actuators' limits (:func:`_hedge_into`): the law tracks the error less ``chi1``, the part the
     limits made, which it hands back to the loop at ``ls_hedge_wn``. Where no limit binds, the law
-    is the unhedged one.
+    is the unhedged one. The limits it counts are the surfaces' travel; ``ls_hedge_rate`` adds
+    their rate limits, as the identifier models them.
     """
 
     c11: float | np.ndarray = 12.726
@@ -254,6 +255,7 @@ class LawConfig:
     ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
     ls_hedge_wn: float | np.ndarray = 0.0
+    ls_hedge_rate: bool = False
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -380,7 +382,7 @@ class LawConfig:
                             ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
-                            ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
+                            ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge), ("hedge_rate", self.ls_hedge_rate),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -670,8 +672,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
 def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
     """The hedge's compensating signals' rates into row ``r`` of ``out`` (from column ``xd``):
     ``chi2_dot = -c22 chi2 + Dh (u_r - u)``, ``u_r`` the deflections (rad from trim) the actuators
-    reach of ``u`` this law step (the identifier's rate-limiter model from its state ``ua``: within
-    ``u_rate / actuator_wn`` of it and the position limits), and ``chi1_dot`` (3,), the caller's
+    reach of ``u``: ``u`` within the position limits (with ``hedge_rate`` also within ``u_rate /
+    actuator_wn`` of the identifier's modelled deflection ``ua``, a law step of the rate limiter),
+    and ``chi1_dot`` (3,), the caller's
     ``B chi2 - hedge_wn chi1``. The law tracks ``e - chi1``, the error less the part the actuators'
     limits made, so that a demand the aileron cannot meet does not raise the demand further
     (pseudo-control hedging, Johnson and Calise, JGCD 2003, in Farrell et al.'s compensated errors);
@@ -684,8 +687,10 @@ def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
     du = np.empty(3)
     for j in range(3):
         ua = xi[LS_UA + j]
-        lo = max(g.u_lower[j], ua - g.u_rate[j] / g.actuator_wn)
-        hi = min(g.u_upper[j], ua + g.u_rate[j] / g.actuator_wn)
+        lo, hi = g.u_lower[j], g.u_upper[j]
+        if g.hedge_rate:
+            lo = max(lo, ua - g.u_rate[j] / g.actuator_wn)
+            hi = min(hi, ua + g.u_rate[j] / g.actuator_wn)
         du[j] = min(max(u[j], lo), hi) - u[j]
         out[r, OUT_U + j] = min(max(u[j], g.u_lower[j]), g.u_upper[j])     # the command within the travel
     ramp = min(1.0, xi[LS_T] / HEDGE_RAMP_S)

@@ -248,6 +248,8 @@ class LawFile(Table):
                                                                      "estimator's bandwidth, rad/s")
     ls_hedge_wn: _per(NonNegative, 3) | None = Field(None, description="least squares: the hedge's decay rate "
                                                                        "(phi, alpha|theta, beta), rad/s (0: off)")
+    ls_hedge_rate: bool | None = Field(None, description="least squares: the hedge counts the surfaces' rate "
+                                                         "limits beside their travel (false by default)")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
     ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "
