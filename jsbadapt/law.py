@@ -1234,6 +1234,13 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     frozen at the identified estimates too, so the limit was the gain against the actuators). The
     precision the lower gains give up is the learned model's to supply (``ls_residual``).
 
+    Both rules hedge the law against the surfaces' travel (``ls_hedge_wn``, :func:`_hedge_into`) at
+    ``k_h = HEDGE_SHARE c22`` per channel (0.3: 3.8, 3.4, 4.5 rad/s on the F-16): measured on JSBSim
+    at sea level in moderate turbulence (paper-fig3 at 100 Hz, the four seeds the unhedged law lost),
+    0.1, 0.3, 0.6 and 1.0 of c22 flew all four with roll e_max 2.2-6.6, 2.3-5.6, 8.8-16 and 18-27 deg:
+    the error the limits made comes back to a loop whose surfaces are still at their stops if it
+    comes back fast.
+
     With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
     follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
     commanded deflection of channel i by about ``(c11_i + K0_i) c22 sigma / b_i`` each sample
