@@ -7,9 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from jsbadapt import command, maneuvers, model
+from design_flight import rk4_flight
+from jsbadapt import maneuvers, model
 from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _output_residual, _residual,
-                          _sigma, initial_state, law, modular_gains)
+                          _sigma, initial_state, modular_gains)
 from jsbadapt.outputs import Phi_of, output_set
 from jsbadapt.surrogate import SurrogatePlant
 
@@ -77,17 +78,9 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
     x = plant.reset()
     xi = initial_state(f16_sets["FC1"].wu, 0.1, ls_p0=cfg.ls_p0)
     xi[4] = truth.w1[1] - 10.0      # y_beta_hat 10 /s off: beta's equation then has a residual to cancel
-    z = command.at_rest(out.y(x))
-    starts, targets = m.schedule(out.trim_y(k))
-    a = m.command_coefficients
     h, rows = 1e-3, []
-    for n in range(1500):
-        ystar = targets[np.searchsorted(starts, n * h + 0.5 * h, side="right") - 1]
 
-        def f(x, xi, z):
-            lo = law(x, xi, z, out, k, cfg)
-            return (plant.xdot(x, lo.u), lo.xi_dot, command.derivative(z, ystar, a)), lo
-        k1, lo = f(x, xi, z)
+    def on_step(x, xi, lo):
         w1t = truth.w1 - xi[3:5]
         d = model.psi1(x, k) @ (truth.w2 - xi[5:19]) + model.Psi_u(x, lo.u, k) @ (truth.wu - xi[19:26])
         dh = np.array(_residual(x, xi, cfg.gains[0]))
@@ -100,10 +93,7 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
                      -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za,
                      ah, aterm, lo.omega_t @ Binv[:, 1], bh, bterm, lo.omega_t @ Binv[:, 2]))
-        k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
-        k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
-        k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
-        x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
+    rk4_flight(plant, m, out, k, cfg, x, xi, on_step, steps=1500, h=h)
     Uc, own, s_beta, dterm, dhterm, zaterm, ah, aterm, ainv, bh, bterm, binv = np.array(rows).T
     assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
     aterm = aterm + np.gradient(ah, h) * ainv

@@ -6,8 +6,9 @@ turbulence the hedged law flies a case the unhedged one loses."""
 import numpy as np
 import pytest
 
-from jsbadapt import command, maneuvers
-from jsbadapt.law import HEDGE_RAMP_S, LS_CHI2, LS_T, LawConfig, initial_state, law, modular_gains
+from design_flight import rk4_flight
+from jsbadapt import maneuvers
+from jsbadapt.law import HEDGE_RAMP_S, LS_CHI2, LS_T, LawConfig, initial_state, modular_gains
 from jsbadapt.outputs import output_set
 from jsbadapt.surrogate import SurrogatePlant
 
@@ -32,27 +33,15 @@ def _balance(f16_sets, hedge_wn):
     xi = initial_state(truth.wu, 1.0, ls_p0=cfg.ls_p0)
     xi[3:5], xi[5:19] = truth.w1, truth.w2
     xi[LS_T] = HEDGE_RAMP_S             # the law's clock past the hedge's ramp (frozen, it stays there)
-    z = command.at_rest(out.y(x))
-    starts, targets = m.schedule(out.trim_y(k))
-    a = m.command_coefficients
-    h, rows = 1e-3, []
-    for n in range(1500):
-        ystar = targets[np.searchsorted(starts, n * h + 0.5 * h, side="right") - 1]
+    rows = []
 
-        def f(x, xi, z):
-            lo = law(x, xi, z, out, k, cfg)
-            held = np.clip(lo.u, -LIMIT_RAD, LIMIT_RAD)
-            return (plant.xdot(x, held), lo.xi_dot, command.derivative(z, ystar, a)), lo
-        k1, lo = f(x, xi, z)
+    def on_step(x, xi, lo):
         z2 = lo.omega_t - xi[LS_CHI2:LS_CHI2 + 3]
         rows.append((0.5 * (lo.s @ lo.s + z2 @ z2), -c11 @ lo.s ** 2 - c22 @ z2 ** 2,
                      np.max(np.abs(lo.u) / LIMIT_RAD)))
-        k2 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k1)))[0]
-        k3 = f(*(s + 0.5 * h * q for s, q in zip((x, xi, z), k2)))[0]
-        k4 = f(*(s + h * q for s, q in zip((x, xi, z), k3)))[0]
-        x, xi, z = (s + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for s, q1, q2, q3, q4 in zip((x, xi, z), k1, k2, k3, k4))
+    rk4_flight(plant, m, out, k, cfg, x, xi, on_step, held=lambda u: np.clip(u, -LIMIT_RAD, LIMIT_RAD))
     V, own, over = np.array(rows).T
-    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (own[1:] + own[:-1]) * h)])
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (own[1:] + own[:-1]) * 1e-3)])
     return V, dissipated, over
 
 
