@@ -37,19 +37,17 @@ TESTS = {
                 "tests/test_lyapunov.py"],
     "model": ["tests/test_model_layout.py", "tests/test_jacobians.py", "tests/test_fast_law.py",
               "tests/test_lyapunov.py"],
-    "law": ["tests/test_law_helpers.py", "tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py",
-            "tests/test_jacobians.py", "tests/test_constraint_aware.py::test_allocation_is_the_bounded_weighted_least_squares",
-            "tests/test_constraint_aware.py::test_a_saturated_aileron_is_not_answered_with_rudder",
-            "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model",
-            "tests/test_modular.py::test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates",
-            "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused",
-            "tests/test_robustness.py::test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused",
-            "tests/test_robustness.py::test_every_control_estimate_is_held_within_its_ceiling_on_both_sides",
-            "tests/test_robustness.py::test_each_surfaces_own_effectiveness_is_held_its_margin_from_zero",
-            "tests/test_robustness.py::test_a_cross_derivative_of_the_wrong_sign_is_outside",
+    # the least-squares law's newer code (its SCOPE): the pure-function tests, then short flights
+    # (the plain-Python test is left out: it compiles the law, 27 s, and catches only a mutant numba
+    # cannot type)
+    "law": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py",
+            "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
             "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
-            "tests/test_default_law.py::test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond",
-            "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py"],
+            "tests/test_default_law.py::test_the_default_law_carries_the_identification_input_where_the_rate_allows",
+            "tests/test_modular.py::test_the_identification_input_is_added_to_the_command",
+            "tests/test_default_law.py::test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1",
+            "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
+            "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
@@ -76,17 +74,25 @@ TESTS = {
     "campaign": ["tests/test_campaign_resume.py", "tests/test_batch.py::test_resumed_campaign_is_judged_by_its_bounds_now"],
 }
 # flights of the law, seconds each with the JIT off: run after the quick tests
-SLOW = {"tests/test_lyapunov.py"}
+SLOW = {"tests/test_lyapunov.py",
+        "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
+        "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors"}
 # of a module only partly in the core, the definitions that are (top-level, or Class.method): the
 # JSBSim plant's step, command, surface positions, state and trim constants (not its gust,
 # turbulence or FlightGear stream), the pass-through's actuator channels and trim, the
-# campaign's resume and summary (not its loading, drawing or schedulers)
+# campaign's resume and summary (not its loading, drawing or schedulers), the law's least-squares
+# code (not the Lyapunov law's, the command filter's or the allocation)
 SCOPE = {
     "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.reading", "JSBSimPlant.state",
                      "JSBSimPlant.known", "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant._run_steps",
                      "JSBSimPlant.surface_positions", "JSBSimPlant._step_closure", "JSBSimPlant.stepper"},
     "passthrough": {"_passthrough_channel", "trim_level"},
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
+    # the least-squares (modular) law's newer code: its gain and identification rules, the
+    # identification input, the residual estimators, z_alpha's identifier, the projection
+    "law": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
+            "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
+            "initial_state"},
 }
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
