@@ -41,6 +41,7 @@ TESTS = {
     # (the plain-Python test is left out: it compiles the law, 27 s, and catches only a mutant numba
     # cannot type)
     "law": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py",
+            "tests/test_ls_law_mutants.py",
             "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
             "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
             "tests/test_default_law.py::test_the_default_law_carries_the_identification_input_where_the_rate_allows",

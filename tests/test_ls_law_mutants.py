@@ -1,0 +1,158 @@
+"""The least-squares law's newer code against its docstrings' definitions, where the mutation run
+(``scripts/mutation.py --modules law``) found the other tests blind: the identification input's
+amplitude rule, the residual estimators' bandwidths and bounds, z_alpha's hold at its range, the
+held share of a surface's move, and the covariances' start."""
+
+import math
+
+import numpy as np
+import pytest
+
+from jsbadapt import model
+from jsbadapt.law import (IDENTIFICATION_HZ, IDENTIFICATION_RATE_SHARE, IDENTIFICATION_RESPONSE_DEG, LS_ORES,
+                          LS_P_OFF, LS_SIZES, LS_T, LS_THETA, LS_W1G, LS_W1GPHI, LS_W1H, LS_W1P, LS_W1PHI,
+                          OUTPUT_RESIDUAL_RAMP_S, W1H, LawConfig, _held_share, _ls_w1_into, _output_residual,
+                          identification_input, initial_state, modular_gains)
+from jsbadapt.names import W1_NAMES, W2_NAMES, WU_NAMES
+
+
+def test_the_alpha_scaled_aileron_derivatives_start_at_their_own_covariance():
+    # initial_state's ls_alpha_p0: P's diagonal at l_alpha_delta_a (roll) and n_alpha_delta_a (yaw)
+    # takes it, every other entry of every axis stays ls_p0 I, z_alpha's covariance ls_p0
+    names = W1_NAMES + W2_NAMES + WU_NAMES            # xi[3:26]
+    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, ls_alpha_p0=1e8)
+    off = 0
+    for n, po in zip(LS_SIZES, LS_P_OFF):
+        own = [names[i - W1H.start] in ("l_alpha_delta_a", "n_alpha_delta_a") for i in LS_THETA[off:off + n]]
+        np.testing.assert_array_equal(xi[po:po + n * n].reshape(n, n), np.diag(np.where(own, 1e8, 1e10)))
+        off += n
+    assert xi[LS_W1P] == 1e10
+
+
+@pytest.mark.parametrize("n", [1.0, 2.0, 10.0])
+def test_the_held_share_is_the_mean_part_of_the_move_met_over_the_fdm_steps(n):
+    # _held_share's definition: FDM step k + 1 (k = 0 .. n - 1) meets min(k / m, 1) of a move of m
+    # steps' travel; a move of no travel (m = 0) is complete from the first update on
+    for m in sorted({0.0, 0.25, 0.5, 1.0, 1.5, n / 2, n - 0.5, n}):
+        if 0.0 <= m <= n:
+            want = np.mean([min(k / m, 1.0) if m > 0 else float(k > 0) for k in range(int(n))])
+            assert _held_share(m, n) == pytest.approx(want, rel=1e-12, abs=1e-15), m
+
+
+def test_the_output_residual_takes_each_equations_share_within_its_own_bound(f16_sets, rng):
+    # _output_residual: per equation (dalpha, beta) share_i clip(lambda (y_i - z_i), +-cap_i), times
+    # min(1, t / OUTPUT_RESIDUAL_RAMP_S); distinct shares and bounds so that each has its own
+    ps = f16_sets["FC1"]
+    k = ps.known
+    lam, share, cap = 10.0, np.array([0.7, 0.4]), np.radians([1.0, 0.2])
+    g = LawConfig(adaptation="ls", ls_output_residual=share, ls_output_residual_wn=lam,
+                  ls_output_residual_max_deg_s=np.degrees(cap)).gains[0]
+    for fa in (-3.0, -0.5, 0.5, 3.0):              # the gap in units of its bound: beyond it or within
+        for fb in (-3.0, -0.5, 0.5, 3.0):
+            x = model.trim_state(ps) + rng.normal(0, 0.02, 7)
+            xi = initial_state(ps.wu, 0.1, ls_p0=1e8)
+            y = np.array([x[3] - k.alpha0, x[4]])
+            gap = np.array([fa, fb]) * cap / lam
+            xi[LS_ORES:LS_ORES + 2] = y - gap
+            xi[LS_T] = rng.uniform(0.0, 2.0 * OUTPUT_RESIDUAL_RAMP_S)
+            want = min(1.0, xi[LS_T] / OUTPUT_RESIDUAL_RAMP_S) * share * np.clip(lam * gap, -cap, cap)
+            np.testing.assert_allclose(_output_residual(x, xi, k, g), want, rtol=1e-9, atol=1e-15)
+
+
+def test_z_alpha_moves_inwards_from_its_bounds(f16_sets, rng):
+    # _ls_w1_into holds the estimate only against an update out of z_alpha_range: at either bound,
+    # or past it, an update back into the range is the least squares' own P pg eps / m2
+    ps = f16_sets["FC1"]
+    lo, hi = -2.0, -0.5
+    cfg = LawConfig(adaptation="ls", ls_w1=True, z_alpha_range=(lo, hi))
+    kap = cfg.ls_kappa                                # z_alpha's own: none given
+    for z, push in ((hi, -0.1), (hi + 0.05, -0.1), (lo, 0.1), (lo - 0.05, 0.1)):
+        x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+        xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+        # pg = phif = 1 and the high-pass states at rest: eps = yf - z_alpha_hat = push
+        xi[LS_W1PHI], xi[LS_W1G], xi[LS_W1GPHI], xi[W1H.start] = 1.0, 0.0, 0.0, z
+        xi[LS_W1H] = x[3] - (z + push)
+        xi[LS_W1P] = P = rng.uniform(10.0, 100.0)
+        f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
+        out = np.zeros((1, len(xi)))
+        got = _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0)
+        assert got == pytest.approx(P * push / (1.0 + kap * P), rel=1e-12), (z, push)
+
+
+def test_the_rule_estimates_the_residuals_at_a_share_of_the_sample_rate_within_their_bandwidths(f16_sets):
+    # modular_gains' docstring: ls_residual_wn = min(50, 0.4 rate_hz), ls_output_residual_wn =
+    # min(10, 0.1 rate_hz) rad/s
+    b = np.abs(f16_sets["FC1"].wu[[0, 3, 6]])
+    got = [(modular_gains(f, control_power=b)["ls_residual_wn"], modular_gains(f, control_power=b)["ls_output_residual_wn"])
+           for f in (50.0, 100.0, 1000.0)]
+    np.testing.assert_allclose(got, [(20.0, 5.0), (40.0, 10.0), (50.0, 10.0)], rtol=1e-12)
+
+
+def test_each_identification_amplitude_is_its_rate_limits_share_or_its_outputs_bound_whichever_is_less(rng):
+    # identification_input's docstring: A_i = min(0.9 R_i / (2 pi f), the amplitude that moves the
+    # surface's output by its bound, b_i A_i / (2 pi f)^2 = bound_i): the aileron's phi by roll's
+    # power, the rudder's beta by yaw's, the elevator's alpha by pitch's
+    w = 2.0 * math.pi * IDENTIFICATION_HZ
+    bound = np.array(IDENTIFICATION_RESPONSE_DEG)[[0, 2, 1]]       # aileron, rudder, elevator
+    capped = []
+    for _ in range(60):
+        R = rng.uniform(0.5, 20.0, 3)                               # rad/s: aileron, rudder, elevator
+        power = rng.uniform(0.5, 60.0, 3) * rng.choice([-1.0, 1.0], 3)   # l_delta_a, m_delta_e, n_delta_r
+        b = np.abs(power[[0, 2, 1]])
+        want = np.minimum(IDENTIFICATION_RATE_SHARE * np.degrees(R) / w, bound * w * w / b)
+        np.testing.assert_allclose(identification_input(100.0, R, power)["excitation_deg"], want, rtol=1e-12)
+        capped.append(want < IDENTIFICATION_RATE_SHARE * np.degrees(R) / w)
+    assert np.all(np.any(capped, axis=0)) and not np.any(np.all(capped, axis=0))   # both branches, each surface
+
+
+@pytest.mark.parametrize("slack", [0.0, 1e-6, 0.5])
+def test_the_least_squares_projection_leaves_an_inward_update_and_one_off_the_constraint(rng, slack):
+    # _project_ls_rate acts only on an active constraint (a . wuh <= b) against an update out of the
+    # set: on it, an inward update passes; off it (slack > 0), any update does
+    from jsbadapt.law import WUH, XI_LS_SIZE, _project_ls_rate
+    for _ in range(10):
+        a = np.zeros(7)
+        a[rng.integers(7)] = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0)
+        b = rng.normal()
+        cfg = LawConfig(adaptation="ls", constraints=np.append(a, b)[None, :])
+        xi = initial_state(rng.normal(size=7), ls_p0=1.0)
+        xi[WUH] += a * (b + slack - a @ xi[WUH]) / (a @ a)          # a . wuh = b + slack
+        d = rng.normal(size=(1, XI_LS_SIZE))
+        sign = 1.0 if slack == 0.0 else rng.choice([-1.0, 1.0])     # inward on the boundary, either way off it
+        d[0, WUH] += a * (sign * (abs(a @ d[0, WUH]) + 1.0) - a @ d[0, WUH]) / (a @ a)
+        raw = d.copy()
+        _project_ls_rate(d, 0, 0, xi, cfg.gains[0])
+        np.testing.assert_array_equal(d, raw)
+
+
+@pytest.mark.parametrize("entry", range(7))
+def test_the_least_squares_projection_holds_a_bound_on_each_control_estimate(rng, entry):
+    # a one-entry row on each wuh entry in turn (n_delta_r's too): its axis (l_, m_, n_ by name)
+    # projected in its covariance's metric, as test_law_helpers checks for rows on some of them
+    from test_law_helpers import test_remark_1_for_least_squares_projects_the_whole_axis_in_its_covariances_metric \
+        as projects
+    projects(rng, "lmn".index(WU_NAMES[entry][0]), {entry: rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0)})
+
+
+def test_the_identification_input_is_nothing_after_its_window():
+    # _excited: the input acts for t < T only; after the window the command passes unchanged
+    from jsbadapt.law import _excited
+    g = LawConfig(adaptation="ls", excitation_deg=[1.0, 2.0, 3.0], excitation_s=2.0).gains[0]
+    assert all(_excited((0.1, 0.2, 0.3), t, g) == (0.1, 0.2, 0.3) for t in (2.0, 2.3, 5.1, 100.0))
+
+
+@pytest.mark.parametrize("power", [None, [20.0, 15.0], [20.0, 15.0, 3.0, 1.0], [[20.0, 15.0, 3.0]]])
+def test_the_gain_rule_refuses_a_control_power_not_of_three_channels(power):
+    from jsbadapt.errors import InputError
+    with pytest.raises(InputError, match="control power of roll, pitch and yaw"):
+        modular_gains(100.0, control_power=power)
+
+
+def test_a_rudder_strong_enough_holds_sideslips_large_error_gain_to_its_rate_loop():
+    # modular_gains' docstring: beyond the knee c11_large + K0 = min(gearing b / c22, c22) (split
+    # 1 : 4): a rudder of b > c22^2 / gearing takes c22 itself
+    from jsbadapt.law import GEARING, SIDESLIP_RATE_LOOP
+    for b_yaw, total in ((2.0 * SIDESLIP_RATE_LOOP ** 2 / GEARING, SIDESLIP_RATE_LOOP),
+                         (0.5 * SIDESLIP_RATE_LOOP ** 2 / GEARING, 0.5 * SIDESLIP_RATE_LOOP)):
+        g = modular_gains(1000.0, control_power=[20.0, 15.0, b_yaw])
+        np.testing.assert_allclose([g["c11_large"][2], g["K0"][2]], [total / 5.0, 4.0 * total / 5.0], rtol=1e-12)
