@@ -39,7 +39,7 @@ TESTS = {
               "tests/test_lyapunov.py"],
     # the least-squares law's newer code (its SCOPE): the pure-function tests, then short flights
     # (the plain-Python test is left out: it compiles the law, 27 s, and catches only a mutant numba
-    # cannot type)
+    # cannot type; so is the hedge's JSBSim flight, 2 x 10 s, minutes with the JIT off)
     "law": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py",
             "tests/test_ls_law_mutants.py",
             "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
@@ -48,7 +48,8 @@ TESTS = {
             "tests/test_modular.py::test_the_identification_input_is_added_to_the_command",
             "tests/test_default_law.py::test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1",
             "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
-            "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors"],
+            "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors",
+            "tests/test_hedge.py::test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_surfaces_are_held"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
@@ -77,7 +78,8 @@ TESTS = {
 # flights of the law, seconds each with the JIT off: run after the quick tests
 SLOW = {"tests/test_lyapunov.py",
         "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
-        "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors"}
+        "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors",
+        "tests/test_hedge.py::test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_surfaces_are_held"}
 # of a module only partly in the core, the definitions that are (top-level, or Class.method): the
 # JSBSim plant's step, command, surface positions, state and trim constants (not its gust,
 # turbulence or FlightGear stream), the pass-through's actuator channels and trim, the
@@ -90,10 +92,10 @@ SCOPE = {
     "passthrough": {"_passthrough_channel", "trim_level"},
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
     # the least-squares (modular) law's newer code: its gain and identification rules, the
-    # identification input, the residual estimators, z_alpha's identifier, the projection
+    # identification input, the residual estimators, z_alpha's identifier, the projection, the hedge
     "law": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
             "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
-            "initial_state"},
+            "initial_state", "_hedge_into"},
 }
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",

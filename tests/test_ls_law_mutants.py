@@ -156,3 +156,22 @@ def test_a_rudder_strong_enough_holds_sideslips_large_error_gain_to_its_rate_loo
                          (0.5 * SIDESLIP_RATE_LOOP ** 2 / GEARING, 0.5 * SIDESLIP_RATE_LOOP)):
         g = modular_gains(1000.0, control_power=[20.0, 15.0, b_yaw])
         np.testing.assert_allclose([g["c11_large"][2], g["K0"][2]], [total / 5.0, 4.0 * total / 5.0], rtol=1e-12)
+
+
+def test_a_constraint_off_its_bound_leaves_the_next_ones_projection(rng):
+    # _project_ls_rate takes the rows one by one: a first row off its constraint, or on it against
+    # an inward update, changes nothing of what the second, active against an outward one, makes
+    from jsbadapt.law import WUH, XI_LS_SIZE, _project_ls_rate
+    for first_slack in (0.5, 0.0):
+        a1, a2 = np.eye(7)[0], -np.eye(7)[6]                        # l_delta_a >= b1, -n_delta_r >= b2
+        xi = initial_state(rng.normal(size=7), ls_p0=1.0)
+        b1, b2 = a1 @ xi[WUH] - first_slack, a2 @ xi[WUH]            # the second active
+        d = rng.normal(size=(1, XI_LS_SIZE))
+        d[0, WUH.start] = abs(d[0, WUH.start]) + 0.1                 # l_delta_a's update inward
+        d[0, WUH.stop - 1] = abs(d[0, WUH.stop - 1]) + 0.1           # n_delta_r's outward of -n_delta_r >= b2
+        both, second = d.copy(), d.copy()
+        _project_ls_rate(both, 0, 0, xi, LawConfig(adaptation="ls", constraints=[np.append(a1, b1),
+                                                                                  np.append(a2, b2)]).gains[0])
+        _project_ls_rate(second, 0, 0, xi, LawConfig(adaptation="ls", constraints=[np.append(a2, b2)]).gains[0])
+        assert not np.array_equal(second, d)                         # the second row acted
+        np.testing.assert_array_equal(both, second)
