@@ -96,8 +96,8 @@ def test_each_identification_amplitude_is_its_rate_limits_share_or_its_outputs_b
     bound = np.array(IDENTIFICATION_RESPONSE_DEG)[[0, 2, 1]]       # aileron, rudder, elevator
     capped = []
     for _ in range(60):
-        R = rng.uniform(0.5, 20.0, 3)                               # rad/s: aileron, rudder, elevator
-        power = rng.uniform(0.5, 60.0, 3) * rng.choice([-1.0, 1.0], 3)   # l_delta_a, m_delta_e, n_delta_r
+        R = np.exp(rng.uniform(np.log(0.5), np.log(50.0), 3))      # rad/s: aileron, rudder, elevator
+        power = np.exp(rng.uniform(np.log(0.05), np.log(60.0), 3)) * rng.choice([-1.0, 1.0], 3)  # l_da, m_de, n_dr
         b = np.abs(power[[0, 2, 1]])
         want = np.minimum(IDENTIFICATION_RATE_SHARE * np.degrees(R) / w, bound * w * w / b)
         np.testing.assert_allclose(identification_input(100.0, R, power)["excitation_deg"], want, rtol=1e-12)
@@ -108,8 +108,9 @@ def test_each_identification_amplitude_is_its_rate_limits_share_or_its_outputs_b
 @pytest.mark.parametrize("slack", [0.0, 1e-6, 0.5])
 def test_the_least_squares_projection_leaves_an_inward_update_and_one_off_the_constraint(rng, slack):
     # _project_ls_rate acts only on an active constraint (a . wuh <= b) against an update out of the
-    # set: on it, an inward update passes; off it (slack > 0), any update does
-    from jsbadapt.law import WUH, XI_LS_SIZE, _project_ls_rate
+    # set: on it, an inward update passes, a small one too; off it (slack > 0), any update does;
+    # the identifier's filters anywhere (only wuh enters the slack)
+    from jsbadapt.law import LS_H, LS_PHI, WUH, XI_LS_SIZE, _project_ls_rate
     for _ in range(10):
         a = np.zeros(7)
         a[rng.integers(7)] = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0)
@@ -117,9 +118,10 @@ def test_the_least_squares_projection_leaves_an_inward_update_and_one_off_the_co
         cfg = LawConfig(adaptation="ls", constraints=np.append(a, b)[None, :])
         xi = initial_state(rng.normal(size=7), ls_p0=1.0)
         xi[WUH] += a * (b + slack - a @ xi[WUH]) / (a @ a)          # a . wuh = b + slack
+        xi[LS_H:LS_PHI + 21] = rng.normal(0.0, 10.0, 24)
         d = rng.normal(size=(1, XI_LS_SIZE))
         sign = 1.0 if slack == 0.0 else rng.choice([-1.0, 1.0])     # inward on the boundary, either way off it
-        d[0, WUH] += a * (sign * (abs(a @ d[0, WUH]) + 1.0) - a @ d[0, WUH]) / (a @ a)
+        d[0, WUH] += a * (sign * rng.uniform(0.01, 2.0) - a @ d[0, WUH]) / (a @ a)
         raw = d.copy()
         _project_ls_rate(d, 0, 0, xi, cfg.gains[0])
         np.testing.assert_array_equal(d, raw)
@@ -175,3 +177,56 @@ def test_a_constraint_off_its_bound_leaves_the_next_ones_projection(rng):
         _project_ls_rate(second, 0, 0, xi, LawConfig(adaptation="ls", constraints=[np.append(a2, b2)]).gains[0])
         assert not np.array_equal(second, d)                         # the second row acted
         np.testing.assert_array_equal(both, second)
+
+
+def test_z_alpha_is_held_against_any_outward_update_at_or_past_its_bounds(f16_sets, rng):
+    # z_alpha_range holds the estimate against an update out of it however small, at the bound and
+    # past it (where an integration step overshot)
+    ps = f16_sets["FC1"]
+    lo, hi = -2.0, -0.5
+    cfg = LawConfig(adaptation="ls", ls_w1=True, z_alpha_range=(lo, hi))
+    for z, out_of in ((hi, 1.0), (hi + 0.05, 1.0), (lo, -1.0), (lo - 0.05, -1.0)):
+        for push in (1e-4, 0.1, 3.0):
+            x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+            xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+            xi[LS_W1PHI], xi[LS_W1G], xi[LS_W1GPHI], xi[W1H.start] = 1.0, 0.0, 0.0, z
+            xi[LS_W1H] = x[3] - (z + out_of * push)                  # eps = out_of x push
+            xi[LS_W1P] = rng.uniform(10.0, 100.0)
+            f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
+            out = np.zeros((1, len(xi)))
+            assert _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0) == 0.0, (z, push)
+
+
+def test_the_residual_takes_its_own_filters_at_any_positive_bandwidth(f16_sets, rng):
+    # ls_residual_wn > 0 selects the residual's own filters, a slow 0.5 rad/s as well as the rule's
+    from test_law_helpers import test_the_residual_cancelled_is_each_axis_own as cancelled
+    cancelled(f16_sets, rng, 0.5)
+
+
+@pytest.mark.parametrize("hedge_rate", [False, True])
+def test_the_hedges_shortfall_is_dh_times_what_the_limits_take_of_the_command(rng, hedge_rate):
+    # _hedge_into's docstring: chi2_dot = -c22 chi2 + ramp Dh (u_r - u), u_r the command within the
+    # travel (with ls_hedge_rate also within u_rate / actuator_wn of the modelled deflection ua),
+    # ramp = min(1, t / HEDGE_RAMP_S); chi1_dot the caller's; the command sent held within the travel
+    from jsbadapt.law import HEDGE_RAMP_S, LS_CHI1, LS_CHI2, LS_UA, OUT_U, OUT_XID, XI_LS_SIZE, _hedge_into
+    lower, upper, rate, wa = np.radians([-20.0, -30.0, -25.0]), np.radians([21.5, 30.0, 10.0]), np.radians(
+        [80.0, 120.0, 60.0]), 100.0
+    g = LawConfig(adaptation="ls", ls_actuators=True, u_lower=lower, u_upper=upper, u_rate=rate, actuator_wn=wa,
+                  ls_hedge_wn=[3.0, 2.0, 1.0], ls_hedge_rate=hedge_rate).gains[0]
+    c22 = np.array([12.0, 9.0, 15.0])
+    for _ in range(20):
+        xi = rng.normal(0.0, 0.1, XI_LS_SIZE)
+        xi[LS_UA:LS_UA + 3] = rng.uniform(lower, upper)
+        xi[LS_T] = rng.uniform(0.0, 2.0 * HEDGE_RAMP_S)
+        u = xi[LS_UA:LS_UA + 3] + rng.normal(0.0, 0.3, 3)         # past the travel, the rate, or within
+        Dh, chi1d = rng.normal(size=(3, 3)), rng.normal(size=3)
+        out = np.zeros((1, OUT_XID + XI_LS_SIZE))
+        _hedge_into(xi, tuple(u), tuple(Dh.ravel()), tuple(chi1d), c22, g, out, 0, OUT_XID)
+        lo, hi = lower, upper
+        if hedge_rate:
+            lo, hi = np.maximum(lo, xi[LS_UA:LS_UA + 3] - rate / wa), np.minimum(hi, xi[LS_UA:LS_UA + 3] + rate / wa)
+        ramp = min(1.0, xi[LS_T] / HEDGE_RAMP_S)
+        want = -c22 * xi[LS_CHI2:LS_CHI2 + 3] + ramp * Dh @ (np.clip(u, lo, hi) - u)
+        np.testing.assert_allclose(out[0, OUT_XID + LS_CHI2:OUT_XID + LS_CHI2 + 3], want, rtol=1e-12, atol=1e-15)
+        np.testing.assert_array_equal(out[0, OUT_XID + LS_CHI1:OUT_XID + LS_CHI1 + 3], chi1d)
+        np.testing.assert_array_equal(out[0, OUT_U:OUT_U + 3], np.clip(u, lower, upper))
