@@ -61,12 +61,13 @@ def test_the_output_residual_takes_each_equations_share_within_its_own_bound(f16
 
 def test_z_alpha_moves_inwards_from_its_bounds(f16_sets, rng):
     # _ls_w1_into holds the estimate only against an update out of z_alpha_range: at either bound,
-    # or past it, an update back into the range is the least squares' own P pg eps / m2
+    # or past it, an update back into the range, small or large, is the least squares' own P pg eps / m2
     ps = f16_sets["FC1"]
     lo, hi = -2.0, -0.5
     cfg = LawConfig(adaptation="ls", ls_w1=True, z_alpha_range=(lo, hi))
     kap = cfg.ls_kappa                                # z_alpha's own: none given
-    for z, push in ((hi, -0.1), (hi + 0.05, -0.1), (lo, 0.1), (lo - 0.05, 0.1)):
+    for z, push in [(z, into * p) for z, into in ((hi, -1.0), (hi + 0.05, -1.0), (lo, 1.0), (lo - 0.05, 1.0))
+                    for p in (1e-4, 0.1)]:
         x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
         xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
         # pg = phif = 1 and the high-pass states at rest: eps = yf - z_alpha_hat = push
