@@ -231,3 +231,12 @@ def test_the_hedges_shortfall_is_dh_times_what_the_limits_take_of_the_command(rn
         np.testing.assert_allclose(out[0, OUT_XID + LS_CHI2:OUT_XID + LS_CHI2 + 3], want, rtol=1e-12, atol=1e-15)
         np.testing.assert_array_equal(out[0, OUT_XID + LS_CHI1:OUT_XID + LS_CHI1 + 3], chi1d)
         np.testing.assert_array_equal(out[0, OUT_U:OUT_U + 3], np.clip(u, lower, upper))
+
+
+@pytest.mark.parametrize("noise_deg", [0.0, 0.05])
+def test_the_rule_hedges_each_channel_at_a_share_of_its_rate_loop(noise_deg):
+    # HEDGE_SHARE: the hedge's decay rate a share of each channel's rate loop c22, under either rule
+    from jsbadapt.law import HEDGE_SHARE
+    for rate_hz in (50.0, 100.0, 1000.0):
+        g = modular_gains(rate_hz, noise_deg, [20.0, 15.0, 3.0], np.radians([80.0, 120.0, 60.0]))
+        np.testing.assert_allclose(np.divide(g["ls_hedge_wn"], g["c22"]), HEDGE_SHARE, rtol=1e-12)
