@@ -1,7 +1,8 @@
 """The least-squares law's newer code against its docstrings' definitions, where the mutation run
 (``scripts/mutation.py --modules law``) found the other tests blind: the identification input's
 amplitude rule, the residual estimators' bandwidths and bounds, z_alpha's hold at its range, the
-held share of a surface's move, and the covariances' start."""
+held share of a surface's move, the covariances' start, the projection of least squares and the
+hedge's shortfall."""
 
 import math
 
