@@ -10,7 +10,8 @@ with its JIT off (``NUMBA_DISABLE_JIT=1``: a mutant then costs no compilation; t
 the Python they are written in); the others (the plants, the campaigns) with it on, the kernels
 compiled once by the baseline run and loaded from numba's cache by every mutant (an edit to a
 module outside the kernels keeps the cache). Of a module only partly in the core, the mutants
-outside its :data:`SCOPE` are left out. Operators that cannot make a plausible bug here are left out:
+outside its :data:`SCOPE` are left out; ``law-ls`` mutates law.py's least-squares code alone (its
+:data:`SCOPE`, with its own tests), ``law`` the whole module. Operators that cannot make a plausible bug here are left out:
 bitwise, shift, power, modulo and floor-division replacements, removing a decorator (``@njit``
 only), ``True``/``False`` swaps (``cache=True`` only). ``--sample N`` draws N of the remaining
 mutants at random. It prints the share killed and the diff of every survivor, and keeps the
@@ -37,19 +38,33 @@ TESTS = {
                 "tests/test_lyapunov.py"],
     "model": ["tests/test_model_layout.py", "tests/test_jacobians.py", "tests/test_fast_law.py",
               "tests/test_lyapunov.py"],
-    # the least-squares law's newer code (its SCOPE): the pure-function tests, then short flights
+    "law": ["tests/test_law_helpers.py", "tests/test_defaults.py", "tests/test_fast_law.py", "tests/test_lyapunov.py",
+            "tests/test_jacobians.py", "tests/test_constraint_aware.py::test_allocation_is_the_bounded_weighted_least_squares",
+            "tests/test_constraint_aware.py::test_a_saturated_aileron_is_not_answered_with_rudder",
+            "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model",
+            "tests/test_modular.py::test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates",
+            "tests/test_robustness.py::test_sign_pattern_that_admits_a_singular_Dh_is_refused",
+            "tests/test_robustness.py::test_the_other_sign_pattern_that_admits_a_singular_Dh_is_refused",
+            "tests/test_robustness.py::test_every_control_estimate_is_held_within_its_ceiling_on_both_sides",
+            "tests/test_robustness.py::test_each_surfaces_own_effectiveness_is_held_its_margin_from_zero",
+            "tests/test_robustness.py::test_a_cross_derivative_of_the_wrong_sign_is_outside",
+            "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
+            "tests/test_default_law.py::test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond",
+            "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py", "tests/test_ls_law_mutants.py",
+            "tests/test_hedge.py::test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_surfaces_are_held"],
+    # law.py's least-squares code alone (its SCOPE): the pure-function tests, then short flights
     # (the plain-Python test is left out: it compiles the law, 27 s, and catches only a mutant numba
     # cannot type; so is the hedge's JSBSim flight, 2 x 10 s, minutes with the JIT off)
-    "law": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py",
-            "tests/test_ls_law_mutants.py",
-            "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
-            "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
-            "tests/test_default_law.py::test_the_default_law_carries_the_identification_input_where_the_rate_allows",
-            "tests/test_modular.py::test_the_identification_input_is_added_to_the_command",
-            "tests/test_default_law.py::test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1",
-            "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
-            "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors",
-            "tests/test_hedge.py::test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_surfaces_are_held"],
+    "law-ls": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_z_alpha_identifier.py",
+               "tests/test_ls_law_mutants.py",
+               "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
+               "tests/test_default_law.py::test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap",
+               "tests/test_default_law.py::test_the_default_law_carries_the_identification_input_where_the_rate_allows",
+               "tests/test_modular.py::test_the_identification_input_is_added_to_the_command",
+               "tests/test_default_law.py::test_z_alpha_is_learnt_in_the_first_seconds_of_f16_fig1",
+               "tests/test_default_law.py::test_the_controller_with_the_residual_cancelled_is_input_to_state_stable",
+               "tests/test_default_law.py::test_calm_air_at_100_hz_from_ten_percent_tracks_within_three_times_the_papers_errors",
+               "tests/test_hedge.py::test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_surfaces_are_held"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
@@ -83,8 +98,8 @@ SLOW = {"tests/test_lyapunov.py",
 # of a module only partly in the core, the definitions that are (top-level, or Class.method): the
 # JSBSim plant's step, command, surface positions, state and trim constants (not its gust,
 # turbulence or FlightGear stream), the pass-through's actuator channels and trim, the
-# campaign's resume and summary (not its loading, drawing or schedulers), the law's least-squares
-# code (not the Lyapunov law's, the command filter's or the allocation)
+# campaign's resume and summary (not its loading, drawing or schedulers), and law-ls: law.py's
+# least-squares code (not the Lyapunov law's, the command filter's or the allocation)
 SCOPE = {
     "jsbsim_plant": {"JSBSimPlant.__init__", "JSBSimPlant.reset", "JSBSimPlant.reading", "JSBSimPlant.state",
                      "JSBSimPlant.known", "JSBSimPlant.apply", "JSBSimPlant.advance", "JSBSimPlant._run_steps",
@@ -93,10 +108,12 @@ SCOPE = {
     "campaign": {"judge", "_finish_case", "done_ids", "run_campaign", "summarise", "_group_key", "_group"},
     # the least-squares (modular) law's newer code: its gain and identification rules, the
     # identification input, the residual estimators, z_alpha's identifier, the projection, the hedge
-    "law": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
-            "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
-            "initial_state", "_hedge_into"},
+    "law-ls": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
+               "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
+               "initial_state", "_hedge_into"},
 }
+# a part of a module mutated on its own: its file
+FILES = {"law-ls": "law"}
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
     "core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)_.*",
@@ -113,7 +130,7 @@ def test_command(modules: list[str]) -> str:
     from jsbadapt.kernel_cache import kernel_modules
 
     tests = sorted({t for m in modules for t in TESTS[m]}, key=lambda t: (t in SLOW, t))
-    jit = "NUMBA_DISABLE_JIT=1" if set(modules) & kernel_modules() else "NUMBA_DISABLE_JIT=0"
+    jit = "NUMBA_DISABLE_JIT=1" if {FILES.get(m, m) for m in modules} & kernel_modules() else "NUMBA_DISABLE_JIT=0"
     return f"env {jit} {sys.executable} -m pytest -x -q -p no:cacheprovider {' '.join(tests)}"
 
 
@@ -128,20 +145,21 @@ def in_scope(module: str, source: str) -> set[int]:
 
 
 def config(modules: list[str]) -> str:
-    paths = ", ".join(f'"jsbadapt/{m}.py"' for m in modules)
+    paths = ", ".join(f'"jsbadapt/{FILES.get(m, m)}.py"' for m in modules)
     excluded = ",\n  ".join(f'"{e}"' for e in EXCLUDED)
     return (f'[cosmic-ray]\nmodule-path = [{paths}]\ntimeout = 300.0\nexcluded-modules = []\n'
             f'test-command = "{test_command(modules)}"\n\n[cosmic-ray.distributor]\nname = "local"\n\n'
             f'[cosmic-ray.filters.operators-filter]\nexclude-operators = [\n  {excluded},\n]\n')
 
 
-def sample(db: Path, n: int | None, seed: int, clone: Path) -> int:
-    """Mark the mutants outside the core and all but ``n`` random ones of the rest as skipped; the
-    number that will run."""
+def sample(db: Path, n: int | None, seed: int, clone: Path, modules: list[str]) -> int:
+    """Mark the mutants outside the core (of ``modules``) and all but ``n`` random ones of the rest
+    as skipped; the number that will run."""
+    chosen = {FILES.get(m, m): m for m in modules}
     with sqlite3.connect(db) as c:
         core = {}
         for (path,) in c.execute("select distinct module_path from mutation_specs"):
-            core[path] = in_scope(Path(path).stem, (clone / path).read_text())
+            core[path] = in_scope(chosen[Path(path).stem], (clone / path).read_text())
         filtered = {r[0] for r in c.execute("select job_id from work_results")}
         for job, path, row in c.execute("select job_id, module_path, start_pos_row from mutation_specs").fetchall():
             if row not in core[path] and job not in filtered:
@@ -168,6 +186,8 @@ def main() -> int:
     ap.add_argument("--sample", type=int, help="run this many mutants, drawn at random (default all)")
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args()
+    if len({FILES.get(m, m) for m in args.modules}) < len(args.modules):
+        ap.error("law and law-ls mutate the same file: name one")
     out = ROOT / "runs" / "mutation"
     out.mkdir(parents=True, exist_ok=True)
     db = out / f"{'-'.join(args.modules)}.sqlite"
@@ -189,7 +209,7 @@ def main() -> int:
             return 1
         cr("cosmic-ray", "init", "mutation.toml", str(db))
         cr("cr-filter-operators", str(db), "mutation.toml")
-        print(f"{sample(db, args.sample, args.seed, clone)} mutants to run", flush=True)
+        print(f"{sample(db, args.sample, args.seed, clone, args.modules)} mutants to run", flush=True)
         cr("cosmic-ray", "exec", "mutation.toml", str(db))
     with sqlite3.connect(db) as c:
         outcomes = dict(c.execute("select test_outcome, count(*) from work_results where test_outcome is not null "

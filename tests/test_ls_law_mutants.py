@@ -1,5 +1,5 @@
 """The least-squares law's newer code against its docstrings' definitions, where the mutation run
-(``scripts/mutation.py --modules law``) found the other tests blind: the identification input's
+(``scripts/mutation.py --modules law-ls``) found the other tests blind: the identification input's
 amplitude rule, the residual estimators' bandwidths and bounds, z_alpha's hold at its range, the
 held share of a surface's move, the covariances' start, the projection of least squares and the
 hedge's shortfall."""
