@@ -674,8 +674,7 @@ def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
     ``chi2_dot = -c22 chi2 + Dh (u_r - u)``, ``u_r`` the deflections (rad from trim) the actuators
     reach of ``u``: ``u`` within the position limits (with ``hedge_rate`` also within ``u_rate /
     actuator_wn`` of the identifier's modelled deflection ``ua``, a law step of the rate limiter),
-    and ``chi1_dot`` (3,), the caller's
-    ``B chi2 - hedge_wn chi1``. The law tracks ``e - chi1``, the error less the part the actuators'
+    and ``chi1_dot`` (3,), the caller's ``B chi2 - hedge_wn chi1``. The law tracks ``e - chi1``, the error less the part the actuators'
     limits made, so that a demand the aileron cannot meet does not raise the demand further
     (pseudo-control hedging, Johnson and Calise, JGCD 2003, in Farrell et al.'s compensated errors);
     where the limits do not bind ``u_r = u`` and both signals decay to zero: the law is the
@@ -684,20 +683,25 @@ def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
     says. The command (row ``r``'s ``u``) is held within the surfaces' travel: a deflection past
     it is not one the law sends (the rate limit is left to the actuators, whose position the
     model only estimates)."""
-    du = np.empty(3)
-    for j in range(3):
-        ua = xi[LS_UA + j]
-        lo, hi = g.u_lower[j], g.u_upper[j]
-        if g.hedge_rate:
-            lo = max(lo, ua - g.u_rate[j] / g.actuator_wn)
-            hi = min(hi, ua + g.u_rate[j] / g.actuator_wn)
-        du[j] = min(max(u[j], lo), hi) - u[j]
-        out[r, OUT_U + j] = min(max(u[j], g.u_lower[j]), g.u_upper[j])     # the command within the travel
     ramp = min(1.0, xi[LS_T] / HEDGE_RAMP_S)
-    short = _mv3(Dh, (ramp * du[0], ramp * du[1], ramp * du[2]))
+    short = _mv3(Dh, (ramp * _beyond_reach(u[0], xi, 0, g), ramp * _beyond_reach(u[1], xi, 1, g),
+                      ramp * _beyond_reach(u[2], xi, 2, g)))
+    for j in range(3):
+        out[r, OUT_U + j] = min(max(u[j], g.u_lower[j]), g.u_upper[j])     # the command within the travel
     for i in range(3):
         out[r, xd + LS_CHI1 + i] = chi1d[i]
         out[r, xd + LS_CHI2 + i] = -c22[i] * xi[LS_CHI2 + i] + short[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _beyond_reach(uj, xi, j, g):
+    """``u_r - u`` of surface ``j`` (rad): its command ``uj`` within the position limits, with
+    ``hedge_rate`` also within a law step's rate-limited travel of the modelled deflection."""
+    lo, hi = g.u_lower[j], g.u_upper[j]
+    if g.hedge_rate:
+        lo = max(lo, xi[LS_UA + j] - g.u_rate[j] / g.actuator_wn)
+        hi = min(hi, xi[LS_UA + j] + g.u_rate[j] / g.actuator_wn)
+    return min(max(uj, lo), hi) - uj
 
 
 @njit(cache=True, error_model="numpy")
