@@ -1254,6 +1254,8 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     1 : 4 as above, with ``c22 = min(8, 0.15 rate_hz)``. On the F-16 at 100 Hz and 0.05 deg: roll (4, 16), pitch
     (2.4, 9.6), sideslip (0.9, 3.6).
     """
+    if not (math.isfinite(noise_deg) and noise_deg >= 0):
+        raise InputError(f"the design noise must be a non-negative number of deg, got {noise_deg!r}")
     if control_power is None or np.shape(control_power) != (3,):
         raise InputError("the least-squares law's gains need the control power of roll, pitch and yaw (3 values)")
     b = np.abs(np.asarray(control_power, float))

@@ -152,6 +152,14 @@ def test_the_gain_rule_refuses_a_control_power_not_of_three_channels(power):
         modular_gains(100.0, control_power=power)
 
 
+@pytest.mark.parametrize("noise", [-0.05, float("nan"), float("inf")])
+def test_the_gain_rule_refuses_a_design_noise_that_is_not_a_non_negative_number(noise):
+    # a negative noise was taken as the calm rule (only case.law_for checked it)
+    from jsbadapt.errors import InputError
+    with pytest.raises(InputError, match="design noise must be a non-negative number"):
+        modular_gains(100.0, noise, [20.0, 15.0, 3.0], [1.4, 2.1, 1.0])
+
+
 def test_a_rudder_strong_enough_holds_sideslips_large_error_gain_to_its_rate_loop():
     # modular_gains' docstring: beyond the knee c11_large + K0 = min(gearing b / c22, c22) (split
     # 1 : 4): a rudder of b > c22^2 / gearing takes c22 itself
