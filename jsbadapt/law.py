@@ -694,14 +694,21 @@ def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
 
 
 @njit(cache=True, error_model="numpy")
+def _reached(uj, ua, j, g):
+    """The deflection (rad from trim) surface ``j`` reaches in one law step from ``ua`` under the
+    command ``uj``: JSBSim's rate limiter, ``u_rate / actuator_wn`` a law step, within the
+    position limits (the identifier's actuator model, and the hedge's with ``hedge_rate``)."""
+    step = min(max(uj - ua, -g.u_rate[j] / g.actuator_wn), g.u_rate[j] / g.actuator_wn)
+    return min(max(ua + step, g.u_lower[j]), g.u_upper[j])
+
+
+@njit(cache=True, error_model="numpy")
 def _beyond_reach(uj, xi, j, g):
     """``u_r - u`` of surface ``j`` (rad): its command ``uj`` within the position limits, with
-    ``hedge_rate`` also within a law step's rate-limited travel of the modelled deflection."""
-    lo, hi = g.u_lower[j], g.u_upper[j]
+    ``hedge_rate`` what the rate limiter reaches of it from the modelled deflection (:func:`_reached`)."""
     if g.hedge_rate:
-        lo = max(lo, xi[LS_UA + j] - g.u_rate[j] / g.actuator_wn)
-        hi = min(hi, xi[LS_UA + j] + g.u_rate[j] / g.actuator_wn)
-    return min(max(uj, lo), hi) - uj
+        return _reached(uj, xi[LS_UA + j], j, g) - uj
+    return min(max(uj, g.u_lower[j]), g.u_upper[j]) - uj
 
 
 @njit(cache=True, error_model="numpy")
@@ -894,8 +901,7 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
         ur = np.empty(3)
         for i in range(3):
             ua = xi[LS_UA + i]
-            step = min(max(u[i] - ua, -g.u_rate[i] / wa), g.u_rate[i] / wa)
-            nxt = min(max(ua + step, g.u_lower[i]), g.u_upper[i])
+            nxt = _reached(u[i], ua, i, g)
             out[r, xd + LS_UA + i] = wa * (nxt - ua)
             ur[i] = ua + _held_share(abs(nxt - ua) * wa * nf / g.u_rate[i], nf) * (nxt - ua)
         u = (ur[0], ur[1], ur[2])

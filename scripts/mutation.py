@@ -110,7 +110,7 @@ SCOPE = {
     # identification input, the residual estimators, z_alpha's identifier, the projection, the hedge
     "law-ls": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
                "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
-               "initial_state", "_hedge_into", "_beyond_reach"},
+               "initial_state", "_hedge_into", "_beyond_reach", "_reached"},
 }
 # a part of a module mutated on its own: its file
 FILES = {"law-ls": "law"}
