@@ -140,6 +140,15 @@ class Aircraft:
         lo, hi = cs["alpha_envelope_deg"]     # the schema's defaults filled in
         return control_constraints(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"])
 
+    def dh_ratio_floor(self, wu_reference) -> float:
+        """Dh's least Hadamard ratio over :meth:`control_constraints`' set (0: none, or no floor)."""
+        from .law import dh_ratio_floor
+        if not self.control_signs:
+            return 0.0
+        cs = self.control_signs
+        lo, hi = cs["alpha_envelope_deg"]
+        return dh_ratio_floor(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"])
+
     def flight_condition(self, fc: str) -> FlightConditionSpec:
         try:
             return self.flight_conditions[fc]

@@ -27,6 +27,9 @@ PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 # the least-squares law's identification input (law.identification_input) unless a case names it
 IDENTIFICATION_INPUT = True
+# the least-squares law guards Dh at this share of the least ratio Remark 1's set admits: the
+# projection acts on the estimates' rates, so a law step may carry one a little past a bound
+DH_FLOOR_SHARE = 0.5
 FLIGHTGEAR_RATE_HZ = 60.0   # FlightGear's own frame rate: faster would only fill its socket
 MAX_STEPS = 10_000_000      # every step is recorded, about 400 bytes of it: a 10,000 s flight at 1 kHz
 LAW_KEYS = set(schemas.LawFile.model_fields)     # a --law file's keys
@@ -301,6 +304,10 @@ def prepare(case: Case) -> Prepared:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:
             cfg = replace(cfg, constraints=constraints)
+            floor = ac.dh_ratio_floor(reference.wu)
+            if cfg.adaptation == "ls" and cfg.dh_singular_tol is None and floor > 0:
+                # the set keeps Dh invertible: its guard refuses nothing the projection admits
+                cfg = replace(cfg, dh_singular_tol=min(cfg.singular_tol, DH_FLOOR_SHARE * floor))
             # initial estimates outside the set start on its boundary (a few passes: the rows interact)
             for _ in range(10):
                 project_estimates(xi0, cfg.gains)
@@ -317,9 +324,12 @@ def prepare(case: Case) -> Prepared:
             from .jsbsim_plant import fdm_rate_for
             n_fdm = round(fdm_rate_for(case.rate_hz, case.fdm_rate_hz) / case.rate_hz) if case.plant == "jsbsim" else 1
             cfg = replace(cfg, ls_actuators=True, ls_fdm_steps=float(n_fdm))
-    if cfg.adaptation == "ls" and not cfg.predict_s and case.sensor_delay_s:
-        # the flight computer knows its sensors' latency: the controller acts on the state now
-        cfg = replace(cfg, predict_s=float(case.sensor_delay_s))
+    if cfg.adaptation == "ls" and case.sensor_delay_s:
+        # the flight computer knows its sensors' latency: the controller acts on the state now, the
+        # identifier pairs each measurement with the deflections that made it
+        delay = float(case.sensor_delay_s)
+        cfg = replace(cfg, predict_s=cfg.predict_s or delay,
+                      ls_latency_s=delay if cfg.ls_latency_s is None else cfg.ls_latency_s)
 
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())

@@ -59,19 +59,21 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # the residual estimator's own filters of them (``ls_residual_wn``), and the z_alpha identifier's
 # (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states; the
 # output residual estimator's model of dalpha and beta (``ls_output_residual``); the hedge's
-# compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``).
+# compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``); the
+# regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``).
 LS_SIZES = (9, 4, 8)
+LS_LATENCY_STEPS = 16
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
                              ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2),
-                             ("chi1", F8, 3), ("chi2", F8, 3)])
+                             ("chi1", F8, 3), ("chi2", F8, 3), ("ur_past", F8, 3 * LS_LATENCY_STEPS)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_ORES, LS_CHI1, LS_CHI2 = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2"))
+LS_ORES, LS_CHI1, LS_CHI2, LS_URP = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where l_alpha_delta_a and n_alpha_delta_a sit in their axis's parameters (LS_THETA's order; the
 # pitch axis has none)
@@ -89,7 +91,7 @@ LS_THETA = np.concatenate([np.arange(W2H.start, W2H.start + 6), np.arange(WUH.st
 MAX_CONSTRAINTS = 24
 GAINS = np.dtype([
     ("c11", F8, 3), ("c22", F8, 3), ("K0", F8, 3), ("L", F8, 23), ("L_inv", F8, 23),
-    ("adapt", np.bool_), ("singular_tol", F8), ("sigma", F8), ("sigma_reference", F8, 23),
+    ("adapt", np.bool_), ("singular_tol", F8), ("dh_singular_tol", F8), ("sigma", F8), ("sigma_reference", F8, 23),
     ("n_constraints", np.int64), ("constraints", F8, (MAX_CONSTRAINTS, 8)),
     ("command_filter", np.bool_), ("filter_wn", F8), ("filter_zeta", F8), ("actuator_wn", F8),
     ("omega_max", F8, 3), ("u_lower", F8, 3), ("u_upper", F8, 3), ("u_rate", F8, 3), ("omegadot_max", F8, 3),
@@ -101,7 +103,7 @@ GAINS = np.dtype([
     ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
-    ("hedge_wn", F8, 3), ("hedge_rate", np.bool_),
+    ("hedge_wn", F8, 3), ("hedge_rate", np.bool_), ("latency_steps", F8),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -163,7 +165,10 @@ class LawConfig:
     ``B`` and ``Dh`` before the law refuses to invert them: "near singular" is below 0.1 by
     default. Along the paper's maneuvers B stays above 0.38 and Dh, scale-free, near 1; in
     (phi, theta, beta) the ratio of B is about |cos phi| at low pitch, so a bank towards 90 deg
-    stops near 84 deg, before the inverse commands huge deflections.
+    stops near 84 deg, before the inverse commands huge deflections. ``dh_singular_tol`` is Dh's
+    own (none: ``singular_tol``): where Remark 1's set keeps Dh invertible the runner sets it from
+    the set's own least ratio (:func:`dh_ratio_floor`), so that the guard refuses no estimate the
+    projection admits.
 
     The paper's Remark 1, selectable: ``constraints`` (m, 8), rows ``a`` (7) and ``b`` of
     ``a . wuh >= b``, keep the control-effectiveness estimates in a convex set by projecting
@@ -205,6 +210,10 @@ class LawConfig:
     limits made, which it hands back to the loop at ``ls_hedge_wn``. Where no limit binds, the law
     is the unhedged one. The limits it counts are the surfaces' travel; ``ls_hedge_rate`` adds
     their rate limits, as the identifier models them.
+
+    ``ls_latency_s`` (s; none: 0) is the sensors' latency the identifier knows: it pairs each
+    measurement with the deflections that latency earlier (:func:`_ls_into`), at most
+    ``LS_LATENCY_STEPS`` law steps (the loop rate is ``actuator_wn``).
     """
 
     c11: float | np.ndarray = 12.726
@@ -215,6 +224,7 @@ class LawConfig:
     L3: np.ndarray = field(default=10.0)
     adapt: bool = True
     singular_tol: float = 0.1
+    dh_singular_tol: float | None = None
     sigma: float = 0.0
     constraints: np.ndarray | None = None
     sigma_reference: np.ndarray | None = None
@@ -256,6 +266,7 @@ class LawConfig:
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
     ls_hedge_wn: float | np.ndarray = 0.0
     ls_hedge_rate: bool = False
+    ls_latency_s: float | None = None
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -277,6 +288,8 @@ class LawConfig:
             raise InputError("the command-filtered law takes one c11 and one c22 for all channels")
         if not 0 <= self.singular_tol < 1:
             raise InputError(f"singular_tol must be in [0, 1), got {self.singular_tol}")
+        if self.dh_singular_tol is not None and not 0 <= self.dh_singular_tol < 1:
+            raise InputError(f"dh_singular_tol must be in [0, 1), got {self.dh_singular_tol}")
         if not (math.isfinite(self.sigma) and self.sigma >= 0):
             raise InputError(f"sigma must be a non-negative number, got {self.sigma}")
         rows = np.zeros((MAX_CONSTRAINTS, 8))
@@ -362,10 +375,17 @@ class LawConfig:
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
+        lat = (self.ls_latency_s or 0.0) * wa
+        if not (math.isfinite(lat) and 0.0 <= lat <= LS_LATENCY_STEPS):
+            raise InputError(f"ls_latency_s must be between 0 and {LS_LATENCY_STEPS} law steps "
+                             f"({LS_LATENCY_STEPS / wa:g} s at {wa:g} Hz), got {self.ls_latency_s!r}")
+        if lat > 0 and self.adaptation != "ls":
+            raise InputError("the identifier's latency (ls_latency_s) serves the least-squares law")
         gains = np.zeros(1, GAINS)          # one record: numba reads a record array's fields by name
         L = np.concatenate([self.L1, self.L2, self.L3])
         for name, value in (("c11", c1), ("c22", c2), ("K0", self.K0), ("L", L), ("L_inv", 1.0 / L),
-                            ("adapt", self.adapt), ("singular_tol", self.singular_tol), ("sigma", self.sigma),
+                            ("adapt", self.adapt), ("singular_tol", self.singular_tol),
+                            ("dh_singular_tol", self.guard(2)), ("sigma", self.sigma),
                             ("sigma_reference", ref), ("n_constraints", m), ("constraints", rows),
                             ("command_filter", self.command_filter), ("filter_wn", self.filter_wn),
                             ("filter_zeta", self.filter_zeta), ("actuator_wn", wa),
@@ -383,11 +403,16 @@ class LawConfig:
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
                             ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge), ("hedge_rate", self.ls_hedge_rate),
+                            ("latency_steps", lat),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
             gains = gains.view(np.recarray)
         object.__setattr__(self, "gains", gains)
+
+    def guard(self, status: int) -> float:
+        """The least Hadamard ratio accepted of B (``status`` 1) or Dh (2)."""
+        return self.dh_singular_tol if status == 2 and self.dh_singular_tol is not None else self.singular_tol
 
     @property
     def xi_size(self) -> int:
@@ -616,7 +641,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
          -Bts[2] - (p0[2] - psi0d[2] + psi1d[4] * xi[3] + psi1d[5] * xi[4] + p1w[2]) - c2[2] * ot[2])
     Dh = model.D_t(x, (xi[19], xi[20], xi[21], xi[22], xi[23], xi[24], xi[25]), known)
     ratio2 = _ratio2_9(Dh)
-    if not ratio2 >= tol * tol:
+    if not ratio2 >= g.dh_singular_tol * g.dh_singular_tol:
         for i in range(3):
             rows[row, OUT_OT + i], rows[row, OUT_P0D + i] = ot[i], psi0d[i]
         return 2, math.sqrt(ratio2)
@@ -891,7 +916,14 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
     u_upper)`` a law step (``actuator_wn`` the loop rate; its state ``ua``), and its regressor
     deflection over the step is ``ua + share (ua_next - ua)``: the mean position over the
     ``ls_fdm_steps`` FDM steps of a law step (:func:`_held_share`). Without, ``u`` itself (the
-    continuous surrogate's ideal surfaces).
+    continuous surrogate's ideal surfaces). A measurement ``latency_steps`` law steps old (the
+    sensors' latency, ``ls_latency_s``) is paired with the deflection as old, from the last
+    ``LS_LATENCY_STEPS`` (``ur_past``, a shift register at the loop rate), interpolated between
+    steps: a regressor of today's deflection against a rate measured 10 ms ago is 32 deg out of
+    phase at the identification input's 9 Hz, and the fit moves that into the other surfaces'
+    and the damping's columns (measured on JSBSim, paper-fig3 at FC2, 100 Hz, calm air, a 10 ms
+    sensor delay, at 3 s: l_delta_r 1.26 and n_delta_a 0.32 against 7.63 and 1.76 without the
+    delay, n_r +7.7 against +0.23).
     """
     lam, kap, beta, pmax = g.ls_filter, g.ls_kappa, g.ls_forgetting, g.ls_pmax
     pp, pq, pr = psi_rows
@@ -904,6 +936,18 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             nxt = _reached(u[i], ua, i, g)
             out[r, xd + LS_UA + i] = wa * (nxt - ua)
             ur[i] = ua + _held_share(abs(nxt - ua) * wa * nf / g.u_rate[i], nf) * (nxt - ua)
+        lat = g.latency_steps
+        if lat > 0.0:
+            n = int(lat)
+            f = lat - n
+            for i in range(3):
+                newer = ur[i]
+                for j in range(LS_LATENCY_STEPS):
+                    older = xi[LS_URP + 3 * j + i]
+                    out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
+                    newer = older
+                at_n = ur[i] if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
+                ur[i] = at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
         u = (ur[0], ur[1], ur[2])
     phi = np.empty(21)
     for i in range(6):
@@ -1386,6 +1430,31 @@ def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu
     return np.array(rows)
 
 
+def dh_ratio_floor(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,
+                   margin: float = 0.05, ceiling: float = 5.0) -> float:
+    """The least Hadamard ratio of Dh over :func:`control_constraints`' set (same arguments), or 0
+    where a cross derivative's sign is not known (the set then holds a singular Dh).
+
+    Dh's pitch row (0, m_delta_e, 0) is orthogonal to the others, so its ratio is the roll-yaw
+    block's, ``|l_a n_delta_r - l_delta_r n_a| / (|(l_a, l_delta_r)| |(n_a, n_delta_r)|)``, with
+    ``l_a`` and ``n_a`` the aileron's effective derivatives at an angle of attack. With the signs
+    the set holds, that is ``(a d + b c) / (|(a, b)| |(d, c)|)`` in the magnitudes ``a = |l_a|``,
+    ``b = |l_delta_r|``, ``c = |n_a|``, ``d = |n_delta_r|``: the cosine of the angle between two
+    vectors of the first quadrant, least when one lies on its axis and the other is turned by the most
+    the set lets it, ``atan(b_max / a_min)`` or ``atan(c_max / d_min)``. ``a_min`` and ``d_min``
+    are ``margin`` of their references, ``b_max`` ``ceiling`` of its, ``c_max`` n_delta_a's and
+    n_alpha_delta_a's ceilings at the envelope's widest dalpha. On the F-16 (FC1 reference) 0.016:
+    the set admits a Dh far nearer singular than ``singular_tol``'s 0.1."""
+    if any(signs.get(n) is None for n in ("l_delta_a", "l_delta_r", "n_delta_a", "n_delta_r")):
+        return 0.0
+    idx = {n: i for i, n in enumerate(WU_NAMES)}
+    ref = np.abs(np.asarray(wu_reference, float))
+    wide = max(abs(a) for a in alpha_envelope_rad)
+    turn_roll = ceiling * ref[idx["l_delta_r"]] / (margin * ref[idx["l_delta_a"]])
+    turn_yaw = ceiling * (ref[idx["n_delta_a"]] + ref[idx["n_alpha_delta_a"]] * wide) / (margin * ref[idx["n_delta_r"]])
+    return 1.0 / math.sqrt(1.0 + max(turn_roll, turn_yaw) ** 2)
+
+
 def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: Known,
         cfg: LawConfig) -> LawOutput:
     """One evaluation of the law; raises :class:`SingularityError` if B or Dh cannot be inverted."""
@@ -1393,5 +1462,5 @@ def law(x: np.ndarray, xi: np.ndarray, command: np.ndarray, out: OutputSet, k: K
     if status == 3:
         raise FloatingPointError("non-finite state or estimate")
     if status:
-        raise SingularityError("B" if status == 1 else "Dh", ratio, cfg.singular_tol)
+        raise SingularityError("B" if status == 1 else "Dh", ratio, cfg.guard(status))
     return LawOutput(*arrays)

@@ -184,7 +184,7 @@ class Flight:
                     status, ratio = step(R, n, n * dt, x, xi, zc, ystars[segment[n]], poles, out_id, kv, gains, *pw, dt,
                                          w_true, use_U2, *ws)
                     if status:
-                        self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
+                        self._stop(departure_reason(status, x, ratio, cfg.guard(status)), n, n)
                         return
                     apply(u)
                     s = surfaces()
@@ -197,7 +197,7 @@ class Flight:
                     measure_into(past, n, x, noise, rng.standard_normal(7), xm)
                 status, ratio = step(R, n, reading, buffer, segment[n], flight, gains)
                 if status:
-                    self._stop(departure_reason(status, x, ratio, cfg.singular_tol), n, n)
+                    self._stop(departure_reason(status, x, ratio, cfg.guard(status)), n, n)
                     return
                 commanded = u
                 if sent is not None:

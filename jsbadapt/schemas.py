@@ -211,6 +211,9 @@ class LawFile(Table):
     L3: _per(Positive, 7) | None = Field(None, description="wu adaptation (10)")
     singular_tol: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] | None = Field(
         None, description="smallest Hadamard ratio of B and Dh accepted (0.1)")
+    dh_singular_tol: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] | None = Field(
+        None, description="Dh's own smallest Hadamard ratio (singular_tol; least squares with Remark 1's set: "
+                          "half the set's own least ratio)")
     sigma: NonNegative | None = Field(None, description="sigma-modification leak, 1/s (0)")
     initial_wu_fraction: Positive | None = Field(None, description="wuh(0) as a fraction of the FC1 wu")
     initial_estimates: EstimatesTable | None = Field(None, description="single initial estimates by name")
@@ -250,6 +253,9 @@ class LawFile(Table):
                                                                        "(phi, alpha|theta, beta), rad/s (0: off)")
     ls_hedge_rate: bool | None = Field(None, description="least squares: the hedge counts the surfaces' rate "
                                                          "limits beside their travel (false by default)")
+    ls_latency_s: NonNegative | None = Field(None, description="least squares: the sensors' latency the identifier "
+                                                               "aligns its regression with, s (the sensor's delay "
+                                                               "by default)")
     ls_w1: bool | None = Field(None, description="least squares: z_alpha from the identifier instead of Eq. 21 "
                                                  "(true by default)")
     ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "

@@ -231,7 +231,7 @@ class RollCoupledSurrogateVectorEnv(gymnasium.vector.VectorEnv):
             reasons = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(terminated):
                 reasons[i] = departure_reason(int(self.status[i]), self.X[i], self.ratio[i],
-                                              self.prepared.law.singular_tol)
+                                              self.prepared.law.guard(int(self.status[i])))
             info.update(reason=reasons, _reason=terminated,
                         diverged_at_s=np.where(terminated, self.steps * self.dt, 0.0), _diverged_at_s=terminated)
         return self.obs.copy(), reward, terminated, truncated, info

@@ -88,5 +88,5 @@ def simulate_surrogate_batch(truths: list, maneuver: Maneuver, xi0: np.ndarray, 
     return {"e_max_deg": np.degrees(e_max), "u_max_deg": np.degrees(u_max), "p_max_deg_s": np.degrees(p_max),
             "final_error_deg": np.degrees(e_final), "diverged": status != 0,
             "diverged_at_s": t_fail, "samples": samples, "sim_time_s": np.maximum(samples - 1, 0) * dt,
-            "reason": [departure_reason(int(c), fail_x[i], fail_ratio[i], cfg.singular_tol) if c else ""
+            "reason": [departure_reason(int(c), fail_x[i], fail_ratio[i], cfg.guard(int(c))) if c else ""
                        for i, c in enumerate(status)]}

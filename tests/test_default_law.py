@@ -120,12 +120,31 @@ def test_a_30_fps_crosswind_at_100_hz_from_ten_percent(cli, tmp_path, adaptation
     assert s["diverged"] == diverges and rc == (1 if diverges else 0), (s["diverged_at_s"], s["reason"])
 
 
+def test_the_identifier_learns_through_the_sensors_delay_as_without_it(tmp_path):
+    """paper-fig3 at 100 Hz in calm air from 10 %, a 10 ms sensor delay: the cross derivatives the
+    identification input's aileron sine and rudder cosine tell apart, at 3 s, within 5 % of the
+    flight without the delay; paired with the deflection of the step it is measured in (no
+    latency known) the 9 Hz input's 32 deg of lag moves them by far more."""
+    import jsbadapt
+    names = ("l_delta_r_hat", "n_delta_a_hat", "l_delta_a_hat", "n_delta_r_hat")
+
+    def at_3s(**kw):
+        c = jsbadapt.fly(maneuver="paper-fig3", rate=100.0, duration=3.0, plots=False, **kw).columns
+        return np.array([c[n][-1] for n in names])
+    base = at_3s()
+    np.testing.assert_allclose(at_3s(sensor_delay=0.01), base, rtol=0.05)
+    law = tmp_path / "law.toml"
+    law.write_text("ls_latency_s = 0.0\n")
+    unaligned = at_3s(sensor_delay=0.01, law=str(law))
+    assert np.all(np.abs(unaligned[:2] / base[:2] - 1) > 0.5), (unaligned, base)
+
+
 def test_noise_and_delay_the_predictor_spans_the_sensors_delay_and_the_law_flies(cli, tmp_path):
     """0.1 deg/s and 0.05 deg of noise with 10 ms of delay at 100 Hz, paper-fig3 from 10 %."""
     from jsbadapt.case import Case, law_for, prepare
     case = Case(maneuver="paper-fig3", rate_hz=100.0, law=law_for("f16", False, {"adaptation": "ls"}, rate_hz=100.0),
                 sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01)
-    assert prepare(case).law.predict_s == 0.01
+    assert prepare(case).law.predict_s == 0.01 and prepare(case).law.ls_latency_s == 0.01
     rc, out, err = cli("fly", "--maneuver", "paper-fig3", "--rate", "100", "--duration", "3",
                        "--sensor-noise", "0.1,0.1,0.1,0.05,0.05,0.05,0.05", "--sensor-delay", "0.01",
                        "--out", tmp_path, "--no-plots")

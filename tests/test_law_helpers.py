@@ -283,6 +283,17 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
         LawConfig(adaptation="ls", predict_s=0.11)
 
 
+def test_the_identifiers_latency_is_bounded_by_its_register():
+    from jsbadapt.errors import InputError
+    from jsbadapt.law import LS_LATENCY_STEPS, LawConfig
+    assert LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=LS_LATENCY_STEPS / 100.0).gains[0]["latency_steps"] == 16
+    for bad in (LS_LATENCY_STEPS / 100.0 + 1e-6, -0.001, float("nan")):
+        with pytest.raises(InputError, match="ls_latency_s must be between 0 and 16 law steps"):
+            LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=bad)
+    with pytest.raises(InputError, match="serves the least-squares law"):
+        LawConfig(ls_latency_s=0.01)
+
+
 @pytest.mark.parametrize("options, message", [
     ({"c11": 0.0}, "gain c11 must be positive and finite"),
     ({"c11": float("nan")}, "gain c11 must be positive and finite"),
@@ -317,9 +328,9 @@ def test_law_options_out_of_their_range_are_refused(options, message):
 def test_the_identifiers_state_layout_and_start():
     # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
     # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states),
-    # the output residual's model (2), the hedge's chi1 and chi2 (3 + 3)
-    from jsbadapt.law import LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3
+    # the output residual's model (2), the hedge's chi1 and chi2 (3 + 3), the regressor's past deflections (3 x 16)
+    from jsbadapt.law import LS_LATENCY_STEPS, LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3 + 3 * LS_LATENCY_STEPS
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)

@@ -10,7 +10,8 @@ import pytest
 
 from jsbadapt import maneuvers, model
 from jsbadapt.errors import InputError
-from jsbadapt.law import LawConfig, control_constraints, hadamard_ratio, initial_state, law, project_estimates
+from jsbadapt.law import (LawConfig, control_constraints, dh_ratio_floor, hadamard_ratio, initial_state, law,
+                          project_estimates)
 from jsbadapt.outputs import output_set
 from jsbadapt.kernels import departure_code, departure_reason
 from jsbadapt.loop import RunOptions, simulate
@@ -37,6 +38,57 @@ def test_constrained_estimates_never_make_Dh_singular(f16_sets, rng):
             Dh = model.D(x, wu, k)
             assert np.sign(np.linalg.det(Dh)) == sign      # the truth's sign throughout: never through zero
             assert hadamard_ratio(Dh) > 1e-5
+
+
+def test_dh_ratio_floor_is_the_sets_least_ratio_and_a_corner_reaches_it(f16_sets, rng):
+    # random points of the set (half of them pushed to its faces) never undercut the floor at any
+    # dalpha of the envelope; the corner the floor names (the roll row on its aileron axis, n_delta_a
+    # and its alpha term at their ceilings, n_delta_r at its margin) is inside and reaches it at
+    # the envelope's widest dalpha; with a cross derivative's sign unknown there is no floor
+    ref = f16_sets["FC1"].wu
+    C = control_constraints(SIGNS, ENVELOPE, ref)
+    k = f16_sets["FC1"].known
+    floor = dh_ratio_floor(SIGNS, ENVELOPE, ref)
+    assert 0.0 < floor < 0.1
+
+    def ratio(wu, dal):
+        return hadamard_ratio(model.D(np.array([0, 0, 0, k.alpha0 + dal, 0, 0, 0.0]), wu, k))
+    found, least = 0, 1.0
+    while found < 400:
+        wu = rng.uniform(-5, 5, 7) * np.abs(ref)
+        if found % 2:
+            wu = np.where(rng.random(7) < 0.5, np.sign(wu) * np.where(rng.random(7) < 0.5, 5.0, 0.05) * np.abs(ref), wu)
+        if not _inside(C, wu):
+            continue
+        found += 1
+        least = min(least, min(ratio(wu, dal) for dal in np.linspace(*ENVELOPE, 9)))
+    assert least >= floor - 1e-12
+    wide = max(ENVELOPE, key=abs)
+    corner = np.array([ref[0], 0.0, 0.0, ref[3], 5 * abs(ref[4]) * SIGNS["n_delta_a"],
+                       5 * abs(ref[5]) * SIGNS["n_delta_a"] * np.sign(wide), 0.05 * ref[6]])
+    assert _inside(C, corner)
+    np.testing.assert_allclose(ratio(corner, wide), floor, rtol=1e-9)
+    assert dh_ratio_floor({n: v for n, v in SIGNS.items() if n != "n_delta_a"}, ENVELOPE, ref) == 0.0
+
+
+def test_the_least_squares_law_guards_dh_below_the_sets_floor_and_flies_what_the_guard_refused(f16_sets, tmp_path):
+    # paper-fig3 at FC2, 100 Hz, light turbulence seed 5 with the issue's noise (sensor seed 1) and
+    # 10 ms delay: the first samples' estimates make a Dh of ratio 0.083, inside Remark 1's set;
+    # guarded at 0.1 the flight stops there, guarded at half the set's floor it flies the 10 s
+    import jsbadapt
+    from jsbadapt.case import DH_FLOOR_SHARE, Case, prepare
+    from jsbadapt.aircraft import load_aircraft
+    floor = load_aircraft("f16").dh_ratio_floor(f16_sets["FC1"].wu)      # FC1: the F-16's reference condition
+    assert prepare(Case(maneuver="paper-fig3", rate_hz=100.0)).law.dh_singular_tol == DH_FLOOR_SHARE * floor
+    kw = dict(maneuver="paper-fig3", rate=100.0, turbulence="light", turbulence_seed=5, sensor_seed=1,
+              sensor_noise=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay=0.01, plots=False)
+    flown = jsbadapt.fly(**kw)
+    assert not flown.diverged and flown.columns["t"][-1] >= 9.99
+    assert np.abs(flown.columns["e_phi_deg"]).max() < 3.0
+    guard = tmp_path / "law.toml"
+    guard.write_text("dh_singular_tol = 0.1\n")
+    stopped = jsbadapt.fly(**kw, law=str(guard))
+    assert stopped.diverged and stopped.diverged_at_s < 0.2 and "Dh is singular" in stopped.result.reason
 
 
 def test_sign_pattern_that_admits_a_singular_Dh_is_refused(f16_sets):
