@@ -78,6 +78,9 @@ LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # where l_alpha_delta_a and n_alpha_delta_a sit in their axis's parameters (LS_THETA's order; the
 # pitch axis has none)
 LS_ALPHA_PLACE = (7, -1, 6)
+# (axis, place) of l_beta, l_delta_r and n_beta: the derivatives whose regressors a sideslip's onset
+# and the rudder's answer to it move together (``ls_beta_p0``)
+LS_BETA_PLACE = ((0, 0), (0, 8), (2, 0))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
 # wuh the roll (3), pitch (1) and yaw (3) effectiveness
@@ -120,6 +123,7 @@ IDENTIFICATION_RESPONSE_DEG = (0.039, 0.0165, 0.00195)
 IDENTIFICATION_S = 3.0
 IDENTIFICATION_HIGHPASS = 20.0
 IDENTIFICATION_P0 = 1e10
+IDENTIFICATION_BETA_P0 = 1e9
 IDENTIFICATION_KAPPA = 0.02
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
@@ -244,6 +248,7 @@ class LawConfig:
     ls_forgetting: float = 0.0
     ls_p0: float = 1e8
     ls_alpha_p0: float | None = None
+    ls_beta_p0: float | None = None
     ls_pmax: float = 1.1e9
     ls_actuators: bool = False
     ls_fdm_steps: float = 1.0
@@ -317,6 +322,8 @@ class LawConfig:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
         if self.ls_alpha_p0 is not None and not (math.isfinite(self.ls_alpha_p0) and 0 < self.ls_alpha_p0 < self.ls_pmax):
             raise InputError(f"ls_alpha_p0 must be a positive covariance below ls_pmax, got {self.ls_alpha_p0!r}")
+        if self.ls_beta_p0 is not None and not (math.isfinite(self.ls_beta_p0) and 0 < self.ls_beta_p0 < self.ls_pmax):
+            raise InputError(f"ls_beta_p0 must be a positive covariance below ls_pmax, got {self.ls_beta_p0!r}")
         if not (self.ls_fdm_steps >= 1 and float(self.ls_fdm_steps).is_integer()):
             raise InputError(f"ls_fdm_steps must be a whole number of FDM steps a law step, at least 1, "
                              f"got {self.ls_fdm_steps!r}")
@@ -442,11 +449,12 @@ class LawOutput(NamedTuple):
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
                   ls_p0: float | None = None, ls_w1_p0: float | None = None,
-                  ls_alpha_p0: float | None = None) -> np.ndarray:
+                  ls_alpha_p0: float | None = None, ls_beta_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
     identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
-    ``ls_w1_p0`` where given, l_alpha_delta_a's and n_alpha_delta_a's ``ls_alpha_p0``)."""
+    ``ls_w1_p0`` where given, l_alpha_delta_a's and n_alpha_delta_a's ``ls_alpha_p0``, l_beta's,
+    l_delta_r's and n_beta's ``ls_beta_p0``)."""
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
@@ -456,6 +464,9 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
             for n, o, j in zip(LS_SIZES, LS_P_OFF, LS_ALPHA_PLACE):
                 if j >= 0:
                     xi[o + j * n + j] = ls_alpha_p0
+        if ls_beta_p0 is not None:
+            for a, j in LS_BETA_PLACE:
+                xi[LS_P_OFF[a] + j * LS_SIZES[a] + j] = ls_beta_p0
         xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
     return xi
 
@@ -1362,8 +1373,19 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     law's P0 (``ls_alpha_p0``), so that they stay near
     their start rather than follow the misfit: at 1e10 it drove n_alpha_delta_a to -2 to +3
     times the identified value and, through their covariance's correlation (-0.85), n_delta_a with
-    it (paper-fig3 at 1 kHz -37 % at 3 s; -20 % held). At least ``IDENTIFICATION_SAMPLES`` (11) loop
-    samples a period: from 99 Hz; off below."""
+    it (paper-fig3 at 1 kHz -37 % at 3 s; -20 % held). l_beta, l_delta_r and n_beta start at
+    ``IDENTIFICATION_BETA_P0`` (1e9, a tenth of the others'): a crosswind's or a gust's sideslip and
+    the rudder's answer to it step together, so through the filter their columns are one direction
+    in the first samples, and at 1e10 those samples split the moment between them at random
+    (paper-fig3 at sea level, light turbulence with noise, seed 5: l_delta_r from 0.57 to 28.7, its
+    ceiling, in the third sample). At 1e9 the data separate them before the estimates commit, and the
+    identification input's 3 s still override the prior (l_delta_r at 3 s within 1 % of where 1e10
+    takes it). Measured on JSBSim (paper-fig3 at FC2, 100 Hz, light turbulence with the issue's
+    noise and 10 ms delay, 20 seeds, sensor seeds 0 and 1): roll e_max p95 1.25 and 1.76 deg at 1e10
+    for all, 0.83 and 0.91 with these three at 1e9; l_delta_r alone 1.09 and 1.04, l_beta and n_beta
+    alone 1.21 and 1.11; n_delta_a too 0.86 and 0.93, but n_delta_a's estimate at 3 s then misses
+    the 20 % learning target (-20.8 % in paper-fig3 at 1 kHz). At least ``IDENTIFICATION_SAMPLES``
+    (11) loop samples a period: from 99 Hz; off below."""
     if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
         return {}
     f = IDENTIFICATION_HZ
@@ -1375,6 +1397,7 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
         amp = np.minimum(amp, np.divide(response * w * w, b, out=np.full(3, np.inf), where=b > 0))
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
             "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0, "ls_alpha_p0": LawConfig.ls_p0,
+            "ls_beta_p0": IDENTIFICATION_BETA_P0,
             "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}
 
 

@@ -232,6 +232,8 @@ class LawFile(Table):
     ls_p0: Positive | None = Field(None, description="least squares: initial covariance")
     ls_alpha_p0: Positive | None = Field(None, description="least squares: the initial covariance of "
                                                            "l_alpha_delta_a and n_alpha_delta_a (none: ls_p0)")
+    ls_beta_p0: Positive | None = Field(None, description="least squares: the initial covariance of l_beta, "
+                                                          "l_delta_r and n_beta (none: ls_p0)")
     ls_pmax: Positive | None = Field(None, description="least squares: covariance ceiling")
     excitation_deg: _per(NonNegative, 3) | None = Field(None, description="least squares: identification input, deg")
     excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")

@@ -280,6 +280,23 @@ def test_the_alpha_scaled_aileron_derivatives_prior_keeps_n_delta_a_learnt(f16_s
     assert (abs(n_delta_a / f16_sets["FC2"].wu[4] - 1.0) < 0.2) == own_prior, n_delta_a
 
 
+@pytest.mark.parametrize("own_prior", [True, False])
+def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_the_roll(own_prior):
+    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 15) with the issue's noise and 10 ms
+    of delay (the campaign's case): with l_beta, l_delta_r and n_beta at the rule's 1e9 roll e_max
+    0.31 deg; at the others' 1e10 the first samples split the gust's rolling moment between sideslip
+    and rudder at random and roll reaches 1.35 (measured)."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.law import IDENTIFICATION_P0
+    from jsbadapt.runner import fly
+    values = {} if own_prior else {"ls_beta_p0": IDENTIFICATION_P0}
+    case = Case(maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=15,
+                sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=1,
+                law=law_for("f16", False, values, rate_hz=100.0))
+    s = fly(case, prepare(case))[1]
+    assert not s["diverged"] and (s["e_max_deg"][0] < 1.0) == own_prior, s["e_max_deg"]
+
+
 @pytest.mark.parametrize("own_settings", [True, False])
 def test_with_the_identification_input_z_alpha_keeps_its_identifiers_settings_in_turbulence(own_settings):
     """The input's fast identifier (P0 1e10, 0.02 s, 20 rad/s) on z_alpha too reads vertical gusts

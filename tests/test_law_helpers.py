@@ -340,6 +340,24 @@ def test_the_identifiers_state_layout_and_start():
     assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES) + 1  # the filters at rest, only P's diagonals
 
 
+def test_the_sideslip_derivatives_and_the_rudders_roll_start_at_their_own_covariance():
+    # ls_beta_p0 lands on the diagonal entries of l_beta, l_delta_r and n_beta, by name, and
+    # nowhere else; the identification rule gives them a tenth of the others' P0
+    from jsbadapt.law import (IDENTIFICATION_P0, LS_BETA_PLACE, LS_P_OFF, LS_SIZES, LS_THETA, W2H, WUH,
+                              identification_input)
+    from jsbadapt.names import W2_NAMES, WU_NAMES
+    offsets = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])
+    named = {W2H.start + W2_NAMES.index(n) for n in ("l_beta", "n_beta")} | {WUH.start + WU_NAMES.index("l_delta_r")}
+    assert {int(LS_THETA[offsets[a] + j]) for a, j in LS_BETA_PLACE} == named
+    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, ls_beta_p0=1e9)
+    plain = initial_state(np.ones(7), 0.1, ls_p0=1e10)
+    changed = {int(i) for i in np.flatnonzero(xi != plain)}
+    assert changed == {LS_P_OFF[a] + j * LS_SIZES[a] + j for a, j in LS_BETA_PLACE}
+    assert np.all(xi[sorted(changed)] == 1e9)
+    rule = identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
+    assert rule["ls_beta_p0"] == IDENTIFICATION_P0 / 10
+
+
 def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_cosine():
     # a_i sin(2 pi f_i t) sin^2(pi t / T) for t < T (the rudder's cos), nothing after
     import math

@@ -72,15 +72,15 @@ def test_dh_ratio_floor_is_the_sets_least_ratio_and_a_corner_reaches_it(f16_sets
 
 
 def test_the_least_squares_law_guards_dh_below_the_sets_floor_and_flies_what_the_guard_refused(f16_sets, tmp_path):
-    # paper-fig3 at FC2, 100 Hz, light turbulence seed 5 with the issue's noise (sensor seed 1) and
-    # 10 ms delay: the first samples' estimates make a Dh of ratio 0.083, inside Remark 1's set;
-    # guarded at 0.1 the flight stops there, guarded at half the set's floor it flies the 10 s
+    # paper-fig3 at FC2, 100 Hz, light turbulence seed 20 with the issue's noise (sensor seed 5) and
+    # 10 ms delay: the first samples' estimates make a Dh of ratio 0.060, inside Remark 1's set;
+    # guarded at 0.1 the flight stops there (0.09 s), guarded at half the set's floor it flies the 10 s
     import jsbadapt
     from jsbadapt.case import DH_FLOOR_SHARE, Case, prepare
     from jsbadapt.aircraft import load_aircraft
     floor = load_aircraft("f16").dh_ratio_floor(f16_sets["FC1"].wu)      # FC1: the F-16's reference condition
     assert prepare(Case(maneuver="paper-fig3", rate_hz=100.0)).law.dh_singular_tol == DH_FLOOR_SHARE * floor
-    kw = dict(maneuver="paper-fig3", rate=100.0, turbulence="light", turbulence_seed=5, sensor_seed=1,
+    kw = dict(maneuver="paper-fig3", rate=100.0, turbulence="light", turbulence_seed=20, sensor_seed=5,
               sensor_noise=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay=0.01, plots=False)
     flown = jsbadapt.fly(**kw)
     assert not flown.diverged and flown.columns["t"][-1] >= 9.99

@@ -250,13 +250,14 @@ def test_bad_law_files_name_the_key(cli, tmp_path, text, message):
     assert not (tmp_path / "r").exists()
 
 
-def test_an_alpha_scaled_covariance_past_the_ceiling_is_bad_input(cli, tmp_path):
-    # ls_alpha_p0 starts two of the identifier's covariances: above ls_pmax the covariance's bound
-    # would not hold from the first step
+@pytest.mark.parametrize("key", ["ls_alpha_p0", "ls_beta_p0"])
+def test_an_own_covariance_past_the_ceiling_is_bad_input(cli, tmp_path, key):
+    # ls_alpha_p0 and ls_beta_p0 start some of the identifier's covariances: above ls_pmax the
+    # covariance's bound would not hold from the first step
     law = tmp_path / "law.toml"
-    law.write_text('adaptation = "ls"\nls_alpha_p0 = 1e12\n')
+    law.write_text(f'adaptation = "ls"\n{key} = 1e12\n')
     rc, out, err = cli("fly", "--plant", "surrogate", "--law", law, "--no-plots", "--out", tmp_path / "r")
-    assert rc == 2 and one_line(err) and "ls_alpha_p0 must be a positive covariance below ls_pmax" in err, err
+    assert rc == 2 and one_line(err) and f"{key} must be a positive covariance below ls_pmax" in err, err
 
 
 def test_an_option_past_the_loop_gain_bound_is_bad_input(cli, tmp_path):
