@@ -120,6 +120,27 @@ def test_a_30_fps_crosswind_at_100_hz_from_ten_percent(cli, tmp_path, adaptation
     assert s["diverged"] == diverges and rc == (1 if diverges else 0), (s["diverged_at_s"], s["reason"])
 
 
+def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_tracks_better(f16_sets, tmp_path):
+    """paper-fig3 at FC2, 100 Hz, calm air: initial estimates for every parameter the identifier
+    learns turn the identification input off by default (``identification_input = true`` turns it
+    back on), and from the identified set every output tracks better than from the paper's 10 %
+    (measured: 0.0076, 0.0100, 0.0033 deg against 0.022, 0.016, 0.0063)."""
+    import jsbadapt
+    from jsbadapt.case import knows_the_model, law_for
+    from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
+    ps = f16_sets["FC2"]
+    estimates = dict(zip(W1_NAMES + W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w1, ps.w2, ps.wu]))))
+    assert knows_the_model(estimates) and not knows_the_model({k: v for k, v in estimates.items() if k != "n_q"})
+    off = law_for("f16", False, {"adaptation": "ls"}, rate_hz=100.0, known_model=True)
+    on = law_for("f16", False, {"adaptation": "ls", "identification_input": True}, rate_hz=100.0, known_model=True)
+    assert not np.any(off.excitation_deg) and np.all(np.asarray(on.excitation_deg) > 0)
+    law = tmp_path / "identified.toml"
+    law.write_text("[initial_estimates]\n" + "".join(f"{k} = {v!r}\n" for k, v in estimates.items()))
+    known = jsbadapt.fly(maneuver="paper-fig3", fc="FC2", rate=100.0, plots=False, law=str(law)).summary["e_max_deg"]
+    start = jsbadapt.fly(maneuver="paper-fig3", fc="FC2", rate=100.0, plots=False).summary["e_max_deg"]
+    assert np.all(np.array(known) < np.array(start)), (known, start)
+
+
 def test_the_identifier_learns_through_the_sensors_delay_as_without_it(tmp_path):
     """paper-fig3 at 100 Hz in calm air from 10 %, a 10 ms sensor delay: the cross derivatives the
     identification input's aileron sine and rudder cosine tell apart, at 3 s, within 5 % of the
