@@ -341,7 +341,7 @@ def prepare(case: Case) -> Prepared:
         # the flight computer knows its sensors' latency: the controller acts on the state now, the
         # identifier pairs each measurement with the deflections that made it
         delay = float(case.sensor_delay_s)
-        cfg = replace(cfg, predict_s=cfg.predict_s or delay,
+        cfg = replace(cfg, predict_s=cfg.predict_s or delay, actuator_wn=cfg.actuator_wn or float(case.rate_hz),
                       ls_latency_s=delay if cfg.ls_latency_s is None else cfg.ls_latency_s)
 
     if cfg.sigma > 0 and cfg.sigma_reference is None:

@@ -62,7 +62,7 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``); the
 # regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``).
 LS_SIZES = (9, 4, 8)
-LS_LATENCY_STEPS = 16
+LS_LATENCY_STEPS = 101         # predict_s's 0.1 s at a 1 kHz law, and the tap past it to interpolate
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
@@ -217,7 +217,8 @@ class LawConfig:
 
     ``ls_latency_s`` (s; none: 0) is the sensors' latency the identifier knows: it pairs each
     measurement with the deflections that latency earlier (:func:`_ls_into`), at most
-    ``LS_LATENCY_STEPS`` law steps (the loop rate is ``actuator_wn``).
+    ``LS_LATENCY_STEPS - 1`` law steps at the loop rate ``actuator_wn`` (bounded once that is set:
+    the runner sets it to the loop rate).
     """
 
     c11: float | np.ndarray = 12.726
@@ -383,9 +384,10 @@ class LawConfig:
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
         lat = (self.ls_latency_s or 0.0) * wa
-        if not (math.isfinite(lat) and 0.0 <= lat <= LS_LATENCY_STEPS):
-            raise InputError(f"ls_latency_s must be between 0 and {LS_LATENCY_STEPS} law steps "
-                             f"({LS_LATENCY_STEPS / wa:g} s at {wa:g} Hz), got {self.ls_latency_s!r}")
+        top = LS_LATENCY_STEPS - 1
+        if not (math.isfinite(lat) and lat >= 0.0 and (self.actuator_wn is None or lat <= top)):
+            raise InputError(f"ls_latency_s must be between 0 and {top} law steps "
+                             f"({top / wa:g} s at {wa:g} Hz), got {self.ls_latency_s!r}")
         if lat > 0 and self.adaptation != "ls":
             raise InputError("the identifier's latency (ls_latency_s) serves the least-squares law")
         gains = np.zeros(1, GAINS)          # one record: numba reads a record array's fields by name
@@ -947,19 +949,22 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             nxt = _reached(u[i], ua, i, g)
             out[r, xd + LS_UA + i] = wa * (nxt - ua)
             ur[i] = ua + _held_share(abs(nxt - ua) * wa * nf / g.u_rate[i], nf) * (nxt - ua)
-        lat = g.latency_steps
-        if lat > 0.0:
-            n = int(lat)
-            f = lat - n
-            for i in range(3):
-                newer = ur[i]
-                for j in range(LS_LATENCY_STEPS):
-                    older = xi[LS_URP + 3 * j + i]
-                    out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
-                    newer = older
-                at_n = ur[i] if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
-                ur[i] = at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
         u = (ur[0], ur[1], ur[2])
+    lat = g.latency_steps
+    if lat > 0.0:               # the deflections as old as the measurement: the register's taps 0..n
+        n = int(lat)
+        f = lat - n
+        wa = g.actuator_wn
+        late = np.empty(3)
+        for i in range(3):
+            newer = u[i]
+            for j in range(n + 1):
+                older = xi[LS_URP + 3 * j + i]
+                out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
+                newer = older
+            at_n = u[i] if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
+            late[i] = at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
+        u = (late[0], late[1], late[2])
     phi = np.empty(21)
     for i in range(6):
         phi[i] = pp[i]

@@ -284,14 +284,21 @@ def test_the_predictor_horizon_is_bounded(f16_sets):
 
 
 def test_the_identifiers_latency_is_bounded_by_its_register():
+    # at most LS_LATENCY_STEPS - 1 law steps at the loop rate, once the loop rate is set; the
+    # case's sensor delay sets it: 20 ms at the default 1 kHz is 20 steps
+    from jsbadapt.case import Case, prepare
     from jsbadapt.errors import InputError
     from jsbadapt.law import LS_LATENCY_STEPS, LawConfig
-    assert LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=LS_LATENCY_STEPS / 100.0).gains[0]["latency_steps"] == 16
-    for bad in (LS_LATENCY_STEPS / 100.0 + 1e-6, -0.001, float("nan")):
-        with pytest.raises(InputError, match="ls_latency_s must be between 0 and 16 law steps"):
+    top = LS_LATENCY_STEPS - 1
+    assert LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=top / 100.0).gains[0]["latency_steps"] == top
+    for bad in (top / 100.0 + 1e-6, -0.001, float("nan")):
+        with pytest.raises(InputError, match=f"ls_latency_s must be between 0 and {top} law steps"):
             LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=bad)
+    assert LawConfig(adaptation="ls", ls_latency_s=0.5).ls_latency_s == 0.5     # no loop rate yet: bounded later
     with pytest.raises(InputError, match="serves the least-squares law"):
         LawConfig(ls_latency_s=0.01)
+    law = prepare(Case(maneuver="paper-fig3", sensor_delay_s=0.02)).law
+    assert law.actuator_wn == 1000.0 and law.gains[0]["latency_steps"] == 20
 
 
 @pytest.mark.parametrize("options, message", [

@@ -91,9 +91,9 @@ def test_the_modelled_deflection_moves_by_the_rate_limiters_step_over_one_law_st
 def test_a_measurement_latency_old_is_paired_with_the_deflection_as_old(f16_sets, rng):
     # 2.5 law steps of latency: the regressor takes halfway between the deflections 2 and 3 steps
     # back (ur_past[1] and ur_past[2], newest first), as the identifier without a latency writes
-    # for that deflection; one Euler step of the law (1 / actuator_wn) shifts the register by one,
-    # the newest tap taking this step's regressor deflection (u itself: no move of the modelled
-    # surface, which sits at u)
+    # for that deflection; one Euler step of the law (1 / actuator_wn) shifts the register's taps
+    # it reads (0 to 2) by one, the newest taking this step's regressor deflection (u itself: no
+    # move of the modelled surface, which sits at u); the taps past them rest
     ps = f16_sets["FC1"]
     k = ps.known
     x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
@@ -111,6 +111,7 @@ def test_a_measurement_latency_old_is_paired_with_the_deflection_as_old(f16_sets
                  x[3] - k.alpha0, cfg.gains[0], out, 0, 0)
         rates[name] = out[0]
     np.testing.assert_allclose(rates["late"][LS_PHI:LS_PHI + 21], rates["plain"][LS_PHI:LS_PHI + 21], rtol=1e-12)
-    shifted = past.ravel() + rates["late"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] / wa
-    np.testing.assert_allclose(shifted.reshape(LS_LATENCY_STEPS, 3), np.vstack([u, past[:-1]]), rtol=1e-12, atol=1e-15)
+    shifted = (past.ravel() + rates["late"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] / wa).reshape(LS_LATENCY_STEPS, 3)
+    np.testing.assert_allclose(shifted[:3], np.vstack([u, past[:2]]), rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(shifted[3:], past[3:])
     assert not np.any(rates["plain"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS])      # no latency: the register rests
