@@ -216,9 +216,9 @@ class LawConfig:
     their rate limits, as the identifier models them.
 
     ``ls_latency_s`` (s; none: 0) is the sensors' latency the identifier knows: it pairs each
-    measurement with the deflections that latency earlier (:func:`_ls_into`), at most
-    ``LS_LATENCY_STEPS - 1`` law steps at the loop rate ``actuator_wn`` (bounded once that is set:
-    the runner sets it to the loop rate).
+    measurement with the deflections that latency earlier (:func:`_ls_into`), at most 0.1 s (as
+    ``predict_s``) and ``LS_LATENCY_STEPS - 1`` law steps at the loop rate ``actuator_wn`` (bounded
+    once that is set: the runner sets it to the loop rate).
     """
 
     c11: float | np.ndarray = 12.726
@@ -383,11 +383,12 @@ class LawConfig:
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
         if not (self.filter_wn > 0 and 0 < self.filter_zeta and wa > 0):
             raise InputError("command filter: filter_wn, filter_zeta and actuator_wn must be positive")
-        lat = (self.ls_latency_s or 0.0) * wa
+        latency = self.ls_latency_s or 0.0
+        lat = latency * wa
         top = LS_LATENCY_STEPS - 1
-        if not (math.isfinite(lat) and lat >= 0.0 and (self.actuator_wn is None or lat <= top)):
-            raise InputError(f"ls_latency_s must be between 0 and {top} law steps "
-                             f"({top / wa:g} s at {wa:g} Hz), got {self.ls_latency_s!r}")
+        if not (math.isfinite(lat) and 0.0 <= latency <= 0.1 and (self.actuator_wn is None or lat <= top)):
+            steps = "" if self.actuator_wn is None else f" and at most {top} law steps ({top / wa:g} s at {wa:g} Hz)"
+            raise InputError(f"ls_latency_s must be between 0 and 0.1 s{steps}, got {self.ls_latency_s!r}")
         if lat > 0 and self.adaptation != "ls":
             raise InputError("the identifier's latency (ls_latency_s) serves the least-squares law")
         gains = np.zeros(1, GAINS)          # one record: numba reads a record array's fields by name

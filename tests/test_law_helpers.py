@@ -290,11 +290,11 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     from jsbadapt.errors import InputError
     from jsbadapt.law import LS_LATENCY_STEPS, LawConfig
     top = LS_LATENCY_STEPS - 1
-    assert LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=top / 100.0).gains[0]["latency_steps"] == top
-    for bad in (top / 100.0 + 1e-6, -0.001, float("nan")):
-        with pytest.raises(InputError, match=f"ls_latency_s must be between 0 and {top} law steps"):
-            LawConfig(adaptation="ls", actuator_wn=100.0, ls_latency_s=bad)
-    assert LawConfig(adaptation="ls", ls_latency_s=0.5).ls_latency_s == 0.5     # no loop rate yet: bounded later
+    assert LawConfig(adaptation="ls", actuator_wn=1000.0, ls_latency_s=top / 1000.0).gains[0]["latency_steps"] == top
+    for rate, bad in ((1000.0, top / 1000.0 + 1e-6), (100.0, 0.1 + 1e-6), (100.0, -0.001), (100.0, float("nan"))):
+        with pytest.raises(InputError, match=f"ls_latency_s must be between 0 and 0.1 s and at most {top} law steps"):
+            LawConfig(adaptation="ls", actuator_wn=rate, ls_latency_s=bad)
+    assert LawConfig(adaptation="ls", ls_latency_s=0.1).ls_latency_s == 0.1     # no loop rate yet: steps bounded later
     with pytest.raises(InputError, match="serves the least-squares law"):
         LawConfig(ls_latency_s=0.01)
     law = prepare(Case(maneuver="paper-fig3", sensor_delay_s=0.02)).law
