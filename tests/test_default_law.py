@@ -120,6 +120,17 @@ def test_a_30_fps_crosswind_at_100_hz_from_ten_percent(cli, tmp_path, adaptation
     assert s["diverged"] == diverges and rc == (1 if diverges else 0), (s["diverged_at_s"], s["reason"])
 
 
+def test_the_model_is_known_only_from_an_estimate_of_every_parameter_the_identifier_learns():
+    # knows_the_model: every w2 and wu name given (z_alpha and y_beta are not the moments'
+    # identifier's); one of them missing, whichever, and the identifier has something to learn
+    from jsbadapt.case import knows_the_model
+    from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
+    learnt = dict.fromkeys(W2_NAMES + WU_NAMES, 1.0)
+    assert knows_the_model(learnt) and not knows_the_model(dict.fromkeys(W1_NAMES, 1.0))
+    for name in learnt:
+        assert not knows_the_model({n: v for n, v in learnt.items() if n != name}), name
+
+
 def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_tracks_better(f16_sets, tmp_path):
     """paper-fig3 at FC2, 100 Hz, calm air: initial estimates for every parameter the identifier
     learns turn the identification input off by default (``identification_input = true`` turns it

@@ -1,8 +1,8 @@
 """The least-squares law's newer code against its docstrings' definitions, where the mutation run
 (``scripts/mutation.py --modules law-ls``) found the other tests blind: the identification input's
 amplitude rule, the residual estimators' bandwidths and bounds, z_alpha's hold at its range, the
-held share of a surface's move, the covariances' start, the projection of least squares and the
-hedge's shortfall."""
+held share of a surface's move, the covariances' start, the projection of least squares, the
+hedge's shortfall; and (``--modules law-s25``) the moments' identifier's rates and Dh's own guard."""
 
 import math
 
@@ -12,7 +12,7 @@ import pytest
 from jsbadapt import model
 from jsbadapt.law import (IDENTIFICATION_HZ, IDENTIFICATION_RATE_SHARE, IDENTIFICATION_RESPONSE_DEG, LS_ORES,
                           LS_P_OFF, LS_SIZES, LS_T, LS_THETA, LS_W1G, LS_W1GPHI, LS_W1H, LS_W1P, LS_W1PHI,
-                          OUTPUT_RESIDUAL_RAMP_S, W1H, LawConfig, _held_share, _ls_w1_into, _output_residual,
+                          OUTPUT_RESIDUAL_RAMP_S, W1H, LawConfig, _held_share, _ls_into, _ls_w1_into, _output_residual,
                           identification_input, initial_state, modular_gains)
 from jsbadapt.names import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -249,3 +249,94 @@ def test_the_rule_hedges_each_channel_at_a_share_of_its_rate_loop(noise_deg):
     for rate_hz in (50.0, 100.0, 1000.0):
         g = modular_gains(rate_hz, noise_deg, [20.0, 15.0, 3.0], np.radians([80.0, 120.0, 60.0]))
         np.testing.assert_allclose(np.divide(g["ls_hedge_wn"], g["c22"]), HEDGE_SHARE, rtol=1e-12)
+
+
+@pytest.mark.parametrize("residual_wn", [0.0, 40.0])
+def test_the_moments_identifiers_rates_are_normalised_least_squares_with_forgetting_on_the_high_passed_regression(
+        f16_sets, rng, residual_wn):
+    # _ls_into's docstring per axis: omega_a through 1 / (s + lambda) (h), Eq. 28's regressor
+    # (psi_a, Psi_u,a) likewise (phif), both high-passed s / (s + mu) (their low-pass states G,
+    # Gphi: hp = y - mu G), theta_dot = P pg eps / m2, P_dot = beta (1 - tr P / pmax) P - P pg pg' P / m2,
+    # m2 = 1 + kappa pg' P pg; the regressor from model.psi_rows_t and model.Psi_u by name; with
+    # ``ls_residual_wn`` the residual estimator's own filters of omega_a and of the regressor at that
+    # bandwidth (h's and phif's equations); every other entry of the row untouched (no actuator model)
+    from jsbadapt.law import LS_G, LS_GPHI, LS_H, LS_PHI, LS_RH, LS_RPHI
+    ps = f16_sets["FC1"]
+    k = ps.known
+    cfg = LawConfig(adaptation="ls", ls_forgetting=0.3, ls_highpass=1.5, ls_p0=10.0, ls_pmax=1000.0,
+                    ls_residual_wn=residual_wn)
+    lam, kap, mu, beta, pmax = cfg.ls_filter, cfg.ls_kappa, cfg.ls_highpass, cfg.ls_forgetting, cfg.ls_pmax
+    names = W1_NAMES + W2_NAMES + WU_NAMES            # xi[3:26]
+    for _ in range(5):
+        x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+        u = rng.normal(0, 0.05, 3)                    # da, dr, de
+        xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+        xi[3:26] = rng.normal(0, 1.0, 23)
+        for i in (LS_H, LS_G, LS_RH):
+            xi[i:i + 3] = rng.normal(0, 0.05, 3)
+        for i in (LS_PHI, LS_GPHI, LS_RPHI):
+            xi[i:i + 21] = rng.normal(0, 0.05, 21)
+        Ps = []
+        for n, po in zip(LS_SIZES, LS_P_OFF):
+            A = rng.normal(0, 1.0, (n, n))
+            Ps.append(A @ A.T + 20.0 * np.eye(n))     # trace within pmax, forgetting at work
+            xi[po:po + n * n] = Ps[-1].ravel()
+        want = np.zeros(len(xi))
+        want[LS_T] = 1.0
+        rows = model.psi_rows_t(x, k, model.trig_t(x, k))
+        pu = model.Psi_u(x, u, k)
+        off = 0
+        for a, (n, po, P) in enumerate(zip(LS_SIZES, LS_P_OFF, Ps)):
+            idx = LS_THETA[off:off + n]
+            # psi_a's entries are the axis's w2 names in order, then its control derivatives'
+            phi = np.concatenate([rows[a], [pu[a, WU_NAMES.index(names[i - 3])] for i in idx[len(rows[a]):]]])
+            s = slice(off, off + n)
+            h, G = xi[LS_H + a], xi[LS_G + a]
+            phif, gphi = xi[LS_PHI:LS_PHI + 21][s], xi[LS_GPHI:LS_GPHI + 21][s]
+            pg = phif - mu * gphi
+            eps = (x[a] - h) - mu * G - pg @ xi[idx]
+            m2 = 1.0 + kap * pg @ P @ pg
+            want[LS_H + a] = -lam * h + lam * x[a] + model.psi0_t(x, k)[a]
+            want[LS_G + a] = -mu * G + (x[a] - h)
+            want[LS_PHI + off:LS_PHI + off + n] = -lam * phif + phi
+            want[LS_GPHI + off:LS_GPHI + off + n] = -mu * gphi + phif
+            if residual_wn > 0:
+                want[LS_RH + a] = -residual_wn * xi[LS_RH + a] + residual_wn * x[a] + model.psi0_t(x, k)[a]
+                want[LS_RPHI + off:LS_RPHI + off + n] = -residual_wn * xi[LS_RPHI + off:LS_RPHI + off + n] + phi
+            want[idx] = P @ pg * eps / m2
+            want[po:po + n * n] = (beta * (1.0 - np.trace(P) / pmax) * P - np.outer(P @ pg, P @ pg) / m2).ravel()
+            off += n
+        out = np.zeros((1, len(xi)))
+        _ls_into(x, tuple(u), xi, model.psi0_t(x, k), rows, x[3] - k.alpha0, cfg.gains[0], out, 0, 0)
+        np.testing.assert_allclose(out[0], want, rtol=1e-11, atol=1e-14)
+
+
+def test_dh_is_guarded_at_its_own_tolerance_and_b_at_the_laws(f16_sets, rng):
+    # LawConfig.guard: dh_singular_tol 0.01 below singular_tol 0.1 inverts a Dh of ratio 0.05 that
+    # the plain tolerance refuses, refuses one of 0.005 naming 0.01, and leaves B's guard at 0.1
+    # (phi-theta-beta banked 87 deg: B's ratio about cos phi); without its own, Dh's is singular_tol
+    from jsbadapt.law import XI_SIZE, SingularityError, hadamard_ratio, law
+    from jsbadapt.outputs import output_set
+    ps = f16_sets["FC1"]
+    k, out = ps.known, output_set("phi-alpha-beta")
+    own, plain = LawConfig(dh_singular_tol=0.01), LawConfig()
+    assert own.gains[0]["dh_singular_tol"] == 0.01 and plain.gains[0]["dh_singular_tol"] == 0.1
+    x = model.trim_state(ps) + rng.normal(0, 0.02, 7)
+    command = np.array([x[[5, 3, 4]], np.zeros(3), np.zeros(3)])
+    for ratio, flies in ((0.05, True), (0.005, False)):
+        xi = initial_state(ps.wu, 1.0)
+        wu = np.array([1.0, 0.0, 0.0, ps.wu[3], math.sqrt(1.0 - ratio ** 2), 0.0, ratio])   # yaw row turned from roll's
+        xi[XI_SIZE - 7:XI_SIZE] = wu
+        assert hadamard_ratio(model.D(x, wu, k)) == pytest.approx(ratio, rel=1e-9)
+        with pytest.raises(SingularityError, match=r"Dh is singular \(Hadamard ratio .* < 0.1\)"):
+            law(x, xi, command, out, k, plain)
+        if flies:
+            assert np.all(np.isfinite(law(x, xi, command, out, k, own).u))
+        else:
+            with pytest.raises(SingularityError, match=r"Dh is singular \(Hadamard ratio .* < 0.01\)"):
+                law(x, xi, command, out, k, own)
+    banked = x.copy()
+    banked[5], banked[6] = math.radians(87.0), 0.0
+    xi = initial_state(ps.wu, 1.0)
+    with pytest.raises(SingularityError, match=r"B is singular \(Hadamard ratio .* < 0.1\)"):
+        law(banked, xi, command, output_set("phi-theta-beta"), k, own)

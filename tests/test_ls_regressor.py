@@ -2,7 +2,10 @@
 against a rate limiter stepped apart and against JSBSim's, the modelled deflection's rate, and the
 deflection paired with a measurement the sensors' latency old."""
 
+import math
+
 import numpy as np
+import pytest
 
 from jsbadapt import model
 from jsbadapt.law import LS_LATENCY_STEPS, LS_PHI, LS_UA, LS_URP, LawConfig, _ls_into, initial_state
@@ -115,3 +118,38 @@ def test_a_measurement_latency_old_is_paired_with_the_deflection_as_old(f16_sets
     np.testing.assert_allclose(shifted[:3], np.vstack([u, past[:2]]), rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(shifted[3:], past[3:])
     assert not np.any(rates["plain"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS])      # no latency: the register rests
+
+
+
+@pytest.mark.parametrize("actuators", [True, False])
+@pytest.mark.parametrize("steps", [0.0, 0.375, 1.0, 2.5, 99.5, 100.0])
+def test_the_regressor_deflection_is_the_history_interpolated_at_the_latency(f16_sets, rng, steps, actuators):
+    # this step's deflection and the register's taps (newest first) as a history sampled once a
+    # law step: the regressor takes it linearly interpolated ``steps`` back, from this step's own
+    # (no latency) to the register's last tap (its longest latency, 100 steps), with the actuator
+    # model or without; the taps it reads shift by a step, those past them rest (all of them
+    # without a latency; the loop rate 1024 Hz makes the latency a whole number of steps exactly)
+    ps = f16_sets["FC1"]
+    k = ps.known
+    x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+    wa, u = 1024.0, rng.normal(0, 0.02, 3)
+    past = rng.normal(0, 0.02, (LS_LATENCY_STEPS, 3))
+    history = np.vstack([u, past])
+    old = [np.interp(steps, np.arange(LS_LATENCY_STEPS + 1), history[:, c]) for c in range(3)]
+    rates = {}
+    for name, cfg, deflection in (
+            ("late", LawConfig(adaptation="ls", ls_actuators=actuators, actuator_wn=wa, u_rate=1.0,
+                               ls_latency_s=steps / wa), u),
+            ("plain", LawConfig(adaptation="ls"), old)):
+        xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+        xi[LS_UA:LS_UA + 3] = u
+        xi[LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] = past.ravel()
+        out = np.zeros((1, len(xi)))
+        _ls_into(x, tuple(deflection), xi, model.psi0_t(x, k), model.psi_rows_t(x, k, model.trig_t(x, k)),
+                 x[3] - k.alpha0, cfg.gains[0], out, 0, 0)
+        rates[name] = out[0]
+    np.testing.assert_allclose(rates["late"][LS_PHI:LS_PHI + 21], rates["plain"][LS_PHI:LS_PHI + 21], rtol=1e-12)
+    shifted = (past.ravel() + rates["late"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] / wa).reshape(LS_LATENCY_STEPS, 3)
+    read, rest = math.ceil(steps), 0 if steps == 0 else int(steps) + 1     # a whole latency may shift its next tap
+    np.testing.assert_allclose(shifted[:read], history[:read], rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(shifted[rest:], past[rest:])

@@ -71,6 +71,22 @@ def test_dh_ratio_floor_is_the_sets_least_ratio_and_a_corner_reaches_it(f16_sets
     assert dh_ratio_floor({n: v for n, v in SIGNS.items() if n != "n_delta_a"}, ENVELOPE, ref) == 0.0
 
 
+def test_dh_ratio_floor_is_the_roll_rows_corner_where_the_rudders_roll_turns_it_most(f16_sets):
+    # l_delta_r's reference ten times the F-16's: the roll row (l_delta_a at its margin, l_delta_r
+    # at its ceiling) turns further from its aileron axis than the yaw row can from its rudder axis;
+    # with the yaw row on that axis (n_delta_a and its alpha term 0) Dh's ratio is the floor at
+    # every dalpha of the envelope
+    ref = f16_sets["FC1"].wu.copy()
+    ref[2] *= 10.0
+    k = f16_sets["FC1"].known
+    floor = dh_ratio_floor(SIGNS, ENVELOPE, ref, margin=0.1, ceiling=3.0)
+    corner = np.array([0.1 * ref[0], 0.0, 3.0 * abs(ref[2]) * SIGNS["l_delta_r"], ref[3], 0.0, 0.0, ref[6]])
+    assert _inside(control_constraints(SIGNS, ENVELOPE, ref, margin=0.1, ceiling=3.0), corner)
+    for dal in ENVELOPE:
+        Dh = model.D(np.array([0, 0, 0, k.alpha0 + dal, 0, 0, 0.0]), corner, k)
+        np.testing.assert_allclose(hadamard_ratio(Dh), floor, rtol=1e-9)
+
+
 def test_the_least_squares_law_guards_dh_below_the_sets_floor_and_flies_what_the_guard_refused(f16_sets, tmp_path):
     # paper-fig3 at FC2, 100 Hz, light turbulence seed 20 with the issue's noise (sensor seed 5) and
     # 10 ms delay: the first samples' estimates make a Dh of ratio 0.060, inside Remark 1's set;
