@@ -71,6 +71,7 @@ TESTS = {
     "law-s25": ["tests/test_law_helpers.py", "tests/test_ls_regressor.py", "tests/test_ls_law_mutants.py",
                 "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
                 "tests/test_robustness.py::test_dh_ratio_floor_is_the_sets_least_ratio_and_a_corner_reaches_it",
+                "tests/test_robustness.py::test_dh_ratio_floor_is_the_roll_rows_corner_where_the_rudders_roll_turns_it_most",
                 "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",

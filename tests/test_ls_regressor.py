@@ -22,15 +22,17 @@ def _seen_over_a_law_step(ua, u, travel, n):
     return np.mean(seen, axis=0)
 
 
-def test_the_regressor_deflection_is_the_mean_position_over_the_laws_step(f16_sets, rng):
+@pytest.mark.parametrize("rate", [1.0, 0.5, 2.0])
+def test_the_regressor_deflection_is_the_mean_position_over_the_laws_step(f16_sets, rng, rate):
     # with the actuator model at 10 FDM steps a law step the identifier's regressors take the mean
     # position the aircraft meets over the step, for a small move (the first update completes it),
-    # a part-rate and a full-rate one; without it, u itself: the identifier without the model, given
-    # that deflection (stepped apart, FDM step by FDM step), must write the same regressor rates
+    # a part-rate and a full-rate one (at 1 rad/s; the other rates move them into other parts); without
+    # it, u itself: the identifier without the model, given that deflection (stepped apart, FDM step
+    # by FDM step), must write the same regressor rates
     ps = f16_sets["FC1"]
     k = ps.known
     x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
-    n, wa, rate = 10, 100.0, 1.0                 # the rate limiter passes 0.001 rad an FDM step
+    n, wa = 10, 100.0                            # at 1 rad/s the rate limiter passes 0.001 rad an FDM step
     ua, u = np.array([0.01, -0.02, 0.015]), np.array([0.0104, -0.0255, -0.005])
     seen = _seen_over_a_law_step(ua, u, rate / (wa * n), n)
     rates = {}
