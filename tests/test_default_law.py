@@ -131,6 +131,22 @@ def test_the_model_is_known_only_from_an_estimate_of_every_parameter_the_identif
         assert not knows_the_model({n: v for n, v in learnt.items() if n != name}), name
 
 
+def test_every_door_takes_a_known_model_as_one(f16_sets):
+    """A Case without a law (the Python API's prepare) and a campaign's case resolve the
+    identification input alike: off for initial estimates of every learnt parameter, on for all but
+    one of them (the law-file door: the identified-model flight test below)."""
+    from jsbadapt.campaign import make_case
+    from jsbadapt.case import Case, prepare
+    from jsbadapt.params import W2_NAMES, WU_NAMES
+    ps = f16_sets["FC1"]
+    learnt = dict(zip(W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w2, ps.wu]))))
+    for estimates, probing in ((learnt, False), ({n: v for n, v in learnt.items() if n != "l_p"}, True)):
+        api = prepare(Case(maneuver="f16-fig1", rate_hz=100.0, initial_estimates=estimates)).law
+        campaign = make_case({"maneuver": "f16-fig1", "rate_hz": 100.0, "law": {"initial_estimates": estimates}}).law
+        for law in (api, campaign):
+            assert bool(np.any(np.asarray(law.excitation_deg) > 0)) == probing
+
+
 def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_tracks_better(f16_sets, tmp_path):
     """paper-fig3 at FC2, 100 Hz, calm air: initial estimates for every parameter the identifier
     learns turn the identification input off by default (``identification_input = true`` turns it
