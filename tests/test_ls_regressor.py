@@ -93,36 +93,6 @@ def test_the_modelled_deflection_moves_by_the_rate_limiters_step_over_one_law_st
     np.testing.assert_allclose(ua + out[0, LS_UA:LS_UA + 3] / wa, [0.02, -0.025, 0.005], rtol=1e-12)
 
 
-def test_a_measurement_latency_old_is_paired_with_the_deflection_as_old(f16_sets, rng):
-    # 2.5 law steps of latency: the regressor takes halfway between the deflections 2 and 3 steps
-    # back (ur_past[1] and ur_past[2], newest first), as the identifier without a latency writes
-    # for that deflection; one Euler step of the law (1 / actuator_wn) shifts the register's taps
-    # it reads (0 to 2) by one, the newest taking this step's regressor deflection (u itself: no
-    # move of the modelled surface, which sits at u); the taps past them rest
-    ps = f16_sets["FC1"]
-    k = ps.known
-    x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
-    wa, u = 100.0, np.array([0.01, -0.02, 0.015])
-    past = rng.normal(0, 0.02, (LS_LATENCY_STEPS, 3))
-    rates = {}
-    for name, cfg, deflection in (
-            ("late", LawConfig(adaptation="ls", ls_actuators=True, actuator_wn=wa, u_rate=1.0, ls_latency_s=0.025), u),
-            ("plain", LawConfig(adaptation="ls"), 0.5 * past[1] + 0.5 * past[2])):
-        xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
-        xi[LS_UA:LS_UA + 3] = u
-        xi[LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] = past.ravel()
-        out = np.zeros((1, len(xi)))
-        _ls_into(x, tuple(deflection), xi, model.psi0_t(x, k), model.psi_rows_t(x, k, model.trig_t(x, k)),
-                 x[3] - k.alpha0, cfg.gains[0], out, 0, 0)
-        rates[name] = out[0]
-    np.testing.assert_allclose(rates["late"][LS_PHI:LS_PHI + 21], rates["plain"][LS_PHI:LS_PHI + 21], rtol=1e-12)
-    shifted = (past.ravel() + rates["late"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS] / wa).reshape(LS_LATENCY_STEPS, 3)
-    np.testing.assert_allclose(shifted[:3], np.vstack([u, past[:2]]), rtol=1e-12, atol=1e-15)
-    np.testing.assert_array_equal(shifted[3:], past[3:])
-    assert not np.any(rates["plain"][LS_URP:LS_URP + 3 * LS_LATENCY_STEPS])      # no latency: the register rests
-
-
-
 @pytest.mark.parametrize("actuators", [True, False])
 @pytest.mark.parametrize("steps", [0.0, 0.375, 1.0, 2.5, 99.5, 100.0])
 def test_the_regressor_deflection_is_the_history_interpolated_at_the_latency(f16_sets, rng, steps, actuators):
