@@ -75,11 +75,11 @@ LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h"
                                                                         "w1_hp_phif"))
 LS_ORES, LS_CHI1, LS_CHI2, LS_URP = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
-# where l_alpha_delta_a and n_alpha_delta_a sit in their axis's parameters (LS_THETA's order; the
-# pitch axis has none)
-LS_ALPHA_PLACE = (7, -1, 6)
-# (axis, place) of l_beta, l_delta_r and n_beta: the derivatives whose regressors a sideslip's onset
-# and the rudder's answer to it move together (``ls_beta_p0``)
+# (axis, place in the axis's parameters, LS_THETA's order) of the derivatives with a prior of their
+# own: l_alpha_delta_a and n_alpha_delta_a (``ls_alpha_p0``; the pitch axis has none); l_beta,
+# l_delta_r and n_beta, whose regressors a sideslip's onset and the rudder's answer to it move
+# together (``ls_beta_p0``)
+LS_ALPHA_PLACE = ((0, 7), (2, 6))
 LS_BETA_PLACE = ((0, 0), (0, 8), (2, 0))
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
@@ -463,13 +463,9 @@ def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_fi
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
-        if ls_alpha_p0 is not None:
-            for n, o, j in zip(LS_SIZES, LS_P_OFF, LS_ALPHA_PLACE):
-                if j >= 0:
-                    xi[o + j * n + j] = ls_alpha_p0
-        if ls_beta_p0 is not None:
-            for a, j in LS_BETA_PLACE:
-                xi[LS_P_OFF[a] + j * LS_SIZES[a] + j] = ls_beta_p0
+        for places, p0 in ((LS_ALPHA_PLACE, ls_alpha_p0), (LS_BETA_PLACE, ls_beta_p0)):
+            for a, j in places if p0 is not None else ():
+                xi[LS_P_OFF[a] + j * LS_SIZES[a] + j] = p0
         xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
     return xi
 
