@@ -125,10 +125,10 @@ class Aircraft:
         """(2, 3): the surfaces' decreasing and increasing rate limits, in their units per second."""
         return np.array([[s.rate_decr for s in self.surfaces], [s.rate_incr for s in self.surfaces]])
 
-    def control_constraints(self, wu_reference):
-        """The projection constraints of the aircraft's known control signs, or None. Signs the
-        reference set contradicts are refused: the projection would hold the estimates away from the truth."""
-        from .law import control_constraints
+    def _control_set(self, wu_reference):
+        """The arguments of Remark 1's set (:func:`jsbadapt.law.control_constraints`) from the
+        aircraft's known control signs, or None. Signs the reference set contradicts are refused:
+        the projection would hold the estimates away from the truth."""
         if not self.control_signs:
             return None
         cs = self.control_signs
@@ -138,16 +138,19 @@ class Aircraft:
             raise InputError(f"aircraft {self.name!r}: [control_signs] {wrong[0]} = {cs[wrong[0]]:+d} but the "
                              f"identified {wrong[0]} is {wu_reference[WU_NAMES.index(wrong[0])]:+.4g}")
         lo, hi = cs["alpha_envelope_deg"]     # the schema's defaults filled in
-        return control_constraints(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"])
+        return cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"]
+
+    def control_constraints(self, wu_reference):
+        """The projection constraints of the aircraft's known control signs, or None."""
+        from .law import control_constraints
+        args = self._control_set(wu_reference)
+        return None if args is None else control_constraints(*args)
 
     def dh_ratio_floor(self, wu_reference) -> float:
         """Dh's least Hadamard ratio over :meth:`control_constraints`' set (0: none, or no floor)."""
         from .law import dh_ratio_floor
-        if not self.control_signs:
-            return 0.0
-        cs = self.control_signs
-        lo, hi = cs["alpha_envelope_deg"]
-        return dh_ratio_floor(cs, (math.radians(lo), math.radians(hi)), wu_reference, cs["margin"], cs["ceiling"])
+        args = self._control_set(wu_reference)
+        return 0.0 if args is None else dh_ratio_floor(*args)
 
     def flight_condition(self, fc: str) -> FlightConditionSpec:
         try:
