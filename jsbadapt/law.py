@@ -948,20 +948,9 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             ur[i] = ua + _held_share(abs(nxt - ua) * wa * nf / g.u_rate[i], nf) * (nxt - ua)
         u = (ur[0], ur[1], ur[2])
     lat = g.latency_steps
-    if lat > 0.0:               # the deflections as old as the measurement: the register's taps 0..n
-        n = int(lat)
-        f = lat - n
-        wa = g.actuator_wn
-        late = np.empty(3)
-        for i in range(3):
-            newer = u[i]
-            for j in range(n + 1):
-                older = xi[LS_URP + 3 * j + i]
-                out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
-                newer = older
-            at_n = u[i] if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
-            late[i] = at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
-        u = (late[0], late[1], late[2])
+    if lat > 0.0:               # the deflections as old as the measurement
+        u = (_late(u[0], 0, lat, xi, g.actuator_wn, out, r, xd), _late(u[1], 1, lat, xi, g.actuator_wn, out, r, xd),
+             _late(u[2], 2, lat, xi, g.actuator_wn, out, r, xd))
     phi = np.empty(21)
     for i in range(6):
         phi[i] = pp[i]
@@ -1012,6 +1001,22 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             for j in range(n):
                 out[r, xd + po + i * n + j] = forget * xi[po + i * n + j] - pf[i] * pf[j] / m2
         off += n
+
+
+@njit(cache=True, error_model="numpy")
+def _late(ui, i, lat, xi, wa, out, r, xd):
+    """Surface ``i``'s regressor deflection ``lat`` law steps ago: this step's ``ui`` and the
+    register's taps (``ur_past``, newest first) interpolated; writes the rates that shift the taps
+    it reads, 0 to int(lat), by one law step (1 / ``wa``) into row ``r`` of ``out`` (from ``xd``)."""
+    n = int(lat)
+    f = lat - n
+    newer = ui
+    for j in range(n + 1):
+        older = xi[LS_URP + 3 * j + i]
+        out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
+        newer = older
+    at_n = ui if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
+    return at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
 
 
 @njit(cache=True, error_model="numpy")

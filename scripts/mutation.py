@@ -119,7 +119,7 @@ SCOPE = {
     "law-ls": {"_held_share", "identification_input", "modular_gains", "_excited", "_output_residual",
                "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
                "initial_state", "_hedge_into", "_beyond_reach", "_reached"},
-    "law-s25": {"dh_ratio_floor", "initial_state", "_ls_into", "LawConfig.guard"},
+    "law-s25": {"dh_ratio_floor", "initial_state", "_ls_into", "_late", "LawConfig.guard"},
 }
 # a part of a module mutated on its own: its file
 FILES = {"law-ls": "law", "law-s25": "law"}
