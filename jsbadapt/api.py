@@ -109,7 +109,7 @@ class FlightResult:
 def _fly_case(plant, aircraft, fc, maneuver, params, rate, initial_wu_fraction, duration, law, gains: dict,
               adapt, projection, command_filter, adaptation, oracle, sampled, surface_limits, autothrottle,
               disturbances: dict, flightgear, realtime):
-    from .case import Case, knows_the_model, law_for, load_law_file
+    from .case import Case, law_for, load_law_file
     if plant == "jsbsim" and (sampled or surface_limits):
         raise InputError("--sampled and --surface-limits are the surrogate's: JSBSim is flown sampled, "
                          "through its own actuators")
@@ -127,7 +127,7 @@ def _fly_case(plant, aircraft, fc, maneuver, params, rate, initial_wu_fraction, 
                 initial_wu_fraction=None if fraction is None else options.positive(fraction),
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
                 law=law_for(aircraft, command_filter, values, adapt=adapt, rate_hz=rate, plant=plant,
-                            known_model=knows_the_model(law_data.get("initial_estimates", {}))),
+                            initial_estimates=law_data.get("initial_estimates")),
                 autothrottle=autothrottle, oracle=oracle, sampled=sampled, projection=projection,
                 command_filter=command_filter, surface_limits=surface_limits,
                 flightgear=None if flightgear is None else options.host_port(flightgear), realtime=realtime,

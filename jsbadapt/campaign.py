@@ -144,7 +144,7 @@ def _draw(settings: dict) -> dict:
 
 
 def make_case(settings: dict):
-    from .case import Case, knows_the_model, law_for
+    from .case import Case, law_for
     values = dict(settings.get("law", {}))
     # the law table's initial estimates are the case's, not gains
     estimates = values.pop("initial_estimates", {})
@@ -153,7 +153,7 @@ def make_case(settings: dict):
         values["adaptation"] = settings["adaptation"]
     law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), values,
                   rate_hz=float(settings.get("rate_hz") or Case.rate_hz), plant=settings.get("plant") or Case.plant,
-                  known_model=knows_the_model(estimates))
+                  initial_estimates=estimates)
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
                                    "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",
                                    "command_filter", "surface_limits")

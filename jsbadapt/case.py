@@ -102,7 +102,7 @@ def knows_the_model(estimates: dict) -> bool:
 
 
 def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True,
-            rate_hz: float = 1000.0, plant: str = "jsbsim", known_model: bool = False) -> LawConfig:
+            rate_hz: float = 1000.0, plant: str = "jsbsim", initial_estimates: dict | None = None) -> LawConfig:
     """The law a case on ``plant`` flies, under ``values`` by name (an ``adaptation`` not named is
     :func:`default_adaptation`'s). Its gains by default: the paper's for its law; for
     the constraint-aware law the aircraft's ``[command_filtered_law]`` (gains that tolerate the
@@ -115,7 +115,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
     times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
     :func:`jsbadapt.law.identification_input`'s at the loop rate. A law that starts from an identified
-    model (``known_model``: :func:`knows_the_model` of the case's initial estimates) has nothing to
+    model (:func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
     1 kHz and 100 Hz fly up to 4.3 % worse than from 10 %, because its P0 1e10 lets the first data
@@ -151,7 +151,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
         ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) \
-            if (IDENTIFICATION_INPUT and not known_model if named is None else named) else {}
+            if (IDENTIFICATION_INPUT and not knows_the_model(initial_estimates or {}) if named is None else named) else {}
         if ident:
             # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
             keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],
@@ -309,7 +309,7 @@ def prepare(case: Case) -> Prepared:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz,
                                                          plant=case.plant,
-                                                         known_model=knows_the_model(case.initial_estimates))
+                                                         initial_estimates=case.initial_estimates)
     if case.command_filter and cfg.adaptation == "ls":
         raise InputError("the least-squares adaptation flies the law without the command filter")
     xi0, fraction = _initial_xi(case, reference, truth, cfg)

@@ -18,7 +18,7 @@ import numpy as np
 from . import acmi as acmi_mod, params as params_mod
 from .aircraft import load_aircraft
 from .files import json_text
-from .case import Case, knows_the_model, law_for
+from .case import Case, law_for
 from .record import ESTIMATE_NAMES, STATE_NAMES, RunResult, surface_columns, write_run
 from .runner import fly
 from .surrogate import SurrogatePlant
@@ -84,7 +84,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
     out = Path(out_dir)
     if case.law is None:        # both plants fly the law JSBSim flies by default
         case = replace(case, law=law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz, plant="jsbsim",
-                                         known_model=knows_the_model(case.initial_estimates)))
+                                         initial_estimates=case.initial_estimates))
     js_result, js_summary = fly(replace(case, plant="jsbsim"))
     write_run(out / "jsbsim", js_result, js_summary)
     ac = load_aircraft(case.aircraft)

@@ -158,8 +158,8 @@ def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_trac
     ps = f16_sets["FC2"]
     estimates = dict(zip(W1_NAMES + W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w1, ps.w2, ps.wu]))))
     assert knows_the_model(estimates) and not knows_the_model({k: v for k, v in estimates.items() if k != "n_q"})
-    off = law_for("f16", False, {"adaptation": "ls"}, rate_hz=100.0, known_model=True)
-    on = law_for("f16", False, {"adaptation": "ls", "identification_input": True}, rate_hz=100.0, known_model=True)
+    off = law_for("f16", False, {"adaptation": "ls"}, rate_hz=100.0, initial_estimates=estimates)
+    on = law_for("f16", False, {"adaptation": "ls", "identification_input": True}, rate_hz=100.0, initial_estimates=estimates)
     assert not np.any(off.excitation_deg) and np.all(np.asarray(on.excitation_deg) > 0)
     law = tmp_path / "identified.toml"
     law.write_text("[initial_estimates]\n" + "".join(f"{k} = {v!r}\n" for k, v in estimates.items()))
