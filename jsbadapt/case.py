@@ -27,6 +27,9 @@ PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
 # the least-squares law's identification input (law.identification_input) unless a case names it
 IDENTIFICATION_INPUT = True
+# the identifier's covariances (ls_p0) from a known model: its start weighs against the flight's
+# first data (law_for)
+KNOWN_MODEL_P0 = 1e5
 # the least-squares law guards Dh at this share of the least ratio Remark 1's set admits: the
 # projection acts on the estimates' rates, so a law step may carry one a little past a bound
 DH_FLOOR_SHARE = 0.5
@@ -119,8 +122,14 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
     1 kHz and 100 Hz fly up to 4.3 % worse than from 10 %, because its P0 1e10 lets the first data
-    override the start and e_max falls inside its window; without it every figure is better, roll
-    0.0042-0.0085 deg against 0.011-0.022)."""
+    override the start and e_max falls inside its window), and its identifier's covariances start
+    at :data:`KNOWN_MODEL_P0` (1e5) instead of 1e8, so that the first data in closed loop, where a
+    gust's moment and the surface answering it are correlated, cannot tear the start down (measured
+    on JSBSim, paper-fig3 at FC2, 100 Hz, light turbulence with the issue's noise and 10 ms delay:
+    at 1e8 l_delta_a fell from the identified 27.0 to 11 within 0.15 s (seed 5) and roll e_max p95
+    over 20 seeds was 0.92 deg, the 10 % start's 0.91; at 1e5 0.44, at 1e4 0.43, at 1e6 0.60. In
+    calm air at 50 Hz 1e8 flew f16-fig1's alpha at 0.074 deg against the 10 % start's 0.044, 1e5 at
+    0.035)."""
     ac = load_aircraft(aircraft)
     defaults = ac.command_filtered_law if command_filter else {}
     values = dict(values or {})
@@ -150,13 +159,16 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         ores = {} if noise else {"ls_output_residual": [1.0, 1.0]}
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
+        known = knows_the_model(initial_estimates or {})
         ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) \
-            if (IDENTIFICATION_INPUT and not knows_the_model(initial_estimates or {}) if named is None else named) else {}
+            if (IDENTIFICATION_INPUT and not known if named is None else named) else {}
         if ident:
             # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
             keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],
                     "ls_w1_highpass": LawConfig.ls_highpass}
             defaults = {**defaults, **keep, **ident}
+        elif known:
+            defaults = {**defaults, "ls_p0": KNOWN_MODEL_P0}
     elif noise:
         raise InputError("design_noise_deg sets the least-squares law's gains: fly it with adaptation = \"ls\"")
     unknown = [k for k in defaults if k not in LAW_KEYS]
