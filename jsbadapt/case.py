@@ -126,7 +126,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     at :data:`KNOWN_MODEL_P0` (1e5) instead of 1e8, so that the first data in closed loop, where a
     gust's moment and the surface answering it are correlated, cannot tear the start down (measured
     on JSBSim, paper-fig3 at FC2, 100 Hz, light turbulence with the issue's noise and 10 ms delay:
-    at 1e8 l_delta_a fell from the identified 27.0 to 11 within 0.15 s (seed 5) and roll e_max p95
+    at 1e8 l_delta_a fell from the identified 27.0 to 9.2 by 0.36 s (seed 5) and roll e_max p95
     over 20 seeds was 0.92 deg, the 10 % start's 0.91; at 1e5 0.44, at 1e4 0.43, at 1e6 0.60. In
     calm air at 50 Hz 1e8 flew f16-fig1's alpha at 0.074 deg against the 10 % start's 0.044, 1e5 at
     0.035)."""
