@@ -106,7 +106,7 @@ GAINS = np.dtype([
     ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
-    ("hedge_wn", F8, 3), ("hedge_rate", np.bool_), ("latency_steps", F8),
+    ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -142,6 +142,9 @@ OUTPUT_RESIDUAL_MAX_DEG_S = (1.0, 0.2)
 OUTPUT_RESIDUAL_RAMP_S = 0.5
 # the hedge's decay rate, a share of each channel's rate loop (modular_gains)
 HEDGE_SHARE = 0.3
+# the surfaces whose rate limit the control-power rule's hedge counts (aileron, rudder, elevator):
+# the aileron's, where a rate-limited roll loop oscillates (modular_gains)
+HEDGE_RATE_SURFACES = (True, False, False)
 HEDGE_RAMP_S = 0.5
 ADAPTATIONS = ("lyapunov", "ls")
 
@@ -212,8 +215,9 @@ class LawConfig:
     ``ls_hedge_wn`` (1 or 3 values, rad/s; 0: none) hedges the least-squares law against its
     actuators' limits (:func:`_hedge_into`): the law tracks the error less ``chi1``, the part the
     limits made, which it hands back to the loop at ``ls_hedge_wn``. Where no limit binds, the law
-    is the unhedged one. The limits it counts are the surfaces' travel; ``ls_hedge_rate`` adds
-    their rate limits, as the identifier models them.
+    is the unhedged one. The limits it counts are the surfaces' travel; ``ls_hedge_rate`` (one
+    value, or one a surface: aileron, rudder, elevator) adds their rate limits, as the identifier
+    models them.
 
     ``ls_latency_s`` (s; none: 0) is the sensors' latency the identifier knows: it pairs each
     measurement with the deflections that latency earlier (:func:`_ls_into`), at most 0.1 s (as
@@ -271,7 +275,7 @@ class LawConfig:
     ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
     ls_hedge_wn: float | np.ndarray = 0.0
-    ls_hedge_rate: bool = False
+    ls_hedge_rate: bool | tuple = False
     ls_latency_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -378,6 +382,10 @@ class LawConfig:
             raise InputError("the hedge's bandwidth ls_hedge_wn: 1 or 3 values >= 0 rad/s (0: no hedge)")
         if np.any(hedge > 0) and self.adaptation != "ls":
             raise InputError("the hedge (ls_hedge_wn) serves the least-squares law, whose actuator model it uses")
+        rate_hedged = np.asarray(self.ls_hedge_rate)
+        if rate_hedged.dtype != bool or rate_hedged.size not in (1, 3):
+            raise InputError(f"ls_hedge_rate: true or false, or one a surface (aileron, rudder, elevator), "
+                             f"got {self.ls_hedge_rate!r}")
         if np.any(knee > 0) and self.command_filter:
             raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -412,7 +420,8 @@ class LawConfig:
                             ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
-                            ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge), ("hedge_rate", self.ls_hedge_rate),
+                            ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
+                            ("hedge_rate", np.broadcast_to(rate_hedged.ravel(), (3,)).astype(float)),
                             ("latency_steps", lat),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
@@ -707,8 +716,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
 def _hedge_into(xi, u, Dh, chi1d, c22, g, out, r, xd):
     """The hedge's compensating signals' rates into row ``r`` of ``out`` (from column ``xd``):
     ``chi2_dot = -c22 chi2 + Dh (u_r - u)``, ``u_r`` the deflections (rad from trim) the actuators
-    reach of ``u``: ``u`` within the position limits (with ``hedge_rate`` also within ``u_rate /
-    actuator_wn`` of the identifier's modelled deflection ``ua``, a law step of the rate limiter),
+    reach of ``u``: ``u`` within the position limits (on a surface ``hedge_rate`` names also within
+    ``u_rate / actuator_wn`` of the identifier's modelled deflection ``ua``, a law step of the rate
+    limiter),
     and ``chi1_dot`` (3,), the caller's ``B chi2 - hedge_wn chi1``. The law tracks ``e - chi1``, the error less the part the actuators'
     limits made, so that a demand the aileron cannot meet does not raise the demand further
     (pseudo-control hedging, Johnson and Calise, JGCD 2003, in Farrell et al.'s compensated errors);
@@ -740,8 +750,8 @@ def _reached(uj, ua, j, g):
 @njit(cache=True, error_model="numpy")
 def _beyond_reach(uj, xi, j, g):
     """``u_r - u`` of surface ``j`` (rad): its command ``uj`` within the position limits, with
-    ``hedge_rate`` what the rate limiter reaches of it from the modelled deflection (:func:`_reached`)."""
-    if g.hedge_rate:
+    ``hedge_rate[j]`` what the rate limiter reaches of it from the modelled deflection (:func:`_reached`)."""
+    if g.hedge_rate[j] > 0.0:
         return _reached(uj, xi[LS_UA + j], j, g) - uj
     return min(max(uj, g.u_lower[j]), g.u_upper[j]) - uj
 
@@ -1312,6 +1322,19 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     0.1, 0.3, 0.6 and 1.0 of c22 flew all four with roll e_max 2.2-6.6, 2.3-5.6, 8.8-16 and 18-27 deg:
     the error the limits made comes back to a loop whose surfaces are still at their stops if it
     comes back fast.
+    The control-power rule's hedge counts the aileron's rate limit too (``ls_hedge_rate``,
+    :data:`HEDGE_RATE_SURFACES`): at sea level in moderate turbulence the roll loop, at its gearing
+    of 8, asks the 80 deg/s aileron for a +-15 deg swing at about 1.3 Hz, the surface moves as a
+    triangle behind the command, and the roll error swings by up to 5 deg for seconds, where
+    cancelling the turbulence's rolling moment up to 3 Hz needs 4.3 deg of aileron at 46 deg/s
+    (p95; ``scripts/gust_sideslip_bound.py``'s reading of the same flights). Measured on JSBSim (the
+    172 least-squares flights of ``scripts/law_comparison.toml``): paper-fig3's moderate turbulence
+    roll p95 5.3 -> 2.0 deg and every disturbance together 6.8 -> 2.9, light turbulence 0.91 ->
+    0.77; light turbulence with noise 0.91 -> 0.97 (sensor seeds 0-3: 0.83-1.02 -> 0.91-1.05),
+    calm paper-fig3 at 100 Hz 0.022 -> 0.032, f16-fig1's moderate turbulence 0.39 -> 0.45. All
+    three surfaces' rates (``ls_hedge_rate = true``) cost more where the sensors' noise keeps the
+    rudder and elevator at their rate limits (light turbulence with noise 1.11, f16-fig1 with
+    every disturbance 1.01 against 0.45).
 
     With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
     follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
@@ -1340,7 +1363,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),
-                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist()}
+                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES)}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

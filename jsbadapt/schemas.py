@@ -253,8 +253,10 @@ class LawFile(Table):
                                                                      "estimator's bandwidth, rad/s")
     ls_hedge_wn: _per(NonNegative, 3) | None = Field(None, description="least squares: the hedge's decay rate "
                                                                        "(phi, alpha|theta, beta), rad/s (0: off)")
-    ls_hedge_rate: bool | None = Field(None, description="least squares: the hedge counts the surfaces' rate "
-                                                         "limits beside their travel (false by default)")
+    ls_hedge_rate: _per(bool, 3) | None = Field(None, description="least squares: the hedge counts the surfaces' "
+                                                                  "rate limits beside their travel (one value, or "
+                                                                  "one a surface: aileron, rudder, elevator; the "
+                                                                  "rule's: the aileron's)")
     ls_latency_s: NonNegative | None = Field(None, description="least squares: the sensors' latency the identifier "
                                                                "aligns its regression with, s (the sensor's delay "
                                                                "by default)")

@@ -65,8 +65,8 @@ def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tm
     """paper-fig3 at FC2 (sea level) at 100 Hz from 10 %, moderate turbulence, seed 16: the
     unhedged law asks the 21.5 deg aileron for -48 then +78 deg, the rate-limited surface falls
     behind and the roll oscillation grows until B is singular (2.3 s); hedged it flies the 10 s
-    (roll e_max 4.6 deg measured; 2.3 before the sideslip derivatives' prior, ``ls_beta_p0``, which
-    lowered the 20 seeds' p95 from 5.5 to 5.3)."""
+    (roll e_max 0.76 deg measured with the aileron's rate limit hedged, the rule's; 4.6 with the
+    travel alone)."""
     import jsbadapt
     options = {}
     if not hedged:
@@ -77,3 +77,26 @@ def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tm
     assert f.diverged != hedged
     if hedged:
         assert max(f.summary["e_max_deg"]) < 6.0
+
+
+def test_the_ailerons_rate_hedge_stops_the_rate_limited_roll_oscillation(tmp_path):
+    """paper-fig3 at FC2 at 100 Hz from 10 %, moderate turbulence, seed 16, 5 s: hedging the travel
+    alone, the roll loop asks the aileron for more than its 80 deg/s, the surface moves as a
+    triangle behind the command and roll swings by 4.6 deg; with the aileron's rate limit counted
+    (the rule's ``ls_hedge_rate``, the default) 0.76 deg (measured)."""
+    import jsbadapt
+    case = dict(maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate", turbulence_seed=16, duration=5.0,
+                plots=False)
+    (tmp_path / "law.toml").write_text("ls_hedge_rate = false\n")
+    travel_only = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).summary["e_max_deg"][0]
+    default = jsbadapt.fly(**case).summary["e_max_deg"][0]
+    assert default < 1.5 and travel_only > 3.0, (default, travel_only)
+
+
+def test_the_rate_hedge_is_named_for_all_surfaces_or_each():
+    from jsbadapt.errors import InputError
+    cfg = LawConfig(adaptation="ls", ls_hedge_rate=(True, False, True))
+    np.testing.assert_array_equal(cfg.gains[0]["hedge_rate"], [1.0, 0.0, 1.0])
+    np.testing.assert_array_equal(LawConfig(adaptation="ls", ls_hedge_rate=True).gains[0]["hedge_rate"], [1.0] * 3)
+    with pytest.raises(InputError, match="ls_hedge_rate: true or false, or one a surface"):
+        LawConfig(adaptation="ls", ls_hedge_rate=(True, False))
