@@ -1327,7 +1327,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     of 8, asks the 80 deg/s aileron for a +-15 deg swing at about 1.3 Hz, the surface moves as a
     triangle behind the command, and the roll error swings by up to 5 deg for seconds, where
     cancelling the turbulence's rolling moment up to 3 Hz needs 4.3 deg of aileron at 46 deg/s
-    (p95; ``scripts/turbulence_bound.py``'s reading of the same flights). Measured on JSBSim (the
+    (p95; ``python scripts/turbulence_bound.py --turbulence moderate``). Measured on JSBSim (the
     172 least-squares flights of ``scripts/law_comparison.toml``): paper-fig3's moderate turbulence
     roll p95 5.3 -> 2.0 deg and every disturbance together 6.8 -> 2.9, light turbulence 0.91 ->
     0.77; light turbulence with noise 0.91 -> 0.97 (sensor seeds 0-3: 0.83-1.02 -> 0.91-1.05),
