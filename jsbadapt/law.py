@@ -81,6 +81,9 @@ LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # together (``ls_beta_p0``)
 LS_ALPHA_PLACE = ((0, 7), (2, 6))
 LS_BETA_PLACE = ((0, 0), (0, 8), (2, 0))
+# (axis, place) of the damping derivatives ``ls_damping_bound`` holds at or below zero: l_p (m_q's and
+# n_r's signs are as known, but held there they cost more than they gave: modular_gains)
+LS_DAMPING_PLACE = ((0, 1),)
 # where each axis's parameters sit in xi: roll (wp, l_delta_a, l_alpha_delta_a, l_delta_r), pitch
 # (wq, m_delta_e), yaw (wr, n_delta_a, n_alpha_delta_a, n_delta_r): w2h holds wp (6), wq (3), wr (5);
 # wuh the roll (3), pitch (1) and yaw (3) effectiveness
@@ -106,7 +109,7 @@ GAINS = np.dtype([
     ("z_alpha_range", F8, 2),
     ("c11_large", F8, 3), ("s_knee", F8, 3),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
-    ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8),
+    ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8), ("damping_bound", np.bool_),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -223,6 +226,12 @@ class LawConfig:
     measurement with the deflections that latency earlier (:func:`_ls_into`), at most 0.1 s (as
     ``predict_s``) and ``LS_LATENCY_STEPS - 1`` law steps at the loop rate ``actuator_wn`` (bounded
     once that is set: the runner sets it to the loop rate).
+
+    ``ls_damping_bound`` holds the identifier's roll damping l_p at or below zero
+    (:data:`LS_DAMPING_PLACE`): the damping derivatives' sign is as known as the control
+    derivatives' (every identified set of the onboarded aircraft has l_p, m_q and n_r negative), and
+    the projection is Remark 1's, in the axis's covariance metric (:func:`_project_ls_rate`); an
+    estimate a step carried past zero is set back to it (:func:`project_estimates`).
     """
 
     c11: float | np.ndarray = 12.726
@@ -277,6 +286,7 @@ class LawConfig:
     ls_hedge_wn: float | np.ndarray = 0.0
     ls_hedge_rate: bool | tuple = False
     ls_latency_s: float | None = None
+    ls_damping_bound: bool = False
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -386,6 +396,10 @@ class LawConfig:
         if rate_hedged.dtype != bool or rate_hedged.size not in (1, 3):
             raise InputError(f"ls_hedge_rate: true or false, or one a surface (aileron, rudder, elevator), "
                              f"got {self.ls_hedge_rate!r}")
+        if not isinstance(self.ls_damping_bound, (bool, np.bool_)):
+            raise InputError(f"ls_damping_bound must be true or false, got {self.ls_damping_bound!r}")
+        if self.ls_damping_bound and self.adaptation != "ls":
+            raise InputError("the damping bound (ls_damping_bound) serves the least-squares identifier")
         if np.any(knee > 0) and self.command_filter:
             raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -422,7 +436,7 @@ class LawConfig:
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
                             ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
                             ("hedge_rate", np.broadcast_to(rate_hedged.ravel(), (3,)).astype(float)),
-                            ("latency_steps", lat),
+                            ("latency_steps", lat), ("damping_bound", self.ls_damping_bound),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -1248,13 +1262,26 @@ def _project_ls_rate(d, r, xd, xi, g):
         if cPc > 0.0:
             for k in range(n):
                 d[r, xd + LS_THETA[off + k]] -= push * Pc[k] / cPc
+    if g.damping_bound:
+        for a, place in LS_DAMPING_PLACE:       # the constraint theta[place] <= 0, its normal e_place
+            n, off, po = LS_SIZES[a], LS_OFFSETS[a], LS_P_OFF[a]
+            push = d[r, xd + LS_THETA[off + place]]
+            cPc = xi[po + place * n + place]
+            if xi[LS_THETA[off + place]] < 0.0 or not push > 0.0 or not cPc > 0.0:
+                continue
+            for k in range(n):
+                d[r, xd + LS_THETA[off + k]] -= push * xi[po + k * n + place] / cPc
 
 
 @njit(cache=True, error_model="numpy")
 def project_estimates(xi, gains):
     """Bring ``wuh`` back onto the constraints (``gains``: :attr:`LawConfig.gains`) an integration
-    step overshot (in place)."""
+    step overshot, and with ``damping_bound`` the bounded damping derivatives back to zero (in place)."""
     g = gains[0]
+    if g.damping_bound:
+        for a, place in LS_DAMPING_PLACE:
+            i = LS_THETA[LS_OFFSETS[a] + place]
+            xi[i] = min(xi[i], 0.0)
     rows, L3 = g.constraints, g.L[16:23]
     for j in range(g.n_constraints):
         slack = -rows[j, 7]
@@ -1336,6 +1363,18 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     rudder and elevator at their rate limits (light turbulence with noise 1.11, f16-fig1 with
     every disturbance 1.01 against 0.45).
 
+    The control-power rule holds the identifier's roll damping at or below zero
+    (``ls_damping_bound``): in turbulence the first samples had carried it past (paper-fig3 at sea
+    level in moderate turbulence, seed 19: l_p's estimate +14.8 in the first second, a destabilising
+    roll damping, while l_delta_a's ran to 2.2 times its value). Measured on JSBSim (the same 172
+    flights): paper-fig3's light turbulence with noise roll p95 0.97 -> 0.84 deg, light turbulence
+    0.77 -> 0.65, moderate 2.0 -> 1.7, every disturbance together 2.9 -> 2.2, calm at 50 Hz 0.14 ->
+    0.12 and f16-fig1's 0.12 -> 0.084; none diverges, and the five excited control derivatives learn
+    as before by 3 s. m_q and n_r held too gave 0.88, 0.64, 1.7 and 2.6, but moved paper-fig3's
+    n_delta_a at 3 s from -19 to -23 % (the issue's 20 %; n_r's doing), and m_q held at zero
+    diverged the flight from the identified estimates under the first gains
+    (``tests/test_modular.py``: the high-passed fit takes m_q to +1.4 there, Eq. 28's misfit).
+
     With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
     follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
     commanded deflection of channel i by about ``(c11_i + K0_i) c22 sigma / b_i`` each sample
@@ -1363,7 +1402,8 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),
-                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES)}
+                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES),
+                "ls_damping_bound": True}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

@@ -125,6 +125,54 @@ def test_remark_1_for_least_squares_projects_the_whole_axis_in_its_covariances_m
         np.testing.assert_array_equal(d[0, others], raw[0, others])
 
 
+@pytest.mark.parametrize("axis", [0])
+def test_the_damping_bound_stops_a_damping_estimate_at_zero_in_its_axiss_covariance_metric(rng, axis):
+    # ls_damping_bound: l_p (place 1 of the roll axis) at zero and pushed up: the projected
+    # update holds it (its rate 0) and moves the axis's theta along P e_1; below zero, or pushed down,
+    # the update is left; every other entry is left; and an estimate a step carried above zero is
+    # set back to it
+    from jsbadapt.errors import InputError
+    from jsbadapt.law import LS_DAMPING_PLACE, LS_P_OFF, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig, _project_ls_rate, project_estimates
+    off = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])[axis]
+    n = LS_SIZES[axis]
+    assert LS_DAMPING_PLACE[axis] == (axis, 1)
+    theta, damping = LS_THETA[off:off + n], LS_THETA[off + 1]
+    cfg = LawConfig(adaptation="ls", ls_damping_bound=True)
+    for _ in range(10):
+        xi = initial_state(rng.normal(size=7), ls_p0=1.0)
+        M = rng.normal(size=(n, n))
+        P = M @ M.T + 0.1 * np.eye(n)
+        xi[LS_P_OFF[axis]:LS_P_OFF[axis] + n * n] = P.ravel()
+        for a, place in LS_DAMPING_PLACE:                       # the other axes' inside their bound
+            xi[LS_THETA[(0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])[a] + place]] = -1.0
+        xi[damping] = 0.0
+        d = rng.normal(size=(1, XI_LS_SIZE))
+        d[0, damping] = abs(d[0, damping]) + 0.5               # outward
+        raw = d.copy()
+        _project_ls_rate(d, 0, 0, xi, cfg.gains[0])
+        assert abs(d[0, damping]) < 1e-12
+        step = d[0, theta] - raw[0, theta]
+        np.testing.assert_allclose(step / np.linalg.norm(step), -P[:, 1] / np.linalg.norm(P[:, 1]), atol=1e-9)
+        others = np.setdiff1d(np.arange(XI_LS_SIZE), theta)
+        np.testing.assert_array_equal(d[0, others], raw[0, others])
+        for value, push in ((-0.1, 1.0), (0.0, -1.0)):         # inside, or pushed inward: left
+            xi[damping] = value
+            d = raw.copy()
+            d[0, damping] = push
+            kept = d.copy()
+            _project_ls_rate(d, 0, 0, xi, cfg.gains[0])
+            np.testing.assert_array_equal(d, kept)
+        xi[damping] = 0.3
+        project_estimates(xi, cfg.gains)
+        assert xi[damping] == 0.0
+    off_cfg = LawConfig(adaptation="ls")
+    xi[damping] = 0.3
+    project_estimates(xi, off_cfg.gains)
+    assert xi[damping] == 0.3
+    with pytest.raises(InputError, match="serves the least-squares identifier"):
+        LawConfig(ls_damping_bound=True)
+
+
 def test_estimates_outside_the_set_are_brought_onto_its_boundary_and_inside_ones_left(rng):
     from jsbadapt.law import project_estimates
     for _ in range(20):
