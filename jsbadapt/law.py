@@ -1363,17 +1363,17 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     rudder and elevator at their rate limits (light turbulence with noise 1.11, f16-fig1 with
     every disturbance 1.01 against 0.45).
 
-    The control-power rule holds the identifier's roll damping at or below zero
-    (``ls_damping_bound``): in turbulence the first samples had carried it past (paper-fig3 at sea
-    level in moderate turbulence, seed 19: l_p's estimate +14.8 in the first second, a destabilising
-    roll damping, while l_delta_a's ran to 2.2 times its value). Measured on JSBSim (the same 172
-    flights): paper-fig3's light turbulence with noise roll p95 0.97 -> 0.84 deg, light turbulence
-    0.77 -> 0.65, moderate 2.0 -> 1.7, every disturbance together 2.9 -> 2.2, calm at 50 Hz 0.14 ->
-    0.12 and f16-fig1's 0.12 -> 0.084; none diverges, and the five excited control derivatives learn
-    as before by 3 s. m_q and n_r held too gave 0.88, 0.64, 1.7 and 2.6, but moved paper-fig3's
-    n_delta_a at 3 s from -19 to -23 % (the issue's 20 %; n_r's doing), and m_q held at zero
-    diverged the flight from the identified estimates under the first gains
-    (``tests/test_modular.py``: the high-passed fit takes m_q to +1.4 there, Eq. 28's misfit).
+    Neither rule holds the identifier's roll damping at or below zero (``ls_damping_bound``, off):
+    in turbulence the first samples carry it past (paper-fig3 at sea level in moderate turbulence,
+    seed 19: l_p's estimate +14.8 in the first second, a destabilising roll damping), and held
+    there the campaign's moderate turbulence roll p95 falls from 2.0 to 1.7 deg and light
+    turbulence from 0.77 to 0.65, but over four sensor seeds (0-3, the 80 flights of light
+    turbulence with noise) its roll p95 rises from 0.99 to 1.01 (1.02 to 1.13 without the rate
+    hedge), and with every disturbance together at sensor seeds 2-5 from 2.6 to 3.0: the campaign's
+    one sensor seed had shown 0.97 -> 0.84. m_q and n_r held too moved paper-fig3's n_delta_a at 3 s
+    from -19 to -23 % (the issue's 20 %), and m_q held at zero diverged the flight from the
+    identified estimates under the first gains (``tests/test_modular.py``: the high-passed fit
+    takes m_q to +1.4 there, Eq. 28's misfit).
 
     With a design noise ``noise_deg`` (the standard deviation of the measured angles, deg) the gains
     follow the sensors and the actuators, channel by channel: white angle noise sigma moves the
@@ -1402,8 +1402,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),
-                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES),
-                "ls_damping_bound": True}
+                "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES)}
     R = np.asarray(rate_limits_rad_s, float)[[0, 2, 1]]     # roll by aileron, pitch by elevator, yaw by rudder
     c22 = min(8.0, 0.15 * rate_hz)
     total = np.minimum(5.0 + min(20.0, rate_hz / 5.0), share * R * b / (math.radians(noise_deg) * c22 * rate_hz))

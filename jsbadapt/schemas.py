@@ -258,7 +258,7 @@ class LawFile(Table):
                                                                   "one a surface: aileron, rudder, elevator; the "
                                                                   "rule's: the aileron's)")
     ls_damping_bound: bool | None = Field(None, description="least squares: the roll damping l_p held at or "
-                                                            "below zero (the rule's: true)")
+                                                            "below zero (false by default)")
     ls_latency_s: NonNegative | None = Field(None, description="least squares: the sensors' latency the identifier "
                                                                "aligns its regression with, s (the sensor's delay "
                                                                "by default)")

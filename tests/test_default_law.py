@@ -398,13 +398,13 @@ def test_the_default_law_carries_the_identification_input_where_the_rate_allows(
 
 
 def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path):
-    """paper-fig3 at FC2, 100 Hz, from 10 %, moderate turbulence, seed 19, the first second: the
-    rule's ``ls_damping_bound`` holds l_p at or below zero; without it the first samples take it to
-    +14.8, a destabilising roll damping (measured)."""
+    """paper-fig3 at FC2, 100 Hz, from 10 %, moderate turbulence, seed 19, the first second:
+    ``ls_damping_bound = true`` holds l_p at or below zero; without it (the default) the first
+    samples take it to +14.8, a destabilising roll damping (measured)."""
     import jsbadapt
     case = dict(maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate", turbulence_seed=19, duration=1.0,
                 plots=False)
-    (tmp_path / "law.toml").write_text("ls_damping_bound = false\n")
-    bounded = jsbadapt.fly(**case).columns["l_p_hat"]
-    free = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).columns["l_p_hat"]
+    (tmp_path / "law.toml").write_text("ls_damping_bound = true\n")
+    bounded = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).columns["l_p_hat"]
+    free = jsbadapt.fly(**case).columns["l_p_hat"]
     assert bounded.max() <= 0.0 and free.max() > 5.0, (bounded.max(), free.max())
