@@ -11,7 +11,7 @@ the Python they are written in); the others (the plants, the campaigns) with it 
 compiled once by the baseline run and loaded from numba's cache by every mutant (an edit to a
 module outside the kernels keeps the cache). Of a module only partly in the core, the mutants
 outside its :data:`SCOPE` are left out; ``law-ls`` mutates law.py's least-squares code alone (its
-:data:`SCOPE`, with its own tests), ``law-s25`` session 25's part of it, ``law`` the whole module. Operators that cannot make a plausible bug here are left out:
+:data:`SCOPE`, with its own tests), ``law-s25`` and ``law-s26`` sessions 25's and 26's parts of it, ``law`` the whole module. Operators that cannot make a plausible bug here are left out:
 bitwise, shift, power, modulo and floor-division replacements, removing a decorator (``@njit``
 only), ``True``/``False`` swaps (``cache=True`` only). ``--sample N`` draws N of the remaining
 mutants at random. It prints the share killed and the diff of every survivor, and keeps the
@@ -73,6 +73,11 @@ TESTS = {
                 "tests/test_robustness.py::test_dh_ratio_floor_is_the_sets_least_ratio_and_a_corner_reaches_it",
                 "tests/test_robustness.py::test_dh_ratio_floor_is_the_roll_rows_corner_where_the_rudders_roll_turns_it_most",
                 "tests/test_modular.py::test_the_identifiers_lyapunov_function_never_rises_on_the_design_model"],
+    # session 26's code (its SCOPE): the hedge's per-surface rate limit, the roll damping's bound (the
+    # rate's projection and the estimates' clamp) and their options' checks; the pure-function tests
+    "law-s26": ["tests/test_law_helpers.py", "tests/test_ls_law_mutants.py",
+                "--deselect=tests/test_law_helpers.py::test_the_law_runs_as_plain_python_with_the_jit_off",
+                "tests/test_hedge.py::test_the_rate_hedge_is_named_for_all_surfaces_or_each"],
     # the plants' surface plumbing: commands in, actuators, positions out, trim; short JSBSim flights
     "jsbsim_plant": ["tests/test_jsbsim_plant.py::test_each_surface_reads_the_commanded_deflection",
                      "tests/test_fdm_rate_gust.py::test_a_100_hz_command_holds_over_ten_1_khz_fdm_steps",
@@ -120,9 +125,10 @@ SCOPE = {
                "_output_residual_into", "_residual", "_residual_axis", "_ls_w1_into", "_project_ls_rate",
                "initial_state", "_hedge_into", "_beyond_reach", "_reached"},
     "law-s25": {"dh_ratio_floor", "initial_state", "_ls_into", "_late", "LawConfig.guard"},
+    "law-s26": {"_beyond_reach", "_project_ls_rate", "project_estimates", "LawConfig.__post_init__"},
 }
 # a part of a module mutated on its own: its file
-FILES = {"law-ls": "law", "law-s25": "law"}
+FILES = {"law-ls": "law", "law-s25": "law", "law-s26": "law"}
 EXCLUDED = [
     "core/ReplaceBinaryOperator_.*_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)",
     "core/ReplaceBinaryOperator_(BitOr|BitAnd|BitXor|LShift|RShift|Pow|Mod|FloorDiv)_.*",
@@ -196,7 +202,7 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args()
     if len({FILES.get(m, m) for m in args.modules}) < len(args.modules):
-        ap.error("law, law-ls and law-s25 mutate the same file: name one")
+        ap.error("law, law-ls, law-s25 and law-s26 mutate the same file: name one")
     out = ROOT / "runs" / "mutation"
     out.mkdir(parents=True, exist_ok=True)
     db = out / f"{'-'.join(args.modules)}.sqlite"

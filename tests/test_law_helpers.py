@@ -372,6 +372,13 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"adaptation": "ls", "ls_output_residual_wn": 0.0}, "ls_output_residual_wn > 0"),
     ({"adaptation": "ls", "ls_output_residual_max_deg_s": 0.0}, "ls_output_residual_max_deg_s: 1 or 2 values > 0"),
     ({"ls_output_residual": 1.0}, "the output residual .* serves the least-squares law"),
+    ({"omega_max": 0.0}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
+    ({"filter_zeta": 0.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
+    ({"actuator_wn": -100.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
+    ({"predict_s": 0.01}, "the state predictor .* serves the least-squares law"),
+    ({"adaptation": "ls", "ls_p0": 0.0}, "least squares: ls_filter, ls_p0 > 0"),
+    ({"adaptation": "ls", "ls_w1_highpass": -1.0}, "z_alpha's identifier: ls_w1_p0, ls_w1_kappa > 0, ls_w1_highpass >= 0"),
+    ({"adaptation": "ls", "excitation_s": 0.0}, "identification input: .* excitation_s > 0"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError

@@ -2,7 +2,8 @@
 (``scripts/mutation.py --modules law-ls``) found the other tests blind: the identification input's
 amplitude rule, the residual estimators' bandwidths and bounds, z_alpha's hold at its range, the
 held share of a surface's move, the covariances' start, the projection of least squares, the
-hedge's shortfall; and (``--modules law-s25``) the moments' identifier's rates and Dh's own guard."""
+hedge's shortfall; (``--modules law-s25``) the moments' identifier's rates and Dh's own guard; and
+(``--modules law-s26``) the options' checks at their bounds."""
 
 import math
 
@@ -340,3 +341,17 @@ def test_dh_is_guarded_at_its_own_tolerance_and_b_at_the_laws(f16_sets, rng):
     xi = initial_state(ps.wu, 1.0)
     with pytest.raises(SingularityError, match=r"B is singular \(Hadamard ratio .* < 0.1\)"):
         law(banked, xi, command, output_set("phi-theta-beta"), k, own)
+
+
+@pytest.mark.parametrize("option, value, field", [("ls_p0", 0.5, "ls_p0"), ("omega_max", 0.5, "omega_max")])
+def test_an_option_just_inside_its_range_is_taken(option, value, field):
+    # ls_p0 > 0 and omega_max > 0: a covariance start or a rate bound below one is a value, not an error
+    cfg = LawConfig(adaptation="ls", **{option: value})
+    np.testing.assert_array_equal(getattr(cfg, field), value)
+
+
+def test_the_least_squares_laws_latency_is_taken_whatever_string_names_the_law():
+    # an adaptation read from a file is an equal string, not the literal: the latency in law steps
+    # is its seconds times the loop rate
+    cfg = LawConfig(adaptation="".join(["l", "s"]), actuator_wn=1000.0, ls_latency_s=0.01)
+    assert cfg.gains[0]["latency_steps"] == pytest.approx(10.0)
