@@ -59,3 +59,23 @@ def test_a_rolling_moment_above_the_bandwidth_rolls_the_aircraft_as_its_damping_
     # damping alone or the rate alone would be off by w / |l_p| (19) or w (79)
     assert row["left_deg"][0] == pytest.approx(math.degrees(A / (w * math.hypot(w, L_P))), rel=0.2)
     assert row["da_deg"][0] < 0.01 * math.degrees(A / L_DELTA_A)
+
+
+def test_a_steadily_growing_gust_asks_the_rudder_for_its_yaw_equations_damping_term():
+    # beta_g = c t^2: r = 2 c t, r_dot = 2 c, dr = 2 c (1 - n_r t) / n_delta_r, largest at the record's
+    # last counted sample (n_r < 0: the damping term adds to the rate's)
+    c = 0.01
+    t = np.arange(0.0, 10.0, 1.0 / tb.RATE_HZ)
+    row = tb.sideslip_bound((c * t * t)[None, :], N_R, N_DELTA_R, 3.0)
+    last = t[tb._inner(t.size)][-1]
+    assert row["dr_deg"][0] == pytest.approx(2 * c * (1 - N_R * last) / abs(N_DELTA_R), rel=0.03)
+
+
+def test_a_rolling_moment_in_the_records_first_edge_s_asks_nothing_of_the_aileron():
+    # a burst over the first 0.3 s (< EDGE_S), its aileron rate A pi / (0.3 l_delta_a) at its steepest:
+    # the bound counts the record but its first and last EDGE_S
+    A = 2.0
+    t = np.arange(0.0, 10.0, 1.0 / tb.RATE_HZ)
+    burst = np.where(t < 0.3, A * np.sin(math.pi * t / 0.3) ** 2, 0.0)[None, :]
+    row = tb.roll_bound(burst, L_P, L_DELTA_A, 3.0)
+    assert row["da_rate_deg_s"][0] < 0.05 * math.degrees(A * math.pi / (0.3 * L_DELTA_A))
