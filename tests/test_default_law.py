@@ -131,6 +131,35 @@ def test_the_model_is_known_only_from_an_estimate_of_every_parameter_the_identif
         assert not knows_the_model({n: v for n, v in learnt.items() if n != name}), name
 
 
+def test_a_known_models_identifier_starts_at_the_known_models_covariance_below_the_10_percent_starts(f16_sets):
+    # law_for without the identification input (whose own P0 the start would take): initial estimates
+    # of every learnt parameter start the covariances at KNOWN_MODEL_P0; all but one of them (l_p
+    # missing), at LawConfig's ls_p0, the 10 % start's
+    from jsbadapt.case import KNOWN_MODEL_P0, law_for
+    from jsbadapt.law import LawConfig
+    from jsbadapt.params import W2_NAMES, WU_NAMES
+    ps = f16_sets["FC1"]
+    learnt = dict(zip(W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w2, ps.wu]))))
+    partial = {n: v for n, v in learnt.items() if n != "l_p"}
+    values = {"adaptation": "ls", "identification_input": False}
+    known, unknown = (law_for("f16", False, values, rate_hz=100.0, initial_estimates=e).ls_p0
+                      for e in (learnt, partial))
+    assert (known, unknown) == (KNOWN_MODEL_P0, LawConfig.ls_p0) and known < unknown
+
+
+def test_a_known_model_probed_on_request_starts_at_the_identification_inputs_covariance(f16_sets):
+    # identification_input named for a known model: the input's own start (IDENTIFICATION_P0, so
+    # that its data can move the estimates), not the known model's
+    from jsbadapt.case import law_for
+    from jsbadapt.law import IDENTIFICATION_P0
+    from jsbadapt.params import W2_NAMES, WU_NAMES
+    ps = f16_sets["FC1"]
+    learnt = dict(zip(W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w2, ps.wu]))))
+    probed = law_for("f16", False, {"adaptation": "ls", "identification_input": True}, rate_hz=100.0,
+                     initial_estimates=learnt)
+    assert probed.ls_p0 == IDENTIFICATION_P0
+
+
 def test_every_door_takes_a_known_model_as_one(f16_sets):
     """A Case without a law (the Python API's prepare) and a campaign's case resolve the
     identification input alike: off for initial estimates of every learnt parameter, on for all but
