@@ -379,6 +379,11 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"adaptation": "ls", "ls_p0": 0.0}, "least squares: ls_filter, ls_p0 > 0"),
     ({"adaptation": "ls", "ls_w1_highpass": -1.0}, "z_alpha's identifier: ls_w1_p0, ls_w1_kappa > 0, ls_w1_highpass >= 0"),
     ({"adaptation": "ls", "excitation_s": 0.0}, "identification input: .* excitation_s > 0"),
+    ({"adaptation": "ls", "excitation_hz": (1.0, 2.0)}, "identification input: .* excitation_hz 3 frequencies > 0"),
+    ({"excitation_deg": 0.5}, "serves the least-squares"),
+    ({"adaptation": "ls", "ls_beta_p0": 0.0}, "ls_beta_p0 must be a positive covariance below ls_pmax"),
+    ({"allocation_weights": float("inf")}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
+    ({"c11": 2e4}, "gain c11 must be at most 10000"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError

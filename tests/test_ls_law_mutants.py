@@ -343,15 +343,19 @@ def test_dh_is_guarded_at_its_own_tolerance_and_b_at_the_laws(f16_sets, rng):
         law(banked, xi, command, output_set("phi-theta-beta"), k, own)
 
 
-@pytest.mark.parametrize("option, value, field", [("ls_p0", 0.5, "ls_p0"), ("omega_max", 0.5, "omega_max")])
-def test_an_option_just_inside_its_range_is_taken(option, value, field):
-    # ls_p0 > 0 and omega_max > 0: a covariance start or a rate bound below one is a value, not an error
+@pytest.mark.parametrize("option, value", [("ls_p0", 0.5), ("omega_max", 0.5), ("omegadot_max", 0.5),
+                                           ("ls_alpha_p0", 0.5), ("ls_fdm_steps", 10)])
+def test_an_option_just_inside_its_range_is_taken(option, value):
+    # ls_p0, ls_alpha_p0, omega_max, omegadot_max > 0 and ls_fdm_steps a whole number >= 1: a
+    # covariance start, a bound below one, or ten FDM steps a law step, is a value, not an error
     cfg = LawConfig(adaptation="ls", **{option: value})
-    np.testing.assert_array_equal(getattr(cfg, field), value)
+    np.testing.assert_array_equal(getattr(cfg, option), value)
 
 
-def test_the_least_squares_laws_latency_is_taken_whatever_string_names_the_law():
-    # an adaptation read from a file is an equal string, not the literal: the latency in law steps
-    # is its seconds times the loop rate
-    cfg = LawConfig(adaptation="".join(["l", "s"]), actuator_wn=1000.0, ls_latency_s=0.01)
-    assert cfg.gains[0]["latency_steps"] == pytest.approx(10.0)
+@pytest.mark.parametrize("options, field, value", [
+    ({"actuator_wn": 1000.0, "ls_latency_s": 0.01}, "latency_steps", 10.0),   # seconds x the loop rate
+    ({}, "least_squares", True), ({"ls_damping_bound": True}, "damping_bound", True)])
+def test_the_least_squares_laws_options_are_taken_whatever_string_names_the_law(options, field, value):
+    # an adaptation read from a file is an equal string, not the literal
+    cfg = LawConfig(adaptation="".join(["l", "s"]), **options)
+    assert cfg.gains[0][field] == pytest.approx(value)
