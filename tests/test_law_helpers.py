@@ -384,6 +384,8 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"adaptation": "ls", "ls_beta_p0": 0.0}, "ls_beta_p0 must be a positive covariance below ls_pmax"),
     ({"allocation_weights": float("inf")}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
     ({"c11": 2e4}, "gain c11 must be at most 10000"),
+    ({"actuator_wn": 0.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
+    ({"omegadot_max": 0.0}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError

@@ -359,3 +359,9 @@ def test_the_least_squares_laws_options_are_taken_whatever_string_names_the_law(
     # an adaptation read from a file is an equal string, not the literal
     cfg = LawConfig(adaptation="".join(["l", "s"]), **options)
     assert cfg.gains[0][field] == pytest.approx(value)
+
+
+def test_a_scalar_gain_stays_the_papers_scalar():
+    # c11 and c22 are the paper's scalars unless given one a channel (LawConfig's docstring)
+    cfg = LawConfig(c11=5.0)
+    assert np.ndim(cfg.c11) == 0 and cfg.c11 == 5.0
