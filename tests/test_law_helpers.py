@@ -386,6 +386,10 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"c11": 2e4}, "gain c11 must be at most 10000"),
     ({"actuator_wn": 0.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
     ({"omegadot_max": 0.0}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
+    ({"ls_residual": 0.5}, "the residual compensation .* uses the least-squares identifier's filters"),
+    ({"constraints": np.zeros((1, 9))}, "constraints: at most .* finite rows of 7 coefficients and a bound"),
+    ({"ls_fdm_steps": 2.5}, "ls_fdm_steps must be a whole number"),
+    ({"adaptation": "ls", "ls_alpha_p0": -1.0}, "ls_alpha_p0 must be a positive covariance below ls_pmax"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError

@@ -344,9 +344,9 @@ def test_dh_is_guarded_at_its_own_tolerance_and_b_at_the_laws(f16_sets, rng):
 
 
 @pytest.mark.parametrize("option, value", [("ls_p0", 0.5), ("omega_max", 0.5), ("omegadot_max", 0.5),
-                                           ("ls_alpha_p0", 0.5), ("ls_fdm_steps", 10)])
+                                           ("ls_alpha_p0", 0.5), ("ls_fdm_steps", 10), ("c11", 0.5)])
 def test_an_option_just_inside_its_range_is_taken(option, value):
-    # ls_p0, ls_alpha_p0, omega_max, omegadot_max > 0 and ls_fdm_steps a whole number >= 1: a
+    # ls_p0, ls_alpha_p0, omega_max, omegadot_max, c11 > 0 and ls_fdm_steps a whole number >= 1: a
     # covariance start, a bound below one, or ten FDM steps a law step, is a value, not an error
     cfg = LawConfig(adaptation="ls", **{option: value})
     np.testing.assert_array_equal(getattr(cfg, option), value)
@@ -365,3 +365,8 @@ def test_a_scalar_gain_stays_the_papers_scalar():
     # c11 and c22 are the paper's scalars unless given one a channel (LawConfig's docstring)
     cfg = LawConfig(c11=5.0)
     assert np.ndim(cfg.c11) == 0 and cfg.c11 == 5.0
+
+
+def test_the_actuators_bandwidth_is_1_khz_where_no_loop_rate_sets_it():
+    # LawConfig's docstring: actuator_wn the loop rate where the runner sets it, else 1 kHz
+    assert LawConfig().gains[0]["actuator_wn"] == 1000.0
