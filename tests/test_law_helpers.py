@@ -390,6 +390,7 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"constraints": np.zeros((1, 9))}, "constraints: at most .* finite rows of 7 coefficients and a bound"),
     ({"ls_fdm_steps": 2.5}, "ls_fdm_steps must be a whole number"),
     ({"adaptation": "ls", "ls_alpha_p0": -1.0}, "ls_alpha_p0 must be a positive covariance below ls_pmax"),
+    ({"adaptation": "ls", "ls_residual": 1.5}, "ls_residual must be between 0 and 1"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError
