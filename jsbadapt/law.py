@@ -1243,34 +1243,41 @@ def _project_ls_rate(d, r, xd, xi, g):
                 axis = WU_AXIS[i]
         if slack > 0.0 or axis < 0:
             continue
-        n, off, po = LS_SIZES[axis], LS_OFFSETS[axis], LS_P_OFF[axis]
-        c = np.zeros(n)
+        c = np.zeros(LS_SIZES[axis])
         for i in range(7):
             if WU_AXIS[i] == axis:
                 c[WU_PLACE[i]] = rows[j, i]
-        push = 0.0
-        for k in range(n):
-            push += c[k] * d[r, xd + LS_THETA[off + k]]
-        if not push < 0.0:
-            continue
-        Pc = np.zeros(n)
-        cPc = 0.0
-        for k in range(n):
-            for m in range(n):
-                Pc[k] += xi[po + k * n + m] * c[m]
-            cPc += c[k] * Pc[k]
-        if cPc > 0.0:
-            for k in range(n):
-                d[r, xd + LS_THETA[off + k]] -= push * Pc[k] / cPc
+        _project_axis(d, r, xd, xi, axis, c)
     if g.damping_bound:
-        for a, place in LS_DAMPING_PLACE:       # the constraint theta[place] <= 0, its normal e_place
-            n, off, po = LS_SIZES[a], LS_OFFSETS[a], LS_P_OFF[a]
-            push = d[r, xd + LS_THETA[off + place]]
-            cPc = xi[po + place * n + place]
-            if xi[LS_THETA[off + place]] < 0.0 or not push > 0.0 or not cPc > 0.0:
+        for a, place in LS_DAMPING_PLACE:       # the constraint -theta[place] >= 0, its normal -e_place
+            if xi[LS_THETA[LS_OFFSETS[a] + place]] < 0.0:
                 continue
-            for k in range(n):
-                d[r, xd + LS_THETA[off + k]] -= push * xi[po + k * n + place] / cPc
+            c = np.zeros(LS_SIZES[a])
+            c[place] = -1.0
+            _project_axis(d, r, xd, xi, a, c)
+
+
+@njit(cache=True, error_model="numpy")
+def _project_axis(d, r, xd, xi, axis, c):
+    """On an active constraint ``c . theta >= b`` of ``axis`` (``c`` in the axis's theta
+    coordinates), remove from row ``r``'s update of that theta (``d[r, xd + i]`` is xi_dot[i]) its
+    part out of the set, along ``P c`` (``P`` the axis's covariance): the update then keeps
+    ``c . theta_dot = 0``."""
+    n, off, po = LS_SIZES[axis], LS_OFFSETS[axis], LS_P_OFF[axis]
+    push = 0.0
+    for k in range(n):
+        push += c[k] * d[r, xd + LS_THETA[off + k]]
+    if not push < 0.0:
+        return
+    Pc = np.zeros(n)
+    cPc = 0.0
+    for k in range(n):
+        for m in range(n):
+            Pc[k] += xi[po + k * n + m] * c[m]
+        cPc += c[k] * Pc[k]
+    if cPc > 0.0:
+        for k in range(n):
+            d[r, xd + LS_THETA[off + k]] -= push * Pc[k] / cPc
 
 
 @njit(cache=True, error_model="numpy")

@@ -132,8 +132,9 @@ def test_the_damping_bound_stops_a_damping_estimate_at_zero_in_its_axiss_covaria
     # the update is left; every other entry is left; and an estimate a step carried above zero is
     # set back to it
     from jsbadapt.errors import InputError
-    from jsbadapt.law import LS_DAMPING_PLACE, LS_P_OFF, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig, _project_ls_rate, project_estimates
-    off = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])[axis]
+    from jsbadapt.law import (LS_DAMPING_PLACE, LS_OFFSETS, LS_P_OFF, LS_SIZES, LS_THETA, XI_LS_SIZE, LawConfig,
+                              _project_ls_rate, project_estimates)
+    off = LS_OFFSETS[axis]
     n = LS_SIZES[axis]
     assert LS_DAMPING_PLACE[axis] == (axis, 1)
     theta, damping = LS_THETA[off:off + n], LS_THETA[off + 1]
@@ -144,7 +145,7 @@ def test_the_damping_bound_stops_a_damping_estimate_at_zero_in_its_axiss_covaria
         P = M @ M.T + 0.1 * np.eye(n)
         xi[LS_P_OFF[axis]:LS_P_OFF[axis] + n * n] = P.ravel()
         for a, place in LS_DAMPING_PLACE:                       # the other axes' inside their bound
-            xi[LS_THETA[(0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])[a] + place]] = -1.0
+            xi[LS_THETA[LS_OFFSETS[a] + place]] = -1.0
         xi[damping] = 0.0
         d = rng.normal(size=(1, XI_LS_SIZE))
         d[0, damping] = abs(d[0, damping]) + 0.5               # outward
