@@ -102,7 +102,7 @@ GAINS = np.dtype([
     ("command_filter", np.bool_), ("filter_wn", F8), ("filter_zeta", F8), ("actuator_wn", F8),
     ("omega_max", F8, 3), ("u_lower", F8, 3), ("u_upper", F8, 3), ("u_rate", F8, 3), ("omegadot_max", F8, 3),
     ("allocation_weights", F8, 3),
-    ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8), ("ls_forgetting", F8), ("ls_pmax", F8),
+    ("least_squares", np.bool_), ("ls_filter", F8), ("ls_kappa", F8, 3), ("ls_forgetting", F8), ("ls_pmax", F8),
     ("ls_actuators", np.bool_), ("ls_fdm_steps", F8), ("ls_highpass", F8),
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
     ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("w1_kappa", F8), ("w1_highpass", F8),
@@ -127,7 +127,8 @@ IDENTIFICATION_S = 3.0
 IDENTIFICATION_HIGHPASS = 20.0
 IDENTIFICATION_P0 = 1e10
 IDENTIFICATION_BETA_P0 = 1e9
-IDENTIFICATION_KAPPA = 0.02
+# the normalisation by axis (roll, pitch, yaw; s): roll slower, whose first samples turbulence tears
+IDENTIFICATION_KAPPA = (0.04, 0.02, 0.02)
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
 GEARING = 8.0
 # the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
@@ -189,6 +190,8 @@ class LawConfig:
     (:func:`_ls_into`; its gains ``ls_*``, an identification input ``excitation_deg`` over
     ``excitation_s``, a state predictor ``predict_s``): the modular design (Krstic, Kanellakopoulos
     and Kokotovic 1995, ch. 5-6), the paper's controller unchanged, its estimates from an identifier.
+    Its normalisation ``ls_kappa`` (s) is one value or one an axis (roll, pitch, yaw); z_alpha's
+    identifier takes the pitch axis's unless given ``ls_w1_kappa``.
 
     ``command_filter=True`` is the constraint-aware law (command-filtered backstepping, Farrell,
     Polycarpou, Sharma and Dong, IEEE TAC 2009): the virtual control passes a second-order filter
@@ -258,7 +261,7 @@ class LawConfig:
     u_rate: np.ndarray = field(default=np.inf)
     adaptation: str = "lyapunov"
     ls_filter: float = 10.0
-    ls_kappa: float = 0.02
+    ls_kappa: float | tuple = 0.02
     ls_forgetting: float = 0.0
     ls_p0: float = 1e8
     ls_alpha_p0: float | None = None
@@ -331,7 +334,11 @@ class LawConfig:
             raise InputError(f"adaptation must be one of {', '.join(ADAPTATIONS)}, got {self.adaptation!r}")
         if self.adaptation == "ls" and self.command_filter:
             raise InputError("the least-squares adaptation flies the law without the command filter")
-        ls = (self.ls_filter, self.ls_kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax, self.ls_highpass)
+        kappa = np.asarray(self.ls_kappa, float).ravel()
+        if kappa.size not in (1, 3):
+            raise InputError(f"ls_kappa: one value, or one an axis (roll, pitch, yaw), got {self.ls_kappa!r}")
+        kappa = np.broadcast_to(kappa, (3,)).copy()
+        ls = (self.ls_filter, *kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax, self.ls_highpass)
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
@@ -422,14 +429,14 @@ class LawConfig:
                             ("command_filter", self.command_filter), ("filter_wn", self.filter_wn),
                             ("filter_zeta", self.filter_zeta), ("actuator_wn", wa),
                             ("least_squares", self.adaptation == "ls"), ("ls_filter", self.ls_filter),
-                            ("ls_kappa", self.ls_kappa), ("ls_forgetting", self.ls_forgetting),
+                            ("ls_kappa", kappa), ("ls_forgetting", self.ls_forgetting),
                             ("ls_pmax", self.ls_pmax), ("ls_actuators", self.ls_actuators),
                             ("ls_fdm_steps", self.ls_fdm_steps),
                             ("ls_highpass", self.ls_highpass), ("excitation_s", self.excitation_s),
                             ("excitation_rad", np.radians(exc)), ("excitation_hz", exc_hz), ("predict_s", tau),
                             ("ls_residual", self.ls_residual), ("ls_residual_wn", self.ls_residual_wn),
                             ("ls_w1", self.ls_w1),
-                            ("w1_kappa", self.ls_kappa if self.ls_w1_kappa is None else self.ls_w1_kappa),
+                            ("w1_kappa", kappa[1] if self.ls_w1_kappa is None else self.ls_w1_kappa),
                             ("w1_highpass", self.ls_highpass if self.ls_w1_highpass is None else self.ls_w1_highpass),
                             ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
                             ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
@@ -940,8 +947,8 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
         theta_hat_dot = P phif eps / m2,   P_dot = beta (1 - tr P / pmax) P - P phif phif^T P / m2,
         m2 = 1 + kappa phif^T P phif
 
-    ``kappa`` (s) bounds the speed of adaptation along any regressor direction to 1/kappa (so a
-    forward-Euler step of the law, dt < kappa, cannot overshoot); the forgetting keeps the
+    ``kappa`` (s, one an axis: ``ls_kappa``) bounds the speed of adaptation along any regressor
+    direction to 1/kappa (so a forward-Euler step of the law, dt < kappa, cannot overshoot); the forgetting keeps the
     identifier alert to a parameter the regressors stop exciting, and tr P stays below pmax.
     The regressors need the deflections the surfaces make, not the ones commanded: a ten-fold
     command of a 10 % start runs into the rate limits, and a regressor of commands would read that
@@ -959,7 +966,7 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
     sensor delay, at 3 s: l_delta_r 1.26 and n_delta_a 0.32 against 7.63 and 1.76 without the
     delay, n_r +7.7 against +0.23).
     """
-    lam, kap, beta, pmax = g.ls_filter, g.ls_kappa, g.ls_forgetting, g.ls_pmax
+    lam, beta, pmax = g.ls_filter, g.ls_forgetting, g.ls_pmax
     pp, pq, pr = psi_rows
     out[r, xd + LS_T] = 1.0
     if g.ls_actuators:
@@ -1018,7 +1025,7 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
             pf[i] = acc
             pphi += acc * pg[off + i]
             trace += xi[po + i * n + i]
-        m2 = 1.0 + kap * pphi
+        m2 = 1.0 + g.ls_kappa[a] * pphi
         forget = beta * (1.0 - trace / pmax)
         for i in range(n):
             out[r, xd + LS_THETA[off + i]] = pf[i] * eps / m2
@@ -1440,9 +1447,15 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     weighs less against the input), ``ls_p0`` ``IDENTIFICATION_P0`` (1e10: a degree of input through
     1/(s + 10) at 57 rad/s is a regressor of 3e-4, so 3 s of it is information of about 1e-7, and at
     1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
-    ``IDENTIFICATION_KAPPA`` (0.02 s). Measured on JSBSim (f16-fig1, paper-fig3 from 10 %): at P0 1e8
-    and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10 with the high-pass at 1 rad/s
-    one flight in light turbulence with noise diverged. The two derivatives the input does not
+    ``IDENTIFICATION_KAPPA`` (0.04 s in roll, 0.02 in pitch and yaw). Measured on JSBSim (f16-fig1,
+    paper-fig3 from 10 %): at P0 1e8 and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10
+    with the high-pass at 1 rad/s one flight in light turbulence with noise diverged. Roll's 0.04:
+    at sea level in light turbulence the first samples, fewer than the roll axis's nine parameters,
+    fit the turbulence's moment (paper-fig3, seed 18: l_p +28, l_q -38 and l_delta_a 1.5 times its
+    value by 0.4 s, the roll error's peak); at 0.02 in every axis its roll e_max p95 with the issue's
+    noise and delay was 0.99 deg over sensor seeds 0-3 (80 flights), at 0.04 in roll 0.78, at 0.04 or
+    0.05 in all three 0.83 and 0.81, but m_delta_e then missed the 20 % learning target by 3 s
+    (paper-fig3 at 1 kHz: -20.1 and -21.4 %, -15.4 % at 0.02). The two derivatives the input does not
     excite, l_alpha_delta_a and n_alpha_delta_a (their regressor's part not along the aileron's is
     3-6 % of it: the information on them by 3 s, from the covariance at 1e10, 4e-11 to 9e-10 against
     the aileron's 3e-7 to 1e-6, about the prior 1/P0 at 1e10 and under a tenth of it at 1e8), keep the
@@ -1474,7 +1487,7 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
             "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0, "ls_alpha_p0": LawConfig.ls_p0,
             "ls_beta_p0": IDENTIFICATION_BETA_P0,
-            "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": IDENTIFICATION_KAPPA}
+            "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": list(IDENTIFICATION_KAPPA)}
 
 
 def control_constraints(signs: dict, alpha_envelope_rad: tuple[float, float], wu_reference: np.ndarray,

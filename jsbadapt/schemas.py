@@ -227,7 +227,8 @@ class LawFile(Table):
     adaptation: Literal["lyapunov", "ls"] | None = Field(None, description="the paper's update, or least squares")
     ls_filter: Positive | None = Field(None, description="least squares: regressor filter 1/(s + a), rad/s")
     ls_highpass: NonNegative | None = Field(None, description="least squares: high-pass s/(s + b), rad/s")
-    ls_kappa: Positive | None = Field(None, description="least squares: normalisation")
+    ls_kappa: _per(Positive, 3) | None = Field(None, description="least squares: normalisation, s (one, or one "
+                                                                 "an axis: roll, pitch, yaw)")
     ls_forgetting: NonNegative | None = Field(None, description="least squares: forgetting, 1/s")
     ls_p0: Positive | None = Field(None, description="least squares: initial covariance")
     ls_alpha_p0: Positive | None = Field(None, description="least squares: the initial covariance of "

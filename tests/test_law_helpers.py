@@ -392,6 +392,8 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"ls_fdm_steps": 2.5}, "ls_fdm_steps must be a whole number"),
     ({"adaptation": "ls", "ls_alpha_p0": -1.0}, "ls_alpha_p0 must be a positive covariance below ls_pmax"),
     ({"adaptation": "ls", "ls_residual": 1.5}, "ls_residual must be between 0 and 1"),
+    ({"adaptation": "ls", "ls_kappa": (0.02, 0.04)}, "ls_kappa: one value, or one an axis"),
+    ({"adaptation": "ls", "ls_kappa": (0.02, -0.04, 0.02)}, "ls_kappa, ls_forgetting >= 0"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
     from jsbadapt.errors import InputError
@@ -584,3 +586,11 @@ def test_the_design_noise_rules_total_gain_is_capped_by_the_sample_rate():
     for f, cap in ((50.0, 15.0), (100.0, 25.0), (1000.0, 25.0)):
         g = modular_gains(f, 1e-9, b, R)
         np.testing.assert_allclose(np.add(g["c11"], g["K0"]), cap, rtol=1e-12)
+
+
+def test_z_alpha_identifier_takes_the_pitch_axis_normalisation_unless_given_its_own():
+    from jsbadapt.law import LawConfig
+    g = LawConfig(adaptation="ls", ls_kappa=(0.01, 0.04, 0.3)).gains[0]
+    np.testing.assert_array_equal(g["ls_kappa"], [0.01, 0.04, 0.3])
+    assert g["w1_kappa"] == 0.04
+    assert LawConfig(adaptation="ls", ls_kappa=(0.01, 0.04, 0.3), ls_w1_kappa=0.05).gains[0]["w1_kappa"] == 0.05

@@ -252,21 +252,23 @@ def test_the_rule_hedges_each_channel_at_a_share_of_its_rate_loop(noise_deg):
         np.testing.assert_allclose(np.divide(g["ls_hedge_wn"], g["c22"]), HEDGE_SHARE, rtol=1e-12)
 
 
-@pytest.mark.parametrize("residual_wn", [0.0, 40.0])
+@pytest.mark.parametrize("residual_wn, kappa", [(0.0, 0.02), (40.0, 0.02), (0.0, (0.01, 0.04, 0.3))])
 def test_the_moments_identifiers_rates_are_normalised_least_squares_with_forgetting_on_the_high_passed_regression(
-        f16_sets, rng, residual_wn):
+        f16_sets, rng, residual_wn, kappa):
     # _ls_into's docstring per axis: omega_a through 1 / (s + lambda) (h), Eq. 28's regressor
     # (psi_a, Psi_u,a) likewise (phif), both high-passed s / (s + mu) (their low-pass states G,
     # Gphi: hp = y - mu G), theta_dot = P pg eps / m2, P_dot = beta (1 - tr P / pmax) P - P pg pg' P / m2,
     # m2 = 1 + kappa pg' P pg; the regressor from model.psi_rows_t and model.Psi_u by name; with
     # ``ls_residual_wn`` the residual estimator's own filters of omega_a and of the regressor at that
-    # bandwidth (h's and phif's equations); every other entry of the row untouched (no actuator model)
+    # bandwidth (h's and phif's equations); every other entry of the row untouched (no actuator model);
+    # ``ls_kappa`` one value, or one an axis (roll, pitch, yaw)
     from jsbadapt.law import LS_G, LS_GPHI, LS_H, LS_PHI, LS_RH, LS_RPHI
     ps = f16_sets["FC1"]
     k = ps.known
     cfg = LawConfig(adaptation="ls", ls_forgetting=0.3, ls_highpass=1.5, ls_p0=10.0, ls_pmax=1000.0,
-                    ls_residual_wn=residual_wn)
-    lam, kap, mu, beta, pmax = cfg.ls_filter, cfg.ls_kappa, cfg.ls_highpass, cfg.ls_forgetting, cfg.ls_pmax
+                    ls_residual_wn=residual_wn, ls_kappa=kappa)
+    lam, mu, beta, pmax = cfg.ls_filter, cfg.ls_highpass, cfg.ls_forgetting, cfg.ls_pmax
+    kap = np.broadcast_to(kappa, (3,))
     names = W1_NAMES + W2_NAMES + WU_NAMES            # xi[3:26]
     for _ in range(5):
         x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
@@ -296,7 +298,7 @@ def test_the_moments_identifiers_rates_are_normalised_least_squares_with_forgett
             phif, gphi = xi[LS_PHI:LS_PHI + 21][s], xi[LS_GPHI:LS_GPHI + 21][s]
             pg = phif - mu * gphi
             eps = (x[a] - h) - mu * G - pg @ xi[idx]
-            m2 = 1.0 + kap * pg @ P @ pg
+            m2 = 1.0 + kap[a] * pg @ P @ pg
             want[LS_H + a] = -lam * h + lam * x[a] + model.psi0_t(x, k)[a]
             want[LS_G + a] = -mu * G + (x[a] - h)
             want[LS_PHI + off:LS_PHI + off + n] = -lam * phif + phi
