@@ -40,7 +40,8 @@ A campaign file (TOML)::
 actuators: the aircraft's position and rate limits, the law sampled), ``fdm_rate_hz`` (JSBSim's
 rate, the law's command held between its samples), ``gust_fps``, ``gust_direction_ned``,
 ``gust_start_s`` and ``gust_durations_s`` (a 1-cosine gust); ``fdm_rate_hz``, ``gust_fps``,
-``wind_ned_fps``, ``sensor_noise_deg``, ``sensor_delay_s`` and ``adaptation`` (the law's update:
+``wind_ned_fps``, ``sensor_noise_deg``, ``sensor_delay_s``, ``sensor_seed`` (draws of the noise,
+pooled in a group as the turbulence's seeds are) and ``adaptation`` (the law's update:
 ``lyapunov`` or ``ls``) are grid axes too.
 
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
@@ -93,9 +94,12 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
     draws, seed = (campaign.monte_carlo.draws, campaign.monte_carlo.seed) if mc else (1, 0)
     rels = {k: mc.get(k, 0.0) for k in ("params_rel", "estimates_rel", "fc_rel")}
     cases, seen = [], set()
-    for grid in campaign.grid:
+    for number, grid in enumerate(campaign.grid, 1):
         axes_given = grid.values()
         gb = axes_given.pop("bounds", {})
+        twice = sorted(set(axes_given) & set(run))
+        if twice:   # [run] would stand over the axis: its cases would be one case under several names
+            raise InputError(f"{where}: grid[{number}].{twice[0]} is set in [run] too; set it in one of them")
         axes = [[(axis, v) for v in axes_given.get(axis, [None])] for axis in schemas.GRID_AXES]
         for combo in itertools.product(*axes):
             base = {k: v for k, v in combo if v is not None}
@@ -107,8 +111,9 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                     settings.update(draw=d, seed=seed, **{k: v for k, v in rels.items() if v})
                 key = json.dumps(settings, sort_keys=True)
                 tags = [str(base[a]) for a in ("maneuver", "plant", "fc", "turbulence") if a in base]
-                tags += [f"{fmt}".format(base[a]) for a, fmt in (("turbulence_seed", "s{}"), ("rate_hz", "{:g}Hz"),
-                                                                   ("initial_wu_fraction", "wu{:g}")) if a in base]
+                tags += [f"{fmt}".format(base[a]) for a, fmt in (("turbulence_seed", "s{}"), ("sensor_seed", "n{}"),
+                                                                   ("rate_hz", "{:g}Hz"), ("initial_wu_fraction", "wu{:g}"))
+                         if a in base]
                 if base.get("projection") is False:
                     tags.append("plain")
                 if settings.get("command_filter"):

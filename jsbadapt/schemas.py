@@ -326,7 +326,7 @@ SETTING_TYPES = {
 }
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
              "turbulence_seed", "projection", "command_filter", "fdm_rate_hz", "gust_fps", "adaptation",
-             "wind_ned_fps", "sensor_noise_deg", "sensor_delay_s")
+             "wind_ned_fps", "sensor_noise_deg", "sensor_delay_s", "sensor_seed")
 RUN_SETTINGS = ("duration_s", "autothrottle", "sampled", "wind_ned_fps", "projection", "command_filter",
                 "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "fdm_rate_hz", "gust_fps",
                 "gust_direction_ned", "gust_start_s", "gust_durations_s")

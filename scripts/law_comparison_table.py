@@ -20,11 +20,17 @@ def group(s):
     if s.get("gust"):
         parts.append("gust 30 ft/s")
     if s["turbulence"]:
-        parts.append(f"{s['turbulence']} turbulence x20")
+        parts.append(f"{s['turbulence']} turbulence{{t}}")
     if s["sensor_noise_deg"] or s["sensor_delay_s"]:
-        parts.append("noise + 10 ms delay")
-    dist = "all of them together x20" if len(parts) == 4 else " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
+        parts.append("noise{n} + 10 ms delay")
+    dist = "all of them together{t}{n}" if len(parts) == 4 else " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
     return law, s["maneuver"], dist
+
+
+def draws(cases, key, label):
+    """`` x N label`` for the N values of ``key`` the cases fly, where more than one."""
+    n = len({c.get(key) for c in cases})
+    return f" x{n}{label}" if n > 1 else ""
 
 
 def main(run_dir):
@@ -36,6 +42,8 @@ def main(run_dir):
     print("| maneuver | condition | " + " | ".join(laws) + " |")
     print("| --- | --- | " + " | ".join("---" for _ in laws) + " |")
     for man, dist in sorted({(k[1], k[2]) for k in groups}):
+        every = [c for law in laws for c in groups.get((law, man, dist), [])]
+        condition = dist.format(t=draws(every, "turbulence_seed", ""), n=draws(every, "sensor_seed", " noise seeds"))
         cells = []
         for law in laws:
             cases = groups.get((law, man, dist), [])
@@ -46,7 +54,7 @@ def main(run_dir):
                 p95 = ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
                 cell += ("; " if cell else "") + (f"p95 {p95}" if len(cases) > 1 else p95)
             cells.append(cell)
-        print(f"| {man} | {dist} | " + " | ".join(cells) + " |")
+        print(f"| {man} | {condition} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -258,6 +258,24 @@ def test_a_setting_of_the_wrong_type_is_bad_input(tmp_path, line, message):
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
 
 
+def test_a_setting_on_a_grid_axis_and_in_run_is_bad_input(tmp_path):
+    """[run] would stand over the axis: the grid's cases would be one case under several names."""
+    path = tmp_path / "both.toml"
+    path.write_text('[run]\nsensor_seed = 1\n[[grid]]\nmaneuver = ["f16-fig1"]\n[[grid]]\nmaneuver = ["f16-fig1"]\n'
+                    'sensor_seed = [0, 2]\n')
+    res = batch("", path, "--out", tmp_path / "out")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert "grid[2].sensor_seed is set in [run] too" in res.stderr, res.stderr
+
+
+def test_the_sensor_seed_is_a_grid_axis_of_distinct_cases(tmp_path):
+    path = tmp_path / "seeds.toml"
+    path.write_text('[[grid]]\nmaneuver = ["f16-fig1"]\nsensor_noise_deg = [0.05]\nsensor_seed = [0, 2, 3]\n')
+    _, cases = load_campaign(path)
+    assert sorted(c.settings["sensor_seed"] for c in cases) == [0, 2, 3]
+    assert len({c.id for c in cases}) == 3
+
+
 def test_a_run_option_of_the_wrong_type_is_bad_input(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('[run]\nwind_ned_fps = [1.0, 2.0]\n[[grid]]\nmaneuver = ["f16-fig1"]\n')
