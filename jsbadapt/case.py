@@ -200,7 +200,8 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
     xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
-                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0, cfg.ls_alpha_p0, cfg.ls_beta_p0)
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0, cfg.ls_alpha_p0, cfg.ls_beta_p0,
+                        cfg.ls_yaw_control_p0)
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")

@@ -78,9 +78,11 @@ LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # (axis, place in the axis's parameters, LS_THETA's order) of the derivatives with a prior of their
 # own: l_alpha_delta_a and n_alpha_delta_a (``ls_alpha_p0``; the pitch axis has none); l_beta,
 # l_delta_r and n_beta, whose regressors a sideslip's onset and the rudder's answer to it move
-# together (``ls_beta_p0``)
+# together (``ls_beta_p0``); n_delta_a and n_delta_r, which the first samples of a sideslip's yaw
+# moment otherwise take before n_beta can (``ls_yaw_control_p0``)
 LS_ALPHA_PLACE = ((0, 7), (2, 6))
 LS_BETA_PLACE = ((0, 0), (0, 8), (2, 0))
+LS_YAW_CONTROL_PLACE = ((2, 5), (2, 7))
 # (axis, place) of the damping derivatives ``ls_damping_bound`` holds at or below zero: l_p (m_q's and
 # n_r's signs are as known, but held there they cost more than they gave: modular_gains)
 LS_DAMPING_PLACE = ((0, 1),)
@@ -127,6 +129,7 @@ IDENTIFICATION_S = 3.0
 IDENTIFICATION_HIGHPASS = 20.0
 IDENTIFICATION_P0 = 1e10
 IDENTIFICATION_BETA_P0 = 1e9
+IDENTIFICATION_YAW_CONTROL_P0 = 3e9
 # the normalisation by axis (roll, pitch, yaw; s): roll slower, whose first samples turbulence tears
 IDENTIFICATION_KAPPA = (0.04, 0.02, 0.02)
 # the least-squares law's gain rule (modular_gains): rad of surface per rad of output error
@@ -266,6 +269,7 @@ class LawConfig:
     ls_p0: float = 1e8
     ls_alpha_p0: float | None = None
     ls_beta_p0: float | None = None
+    ls_yaw_control_p0: float | None = None
     ls_pmax: float = 1.1e9
     ls_actuators: bool = False
     ls_fdm_steps: float = 1.0
@@ -344,8 +348,10 @@ class LawConfig:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
         if self.ls_alpha_p0 is not None and not (math.isfinite(self.ls_alpha_p0) and 0 < self.ls_alpha_p0 < self.ls_pmax):
             raise InputError(f"ls_alpha_p0 must be a positive covariance below ls_pmax, got {self.ls_alpha_p0!r}")
-        if self.ls_beta_p0 is not None and not (math.isfinite(self.ls_beta_p0) and 0 < self.ls_beta_p0 < self.ls_pmax):
-            raise InputError(f"ls_beta_p0 must be a positive covariance below ls_pmax, got {self.ls_beta_p0!r}")
+        for name in ("ls_beta_p0", "ls_yaw_control_p0"):
+            p0 = getattr(self, name)
+            if p0 is not None and not (math.isfinite(p0) and 0 < p0 < self.ls_pmax):
+                raise InputError(f"{name} must be a positive covariance below ls_pmax, got {p0!r}")
         if not (self.ls_fdm_steps >= 1 and float(self.ls_fdm_steps).is_integer()):
             raise InputError(f"ls_fdm_steps must be a whole number of FDM steps a law step, at least 1, "
                              f"got {self.ls_fdm_steps!r}")
@@ -482,18 +488,20 @@ class LawOutput(NamedTuple):
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
                   ls_p0: float | None = None, ls_w1_p0: float | None = None,
-                  ls_alpha_p0: float | None = None, ls_beta_p0: float | None = None) -> np.ndarray:
+                  ls_alpha_p0: float | None = None, ls_beta_p0: float | None = None,
+                  ls_yaw_control_p0: float | None = None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
     identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
     ``ls_w1_p0`` where given, l_alpha_delta_a's and n_alpha_delta_a's ``ls_alpha_p0``, l_beta's,
-    l_delta_r's and n_beta's ``ls_beta_p0``)."""
+    l_delta_r's and n_beta's ``ls_beta_p0``, n_delta_a's and n_delta_r's ``ls_yaw_control_p0``)."""
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
-        for places, p0 in ((LS_ALPHA_PLACE, ls_alpha_p0), (LS_BETA_PLACE, ls_beta_p0)):
+        for places, p0 in ((LS_ALPHA_PLACE, ls_alpha_p0), (LS_BETA_PLACE, ls_beta_p0),
+                           (LS_YAW_CONTROL_PLACE, ls_yaw_control_p0)):
             for a, j in places if p0 is not None else ():
                 xi[LS_P_OFF[a] + j * LS_SIZES[a] + j] = p0
         xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0
@@ -1473,7 +1481,17 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     noise and 10 ms delay, 20 seeds, sensor seeds 0 and 1): roll e_max p95 1.25 and 1.76 deg at 1e10
     for all, 0.83 and 0.91 with these three at 1e9; l_delta_r alone 1.09 and 1.04, l_beta and n_beta
     alone 1.21 and 1.11; n_delta_a too 0.86 and 0.93, but n_delta_a's estimate at 3 s then misses
-    the 20 % learning target (-20.8 % in paper-fig3 at 1 kHz). At least ``IDENTIFICATION_SAMPLES``
+    the 20 % learning target (-20.8 % in paper-fig3 at 1 kHz). n_delta_a and n_delta_r start at
+    ``IDENTIFICATION_YAW_CONTROL_P0`` (3e9): with n_beta's prior and theirs at 1e10, a crosswind's
+    sideslip step at the start (its yaw moment, with the rudder answering it) is theirs in the first
+    samples: f16-fig1 at FC1, 100 Hz, with every disturbance together (turbulence seed 16, sensor
+    seed 0), n_delta_r at Remark 1's floor (0.05 of its value) and n_delta_a 4 times its value by
+    0.1 s, so the law yawed with the aileron and rolled with the rudder (24 deg): roll e_max 3.1 deg.
+    Measured (20 seeds at each of sensor seeds 0-3): that case's roll p95 at sensor seed 0 2.9 deg
+    at 1e10, 1.65 with n_delta_r alone at 1e9, 0.47 with both at 3e9 (0.46-0.48 at seeds 1-3, as
+    before); paper-fig3's light turbulence with noise 0.78 -> 0.79 over the 80 flights, its every
+    disturbance together 2.97 -> 3.05; at 1e9 both, n_delta_a missed the learning target (-20.8 %
+    at 3 s, paper-fig3 at 1 kHz; -19.9 at 3e9 as at 1e10). At least ``IDENTIFICATION_SAMPLES``
     (11) loop samples a period: from 99 Hz; off below."""
     if rate_hz < IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ:
         return {}
@@ -1486,7 +1504,7 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
         amp = np.minimum(amp, np.divide(response * w * w, b, out=np.full(3, np.inf), where=b > 0))
     return {"excitation_deg": amp.tolist(), "excitation_hz": (f, f, f), "excitation_s": IDENTIFICATION_S,
             "ls_highpass": IDENTIFICATION_HIGHPASS, "ls_p0": IDENTIFICATION_P0, "ls_alpha_p0": LawConfig.ls_p0,
-            "ls_beta_p0": IDENTIFICATION_BETA_P0,
+            "ls_beta_p0": IDENTIFICATION_BETA_P0, "ls_yaw_control_p0": IDENTIFICATION_YAW_CONTROL_P0,
             "ls_pmax": 11.0 * IDENTIFICATION_P0, "ls_kappa": list(IDENTIFICATION_KAPPA)}
 
 

@@ -235,6 +235,8 @@ class LawFile(Table):
                                                            "l_alpha_delta_a and n_alpha_delta_a (none: ls_p0)")
     ls_beta_p0: Positive | None = Field(None, description="least squares: the initial covariance of l_beta, "
                                                           "l_delta_r and n_beta (none: ls_p0)")
+    ls_yaw_control_p0: Positive | None = Field(None, description="least squares: the initial covariance of "
+                                                                 "n_delta_a and n_delta_r (none: ls_p0)")
     ls_pmax: Positive | None = Field(None, description="least squares: covariance ceiling")
     excitation_deg: _per(NonNegative, 3) | None = Field(None, description="least squares: identification input, deg")
     excitation_s: Positive | None = Field(None, description="least squares: identification input's window, s")

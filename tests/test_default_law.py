@@ -381,21 +381,46 @@ def test_the_alpha_scaled_aileron_derivatives_prior_keeps_n_delta_a_learnt(f16_s
 
 
 @pytest.mark.parametrize("own_prior", [True, False])
-def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_the_roll(own_prior):
-    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 11) with the issue's noise (sensor
-    seed 0) and 10 ms of delay (the campaign's case): with l_beta, l_delta_r and n_beta at the rule's
-    1e9 roll e_max 0.31 deg; at the others' 1e10 the first samples split the gust's rolling moment
-    between sideslip and rudder at random and roll reaches 0.87 (measured; 1.35 on seed 15 at sensor
-    seed 1 before the roll axis's normalisation was 0.04 s, 0.53 since)."""
+def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_the_rudders_roll(f16_sets, own_prior):
+    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 5) with the issue's noise (sensor
+    seed 1) and 10 ms of delay (the campaign's case): with l_beta, l_delta_r and n_beta at the
+    rule's 1e9, l_delta_r's estimate in the first 0.5 s is at most 11.8 (identified 7.7); at the
+    others' 1e10 the first samples split the gust's rolling moment between sideslip and rudder at
+    random and it reaches 26.5, near Remark 1's ceiling (measured). Since the yaw control
+    derivatives' own prior the roll e_max this costs is a per-flight lottery (0.39 against 0.50
+    here; roll p95 over sensor seeds 0-3 0.79 with the prior, 0.82 without)."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.law import IDENTIFICATION_P0
+    from jsbadapt.names import WU_NAMES
+    from jsbadapt.runner import fly
+    values = {} if own_prior else {"ls_beta_p0": IDENTIFICATION_P0}
+    case = Case(maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=5,
+                sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=1,
+                law=law_for("f16", False, values, rate_hz=100.0))
+    res, s = fly(case, prepare(case))
+    c = res.columns()
+    early = np.abs(c["l_delta_r_hat"][c["t"] < 0.5]).max()
+    identified = f16_sets["FC2"].wu[WU_NAMES.index("l_delta_r")]
+    assert not s["diverged"] and (early < 2.0 * identified) == own_prior and (early > 3.0 * identified) != own_prior, early
+
+
+@pytest.mark.parametrize("own_prior", [True, False])
+def test_the_yaw_control_derivatives_prior_keeps_a_crosswinds_first_samples_from_swapping_the_surfaces(own_prior):
+    """f16-fig1 at FC1, 100 Hz, every disturbance together (turbulence seed 16, the issue's noise at
+    sensor seed 0, 10 ms of delay): with n_delta_a and n_delta_r at the rule's 3e9 roll e_max 0.32
+    deg; at the others' 1e10 the crosswind's first samples put n_delta_r at Remark 1's floor and
+    n_delta_a at 4 times its value, the law yaws with the aileron and rolls with the rudder, and
+    roll reaches 3.1 deg (measured)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.law import IDENTIFICATION_P0
     from jsbadapt.runner import fly
-    values = {} if own_prior else {"ls_beta_p0": IDENTIFICATION_P0}
-    case = Case(maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=11,
+    values = {} if own_prior else {"ls_yaw_control_p0": IDENTIFICATION_P0}
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, turbulence="moderate", turbulence_seed=16,
+                wind_ned_fps=(0.0, -30.0, 0.0), gust_fps=30.0,
                 sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=0,
                 law=law_for("f16", False, values, rate_hz=100.0))
     s = fly(case, prepare(case))[1]
-    assert not s["diverged"] and (s["e_max_deg"][0] < 0.6) == own_prior, s["e_max_deg"]
+    assert not s["diverged"] and (s["e_max_deg"][0] < 1.0) == own_prior, s["e_max_deg"]
 
 
 @pytest.mark.parametrize("own_kappa", [True, False])

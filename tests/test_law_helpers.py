@@ -383,6 +383,7 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"adaptation": "ls", "excitation_hz": (1.0, 2.0)}, "identification input: .* excitation_hz 3 frequencies > 0"),
     ({"excitation_deg": 0.5}, "serves the least-squares"),
     ({"adaptation": "ls", "ls_beta_p0": 0.0}, "ls_beta_p0 must be a positive covariance below ls_pmax"),
+    ({"adaptation": "ls", "ls_yaw_control_p0": 2e9}, "ls_yaw_control_p0 must be a positive covariance below ls_pmax"),
     ({"allocation_weights": float("inf")}, "omega_max, omegadot_max, u_rate and allocation_weights positive"),
     ({"c11": 2e4}, "gain c11 must be at most 10000"),
     ({"actuator_wn": 0.0}, "filter_wn, filter_zeta and actuator_wn must be positive"),
@@ -433,6 +434,24 @@ def test_the_sideslip_derivatives_and_the_rudders_roll_start_at_their_own_covari
     assert np.all(xi[sorted(changed)] == 1e9)
     rule = identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
     assert rule["ls_beta_p0"] == IDENTIFICATION_P0 / 10
+
+
+def test_the_yaw_control_derivatives_start_at_their_own_covariance():
+    # ls_yaw_control_p0 lands on the diagonal entries of n_delta_a and n_delta_r, by name, and
+    # nowhere else; the identification rule gives them 0.3 of the others' P0
+    from jsbadapt.law import (IDENTIFICATION_P0, LS_P_OFF, LS_SIZES, LS_THETA, LS_YAW_CONTROL_PLACE, WUH,
+                              identification_input)
+    from jsbadapt.names import WU_NAMES
+    offsets = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])
+    named = {WUH.start + WU_NAMES.index(n) for n in ("n_delta_a", "n_delta_r")}
+    assert {int(LS_THETA[offsets[a] + j]) for a, j in LS_YAW_CONTROL_PLACE} == named
+    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, ls_yaw_control_p0=3e9)
+    plain = initial_state(np.ones(7), 0.1, ls_p0=1e10)
+    changed = {int(i) for i in np.flatnonzero(xi != plain)}
+    assert changed == {LS_P_OFF[a] + j * LS_SIZES[a] + j for a, j in LS_YAW_CONTROL_PLACE}
+    assert np.all(xi[sorted(changed)] == 3e9)
+    rule = identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
+    assert rule["ls_yaw_control_p0"] == pytest.approx(0.3 * IDENTIFICATION_P0)
 
 
 def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_cosine():
