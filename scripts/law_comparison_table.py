@@ -23,14 +23,13 @@ def group(s):
         parts.append(f"{s['turbulence']} turbulence{{t}}")
     if s["sensor_noise_deg"] or s["sensor_delay_s"]:
         parts.append("noise{n} + 10 ms delay")
-    dist = "all of them together{t}{n}" if len(parts) == 4 else " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
+    dist = "all of them together{t}{n_all}" if len(parts) == 4 else " + ".join(parts) or f"calm, {s['rate_hz']:g} Hz"
     return law, s["maneuver"], dist
 
 
-def draws(cases, key, label):
-    """`` x N label`` for the N values of ``key`` the cases fly, where more than one."""
-    n = len({c.get(key) for c in cases})
-    return f" x{n}{label}" if n > 1 else ""
+def draws(cases, key):
+    """The number of values of ``key`` the cases fly."""
+    return len({c[key] if key in c else c["settings"].get(key) for c in cases})     # a sensor seed is a setting only
 
 
 def main(run_dir):
@@ -43,7 +42,9 @@ def main(run_dir):
     print("| --- | --- | " + " | ".join("---" for _ in laws) + " |")
     for man, dist in sorted({(k[1], k[2]) for k in groups}):
         every = [c for law in laws for c in groups.get((law, man, dist), [])]
-        condition = dist.format(t=draws(every, "turbulence_seed", ""), n=draws(every, "sensor_seed", " noise seeds"))
+        nt, nn = draws(every, "turbulence_seed"), draws(every, "sensor_seed")
+        condition = dist.format(t=f" x{nt}" if nt > 1 else "", n=f" x{nn}" if nn > 1 else "",
+                                n_all=f" (noise x{nn})" if nn > 1 else "")
         cells = []
         for law in laws:
             cases = groups.get((law, man, dist), [])
