@@ -418,40 +418,26 @@ def test_the_identifiers_state_layout_and_start():
     assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES) + 1  # the filters at rest, only P's diagonals
 
 
-def test_the_sideslip_derivatives_and_the_rudders_roll_start_at_their_own_covariance():
-    # ls_beta_p0 lands on the diagonal entries of l_beta, l_delta_r and n_beta, by name, and
-    # nowhere else; the identification rule gives them a tenth of the others' P0
-    from jsbadapt.law import (IDENTIFICATION_P0, LS_BETA_PLACE, LS_P_OFF, LS_SIZES, LS_THETA, W2H, WUH,
-                              identification_input)
+@pytest.mark.parametrize("option, place, names, share", [
+    ("ls_beta_p0", "LS_BETA_PLACE", ("l_beta", "l_delta_r", "n_beta"), 0.1),
+    ("ls_yaw_control_p0", "LS_YAW_CONTROL_PLACE", ("n_delta_a", "n_delta_r"), 0.3),
+])
+def test_the_derivatives_with_a_prior_of_their_own_start_at_their_own_covariance(option, place, names, share):
+    # the option lands on the diagonal entries of the derivatives it names, by name, and nowhere
+    # else; the identification rule gives them their share of the others' P0 (the sideslip
+    # derivatives a tenth, the yaw control derivatives 0.3)
+    from jsbadapt import law
     from jsbadapt.names import W2_NAMES, WU_NAMES
-    offsets = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])
-    named = {W2H.start + W2_NAMES.index(n) for n in ("l_beta", "n_beta")} | {WUH.start + WU_NAMES.index("l_delta_r")}
-    assert {int(LS_THETA[offsets[a] + j]) for a, j in LS_BETA_PLACE} == named
-    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, ls_beta_p0=1e9)
+    places = getattr(law, place)
+    named = {law.W2H.start + W2_NAMES.index(n) if n in W2_NAMES else law.WUH.start + WU_NAMES.index(n) for n in names}
+    assert {int(law.LS_THETA[law.LS_OFFSETS[a] + j]) for a, j in places} == named
+    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, **{option: 2e9})
     plain = initial_state(np.ones(7), 0.1, ls_p0=1e10)
     changed = {int(i) for i in np.flatnonzero(xi != plain)}
-    assert changed == {LS_P_OFF[a] + j * LS_SIZES[a] + j for a, j in LS_BETA_PLACE}
-    assert np.all(xi[sorted(changed)] == 1e9)
-    rule = identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
-    assert rule["ls_beta_p0"] == IDENTIFICATION_P0 / 10
-
-
-def test_the_yaw_control_derivatives_start_at_their_own_covariance():
-    # ls_yaw_control_p0 lands on the diagonal entries of n_delta_a and n_delta_r, by name, and
-    # nowhere else; the identification rule gives them 0.3 of the others' P0
-    from jsbadapt.law import (IDENTIFICATION_P0, LS_P_OFF, LS_SIZES, LS_THETA, LS_YAW_CONTROL_PLACE, WUH,
-                              identification_input)
-    from jsbadapt.names import WU_NAMES
-    offsets = (0, LS_SIZES[0], LS_SIZES[0] + LS_SIZES[1])
-    named = {WUH.start + WU_NAMES.index(n) for n in ("n_delta_a", "n_delta_r")}
-    assert {int(LS_THETA[offsets[a] + j]) for a, j in LS_YAW_CONTROL_PLACE} == named
-    xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, ls_yaw_control_p0=3e9)
-    plain = initial_state(np.ones(7), 0.1, ls_p0=1e10)
-    changed = {int(i) for i in np.flatnonzero(xi != plain)}
-    assert changed == {LS_P_OFF[a] + j * LS_SIZES[a] + j for a, j in LS_YAW_CONTROL_PLACE}
-    assert np.all(xi[sorted(changed)] == 3e9)
-    rule = identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
-    assert rule["ls_yaw_control_p0"] == pytest.approx(0.3 * IDENTIFICATION_P0)
+    assert changed == {law.LS_P_OFF[a] + j * law.LS_SIZES[a] + j for a, j in places}
+    assert np.all(xi[sorted(changed)] == 2e9)
+    rule = law.identification_input(100.0, np.radians([80.0, 120.0, 60.0]))
+    assert rule[option] == pytest.approx(share * law.IDENTIFICATION_P0)
 
 
 def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_cosine():
