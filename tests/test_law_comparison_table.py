@@ -1,0 +1,45 @@
+"""scripts/law_comparison_table.py: the README's table of a law_comparison campaign, from case
+summaries written here (their fields as jsbadapt batch writes them)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "law_comparison_table.py"
+spec = importlib.util.spec_from_file_location("law_comparison_table", SCRIPT)
+table = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(table)
+
+
+def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True):
+    return {"adaptation": "ls" if law == "least-squares" else "lyapunov", "command_filter": law == "constraint-aware",
+            "maneuver": "paper-fig3", "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
+            "turbulence_seed": turbulence_seed, "sensor_noise_deg": [0.1] * 7 if noise else None,
+            "sensor_delay_s": 0.01 if noise else 0.0, "rate_hz": 100.0, "e_max_deg": e_max, "diverged": diverged,
+            "settings": {"sensor_seed": sensor_seed} if noise else {}}
+
+
+def test_the_table_pools_the_turbulence_and_noise_draws_and_names_them(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    cases = []
+    for t in (1, 2, 3):
+        for n in (0, 1):
+            cases.append(summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist()))
+            cases.append(summary("paper", t, n, [99.0] * 3, diverged=True))
+            cases.append(summary("constraint-aware", t, n, rng.uniform(1.0, 5.0, 3).tolist(), diverged=t == 1))
+        cases.append(summary("least-squares", t, None, rng.uniform(0.1, 1.0, 3).tolist(), noise=False))
+    for i, s in enumerate(cases):
+        (tmp_path / "cases" / str(i)).mkdir(parents=True)
+        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    table.main(str(tmp_path))
+    rows = {r.split("|")[2].strip(): [c.strip() for c in r.split("|")[3:6]]
+            for r in capsys.readouterr().out.splitlines()[2:]}
+    assert set(rows) == {"light turbulence x3 + noise x2 + 10 ms delay", "light turbulence x3"}
+    paper, cfb, ls = rows["light turbulence x3 + noise x2 + 10 ms delay"]
+    assert paper == "6/6 diverged"
+    flown = [s["e_max_deg"] for s in cases if s["command_filter"] and not s["diverged"]]
+    assert cfb == "2/6 diverged; p95 " + ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
+    flown = [s["e_max_deg"] for s in cases if s["adaptation"] == "ls" and s["sensor_noise_deg"]]
+    assert ls == "p95 " + ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
