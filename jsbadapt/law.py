@@ -346,9 +346,7 @@ class LawConfig:
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
-        if self.ls_alpha_p0 is not None and not (math.isfinite(self.ls_alpha_p0) and 0 < self.ls_alpha_p0 < self.ls_pmax):
-            raise InputError(f"ls_alpha_p0 must be a positive covariance below ls_pmax, got {self.ls_alpha_p0!r}")
-        for name in ("ls_beta_p0", "ls_yaw_control_p0"):
+        for name in ("ls_alpha_p0", "ls_beta_p0", "ls_yaw_control_p0"):
             p0 = getattr(self, name)
             if p0 is not None and not (math.isfinite(p0) and 0 < p0 < self.ls_pmax):
                 raise InputError(f"{name} must be a positive covariance below ls_pmax, got {p0!r}")
@@ -956,8 +954,9 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
         m2 = 1 + kappa phif^T P phif
 
     ``kappa`` (s, one an axis: ``ls_kappa``) bounds the speed of adaptation along any regressor
-    direction to 1/kappa (so a forward-Euler step of the law, dt < kappa, cannot overshoot); the forgetting keeps the
-    identifier alert to a parameter the regressors stop exciting, and tr P stays below pmax.
+    direction to 1/kappa (so a forward-Euler step of the law, dt < kappa, cannot overshoot); the
+    forgetting keeps the identifier alert to a parameter the regressors stop exciting, and tr P
+    stays below pmax.
     The regressors need the deflections the surfaces make, not the ones commanded: a ten-fold
     command of a 10 % start runs into the rate limits, and a regressor of commands would read that
     as a weak surface. With ``ls_actuators`` the identifier models the actuators as JSBSim moves
