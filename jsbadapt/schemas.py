@@ -270,7 +270,7 @@ class LawFile(Table):
     ls_w1_p0: Positive | None = Field(None, description="least squares: z_alpha's identifier's initial covariance "
                                                         "(none: ls_p0)")
     ls_w1_kappa: Positive | None = Field(None, description="least squares: z_alpha's identifier's normalisation "
-                                                           "(none: ls_kappa)")
+                                                           "(none: the pitch axis's ls_kappa)")
     ls_w1_highpass: NonNegative | None = Field(None, description="least squares: z_alpha's identifier's high-pass, "
                                                                  "rad/s (none: ls_highpass)")
     z_alpha_range: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
