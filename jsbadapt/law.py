@@ -1454,7 +1454,10 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     weighs less against the input), ``ls_p0`` ``IDENTIFICATION_P0`` (1e10: a degree of input through
     1/(s + 10) at 57 rad/s is a regressor of 3e-4, so 3 s of it is information of about 1e-7, and at
     1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
-    ``IDENTIFICATION_KAPPA`` (0.04 s in roll, 0.02 in pitch and yaw). Measured on JSBSim (f16-fig1,
+    ``IDENTIFICATION_KAPPA`` (0.04 s in roll, 0.02 in pitch and yaw), its ``ls_pmax`` 11 P0 (the
+    ceiling of tr P, which the forgetting term ``beta (1 - tr P / pmax)`` needs above the roll
+    axis's starting trace, 9 P0: with the forgetting off, as by default, its value does not act; the
+    law's default, 1.1e9, is 11 times its P0 of 1e8 for the same reason). Measured on JSBSim (f16-fig1,
     paper-fig3 from 10 %): at P0 1e8 and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10
     with the high-pass at 1 rad/s one flight in light turbulence with noise diverged. Roll's 0.04:
     at sea level in light turbulence the first samples, fewer than the roll axis's nine parameters,
