@@ -338,10 +338,10 @@ class LawConfig:
             raise InputError(f"adaptation must be one of {', '.join(ADAPTATIONS)}, got {self.adaptation!r}")
         if self.adaptation == "ls" and self.command_filter:
             raise InputError("the least-squares adaptation flies the law without the command filter")
-        kappa = np.asarray(self.ls_kappa, float).ravel()
-        if kappa.size not in (1, 3):
+        kappa = np.asarray(self.ls_kappa)
+        if kappa.dtype.kind not in "iuf" or kappa.ndim > 1 or kappa.size not in (1, 3):
             raise InputError(f"ls_kappa: one value, or one an axis (roll, pitch, yaw), got {self.ls_kappa!r}")
-        kappa = np.broadcast_to(kappa, (3,)).copy()
+        kappa = np.broadcast_to(kappa.astype(float).ravel(), (3,)).copy()
         ls = (self.ls_filter, *kappa, self.ls_forgetting, self.ls_p0, self.ls_pmax, self.ls_highpass)
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
@@ -1456,8 +1456,10 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     1e8 the prior 1/P0 still weighed against it) and ``ls_kappa``
     ``IDENTIFICATION_KAPPA`` (0.04 s in roll, 0.02 in pitch and yaw), its ``ls_pmax`` 11 P0 (the
     ceiling of tr P, which the forgetting term ``beta (1 - tr P / pmax)`` needs above the roll
-    axis's starting trace, 9 P0: with the forgetting off, as by default, its value does not act; the
-    law's default, 1.1e9, is 11 times its P0 of 1e8 for the same reason). Measured on JSBSim (f16-fig1,
+    axis's starting trace, 9 P0; any value above that serves, and with the forgetting off, as by
+    default, it does not act: 11 is the law's default ratio, 1.1e9 to its P0 of 1e8, kept). The
+    priors' covariances are absolute, not shares of ``ls_p0``: a law file that sets its own
+    ``ls_p0`` with the input sets them too, or they keep the rule's. Measured on JSBSim (f16-fig1,
     paper-fig3 from 10 %): at P0 1e8 and kappa 0.05 m_delta_e stayed 25-28 % off at 1 kHz; at P0 1e10
     with the high-pass at 1 rad/s one flight in light turbulence with noise diverged. Roll's 0.04:
     at sea level in light turbulence the first samples, fewer than the roll axis's nine parameters,
@@ -1490,7 +1492,7 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     seed 0), n_delta_r at Remark 1's floor (0.05 of its value) and n_delta_a 4 times its value by
     0.1 s, so the law yawed with the aileron and rolled with the rudder (24 deg): roll e_max 3.1 deg.
     Measured (20 seeds at each of sensor seeds 0-3): that case's roll p95 at sensor seed 0 2.9 deg
-    at 1e10, 1.65 with n_delta_r alone at 1e9, 0.47 with both at 3e9 (0.46-0.48 at seeds 1-3, as
+    at 1e10, 1.65 with n_delta_r alone at 1e9, 0.47 with both at 3e9 (0.41-0.48 at seeds 1-3, as
     before); paper-fig3's light turbulence with noise 0.78 -> 0.79 over the 80 flights, its every
     disturbance together 2.97 -> 3.05; at 1e9 both, n_delta_a missed the learning target (-20.8 %
     at 3 s, paper-fig3 at 1 kHz; -19.9 at 3e9 as at 1e10). At least ``IDENTIFICATION_SAMPLES``

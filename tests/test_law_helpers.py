@@ -394,6 +394,9 @@ def test_the_identifiers_latency_is_bounded_by_its_register():
     ({"adaptation": "ls", "ls_alpha_p0": -1.0}, "ls_alpha_p0 must be a positive covariance below ls_pmax"),
     ({"adaptation": "ls", "ls_residual": 1.5}, "ls_residual must be between 0 and 1"),
     ({"adaptation": "ls", "ls_kappa": (0.02, 0.04)}, "ls_kappa: one value, or one an axis"),
+    ({"adaptation": "ls", "ls_kappa": "0.04"}, "ls_kappa: one value, or one an axis"),
+    ({"adaptation": "ls", "ls_kappa": True}, "ls_kappa: one value, or one an axis"),
+    ({"adaptation": "ls", "ls_kappa": [[0.04, 0.02, 0.02]]}, "ls_kappa: one value, or one an axis"),
     ({"adaptation": "ls", "ls_kappa": (0.02, -0.04, 0.02)}, "ls_kappa, ls_forgetting >= 0"),
 ])
 def test_law_options_out_of_their_range_are_refused(options, message):
