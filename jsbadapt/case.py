@@ -121,7 +121,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     model (:func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
-    1 kHz and 100 Hz fly up to 4.3 % worse than from 10 %, because its P0 1e10 lets the first data
+    1 kHz and 100 Hz fly up to 4.3 % worse than from 10 % at c41aa9e's law, because its P0 1e10 lets the first data
     override the start and e_max falls inside its window), and its identifier's covariances start
     at :data:`KNOWN_MODEL_P0` (1e5) instead of 1e8, so that the first data in closed loop, where a
     gust's moment and the surface answering it are correlated, cannot tear the start down (measured
