@@ -17,7 +17,8 @@ from . import maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
-from .law import W1H, W2H, WUH, LawConfig, identification_input, initial_state, modular_gains, project_estimates
+from .law import (LS_PRIORS, W1H, W2H, WUH, LawConfig, identification_input, initial_state, modular_gains,
+                  project_estimates)
 from .maneuvers import Maneuver
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -200,8 +201,8 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
     xi0 = initial_state(reference.wu, float(fraction), case.command_filter,
-                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0, cfg.ls_alpha_p0, cfg.ls_beta_p0,
-                        cfg.ls_yaw_control_p0)
+                        cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0,
+                        **{name: getattr(cfg, name) for name in LS_PRIORS})
     if case.oracle:
         if truth is None:
             raise InputError("--oracle needs the true parameters: it is for the surrogate plant")

@@ -83,6 +83,8 @@ LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 LS_ALPHA_PLACE = ((0, 7), (2, 6))
 LS_BETA_PLACE = ((0, 0), (0, 8), (2, 0))
 LS_YAW_CONTROL_PLACE = ((2, 5), (2, 7))
+# each prior's option (a LawConfig field and initial_state's keyword) and the places it sets
+LS_PRIORS = {"ls_alpha_p0": LS_ALPHA_PLACE, "ls_beta_p0": LS_BETA_PLACE, "ls_yaw_control_p0": LS_YAW_CONTROL_PLACE}
 # (axis, place) of the damping derivatives ``ls_damping_bound`` holds at or below zero: l_p (m_q's and
 # n_r's signs are as known, but held there they cost more than they gave: modular_gains)
 LS_DAMPING_PLACE = ((0, 1),)
@@ -346,7 +348,7 @@ class LawConfig:
         if not all(math.isfinite(v) for v in ls) or min(ls) < 0 or self.ls_filter <= 0 or self.ls_p0 <= 0 \
                 or self.ls_pmax <= self.ls_p0:
             raise InputError("least squares: ls_filter, ls_p0 > 0, ls_kappa, ls_forgetting >= 0, ls_pmax > ls_p0")
-        for name in ("ls_alpha_p0", "ls_beta_p0", "ls_yaw_control_p0"):
+        for name in LS_PRIORS:
             p0 = getattr(self, name)
             if p0 is not None and not (math.isfinite(p0) and 0 < p0 < self.ls_pmax):
                 raise InputError(f"{name} must be a positive covariance below ls_pmax, got {p0!r}")
@@ -486,20 +488,23 @@ class LawOutput(NamedTuple):
 
 def initial_state(wu_reference: np.ndarray, wu_fraction: float = 0.1, command_filter: bool = False,
                   ls_p0: float | None = None, ls_w1_p0: float | None = None,
-                  ls_alpha_p0: float | None = None, ls_beta_p0: float | None = None,
-                  ls_yaw_control_p0: float | None = None) -> np.ndarray:
+                  **priors: float | None) -> np.ndarray:
     """``xi(0)``: xs = 0, w1h = 0, w2h = 0, wuh = ``wu_fraction`` x the reference wu (the paper's);
     with the command filter, its states at rest after them; with ``ls_p0`` the least-squares
     identifier's: filters at rest (the aircraft starts trimmed), covariances ``ls_p0 I`` (z_alpha's
     ``ls_w1_p0`` where given, l_alpha_delta_a's and n_alpha_delta_a's ``ls_alpha_p0``, l_beta's,
-    l_delta_r's and n_beta's ``ls_beta_p0``, n_delta_a's and n_delta_r's ``ls_yaw_control_p0``)."""
+    l_delta_r's and n_beta's ``ls_beta_p0``, n_delta_a's and n_delta_r's ``ls_yaw_control_p0``:
+    ``priors`` by the names of :data:`LS_PRIORS`, none for ``ls_p0``)."""
+    unknown = set(priors) - set(LS_PRIORS)
+    if unknown:
+        raise TypeError(f"initial_state() got an unexpected keyword argument {sorted(unknown)[0]!r}")
     xi = np.zeros(XI_CFB_SIZE if command_filter else XI_SIZE if ls_p0 is None else XI_LS_SIZE)
     xi[WUH] = wu_fraction * np.asarray(wu_reference, float)
     if ls_p0 is not None:
         for n, o in zip(LS_SIZES, LS_P_OFF):
             xi[o:o + n * n] = (ls_p0 * np.eye(n)).ravel()
-        for places, p0 in ((LS_ALPHA_PLACE, ls_alpha_p0), (LS_BETA_PLACE, ls_beta_p0),
-                           (LS_YAW_CONTROL_PLACE, ls_yaw_control_p0)):
+        for name, places in LS_PRIORS.items():
+            p0 = priors.get(name)
             for a, j in places if p0 is not None else ():
                 xi[LS_P_OFF[a] + j * LS_SIZES[a] + j] = p0
         xi[LS_W1P] = ls_p0 if ls_w1_p0 is None else ls_w1_p0

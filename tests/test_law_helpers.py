@@ -421,17 +421,17 @@ def test_the_identifiers_state_layout_and_start():
     assert np.count_nonzero(xi[XI_SIZE:]) == sum(LS_SIZES) + 1  # the filters at rest, only P's diagonals
 
 
-@pytest.mark.parametrize("option, place, names, share", [
-    ("ls_beta_p0", "LS_BETA_PLACE", ("l_beta", "l_delta_r", "n_beta"), 0.1),
-    ("ls_yaw_control_p0", "LS_YAW_CONTROL_PLACE", ("n_delta_a", "n_delta_r"), 0.3),
+@pytest.mark.parametrize("option, names, share", [
+    ("ls_beta_p0", ("l_beta", "l_delta_r", "n_beta"), 0.1),
+    ("ls_yaw_control_p0", ("n_delta_a", "n_delta_r"), 0.3),
 ])
-def test_the_derivatives_with_a_prior_of_their_own_start_at_their_own_covariance(option, place, names, share):
+def test_the_derivatives_with_a_prior_of_their_own_start_at_their_own_covariance(option, names, share):
     # the option lands on the diagonal entries of the derivatives it names, by name, and nowhere
     # else; the identification rule gives them their share of the others' P0 (the sideslip
     # derivatives a tenth, the yaw control derivatives 0.3)
     from jsbadapt import law
     from jsbadapt.names import W2_NAMES, WU_NAMES
-    places = getattr(law, place)
+    places = law.LS_PRIORS[option]
     named = {law.W2H.start + W2_NAMES.index(n) if n in W2_NAMES else law.WUH.start + WU_NAMES.index(n) for n in names}
     assert {int(law.LS_THETA[law.LS_OFFSETS[a] + j]) for a, j in places} == named
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e10, **{option: 2e9})
