@@ -297,7 +297,8 @@ class Prepared:
 
 def prepare(case: Case) -> Prepared:
     """Everything about a case but the flying (every problem an :class:`InputError`)."""
-    maneuver = maneuvers.load(case.maneuver)
+    ac = load_aircraft(case.aircraft)
+    maneuver = maneuvers.load(case.maneuver, ac.directory)
     if case.duration_s is not None:
         maneuver = maneuver.with_duration(case.duration_s)
     if not (isinstance(case.rate_hz, (int, float)) and math.isfinite(case.rate_hz) and case.rate_hz > 0):
@@ -308,7 +309,6 @@ def prepare(case: Case) -> Prepared:
     if steps > MAX_STEPS:
         raise InputError(f"{maneuver.duration_s:g} s at {case.rate_hz:g} Hz is {steps:.3g} steps, more than the "
                          f"{MAX_STEPS:,} a run records (about 4 GB of memory)")
-    ac = load_aircraft(case.aircraft)
     fc = case.fc or maneuver.fc or "FC1"
     ac.flight_condition(fc)
     if case.params:

@@ -16,8 +16,10 @@ A maneuver file (the contract of ``architecture.md``)::
     [reference]                       # optional: published figures shown beside a run's
     e_max_deg = [0.26, 0.11, 0.013]
 
-A maneuver is named by a file's path or by its name on the search path of :mod:`jsbadapt.data_path`
-(``./maneuvers``, the user data directory, the package's own ``data/maneuvers``: the built-in ones).
+A maneuver is named by a file's path or by its name: first in the flown aircraft's own
+``maneuvers/`` folder (where ``jsbadapt onboard`` writes its ``fig1-FC1`` and the rest), then on the
+search path of :mod:`jsbadapt.data_path` (``./maneuvers``, the user data directory, the package's own
+``data/maneuvers``: the built-in ones).
 """
 
 from __future__ import annotations
@@ -80,15 +82,19 @@ def from_dict(data: dict, where: str) -> Maneuver:
                     m.reference.model_dump(exclude_defaults=True))
 
 
-def load(name_or_path: str) -> Maneuver:
-    """A maneuver file by path, or a maneuver by name on the search path."""
+def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
+    """A maneuver file by path, or a maneuver by name: in ``aircraft_dir``'s ``maneuvers/`` folder
+    (the flown aircraft's own), then on the search path."""
     path = Path(name_or_path)
     if not path.suffix == ".toml" or not path.exists():
-        found = data_path.find("maneuvers", name_or_path)
+        own = None if aircraft_dir is None else Path(aircraft_dir) / "maneuvers" / f"{name_or_path}.toml"
+        found = own if own is not None and own.is_file() else data_path.find("maneuvers", name_or_path)
         if found is not None:
             path = found
         elif path.suffix != ".toml":
-            raise InputError(f"unknown maneuver {name_or_path!r} (found: {', '.join(data_path.names('maneuvers'))}; "
+            mine = sorted(f.stem for f in own.parent.glob("*.toml")) if own is not None and own.parent.is_dir() else []
+            where = f"{own.parent}: {', '.join(mine)}; " if mine else ""
+            raise InputError(f"unknown maneuver {name_or_path!r} (found: {where}{', '.join(data_path.names('maneuvers'))}; "
                              "jsbadapt list shows where; or give a .toml file)")
     data = read_toml(path, "maneuver file")
     return from_dict(data, str(path))

@@ -76,6 +76,24 @@ def test_a_maneuver_by_name_from_the_current_directory_flies(elsewhere, cli):
     assert s["maneuver"] == "nudge" and s["sim_time_s"] == pytest.approx(0.5)
 
 
+def test_an_aircraft_s_own_maneuver_by_name_flies_before_the_search_path(elsewhere, cli, f16):
+    # what jsbadapt onboard writes, aircraft/<name>/maneuvers/fig1-FC1.toml, is flown as --maneuver fig1-FC1
+    mine = elsewhere / "aircraft" / "f16-mine"
+    shutil.copytree(f16.directory, mine)
+    (mine / "maneuvers").mkdir()
+    (mine / "maneuvers" / "nudge.toml").write_text(SHORT.format(name="nudge-own", phi=5.0))
+    (elsewhere / "maneuvers").mkdir()
+    (elsewhere / "maneuvers" / "nudge.toml").write_text(SHORT.format(name="nudge-cwd", phi=6.0))
+    assert load("nudge", mine).name == "nudge-own" and load("nudge").name == "nudge-cwd"
+    assert load("paper-fig3", mine).outputs == "phi-theta-beta"       # the search path after the aircraft's
+    rc, out, err = cli("fly", "--plant", "surrogate", "--aircraft", "f16-mine", "--maneuver", "nudge", "--no-plots")
+    assert rc == 0, err
+    s = json.loads((elsewhere / "runs" / "nudge-own-surrogate-FC1" / "summary.json").read_text())
+    assert s["maneuver"] == "nudge-own" and s["sim_time_s"] == pytest.approx(0.5)
+    rc, out, err = cli("fly", "--plant", "surrogate", "--aircraft", "f16-mine", "--maneuver", "fig9", "--no-plots")
+    assert rc == 2 and err.count("\n") == 1 and f"{(mine / 'maneuvers').resolve()}: nudge;" in err
+
+
 def test_list_shows_what_is_found_where(elsewhere, cli):
     (elsewhere / "maneuvers").mkdir()
     (elsewhere / "maneuvers" / "paper-fig3.toml").write_text(SHORT.format(name="local", phi=1.0))
