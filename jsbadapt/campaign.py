@@ -110,7 +110,9 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                 if mc:
                     settings.update(draw=d, seed=seed, **{k: v for k, v in rels.items() if v})
                 key = json.dumps(settings, sort_keys=True)
-                tags = [str(base[a]) for a in ("maneuver", "plant", "fc", "turbulence") if a in base]
+                # an aircraft on the grid names its cases (a folder's name: the maneuver may be its own)
+                tags = [Path(base["aircraft"]).name] if "aircraft" in axes_given else []
+                tags += [str(base[a]) for a in ("maneuver", "plant", "fc", "turbulence") if a in base]
                 tags += [f"{fmt}".format(base[a]) for a, fmt in (("turbulence_seed", "s{}"), ("sensor_seed", "n{}"),
                                                                    ("rate_hz", "{:g}Hz"), ("initial_wu_fraction", "wu{:g}"))
                          if a in base]

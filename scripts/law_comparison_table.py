@@ -1,13 +1,16 @@
-"""The README table of a law_comparison campaign: per maneuver and disturbance, for each law, how
-many cases diverged and e_max (deg; its 95th percentile over the seeds that flew to the end).
+"""The README's tables of a campaign: per maneuver and disturbance, for each law, how many cases
+diverged and e_max (deg; its 95th percentile over the seeds that flew to the end); or, with ``--by
+aircraft``, per aircraft and maneuver, for each disturbance.
 
     python scripts/law_comparison_table.py runs/law-comparison
+    python scripts/law_comparison_table.py runs/fleet-turbulence --by aircraft
 """
 
+import argparse
 import glob
 import json
-import sys
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 
@@ -32,31 +35,51 @@ def draws(cases, key):
     return len({c[key] if key in c else c["settings"].get(key) for c in cases})     # a sensor seed is a setting only
 
 
-def main(run_dir):
+def cell(cases) -> str:
+    """How many of ``cases`` diverged, and the p95 of the others' e_max (one case: its e_max)."""
+    flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
+    div = sum(c["diverged"] for c in cases)
+    text = f"{div}/{len(cases)} diverged" if div else ""
+    if flown:
+        p95 = ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
+        text += ("; " if text else "") + (f"p95 {p95}" if len(cases) > 1 else p95)
+    return text
+
+
+def condition(dist: str, cases) -> str:
+    """A disturbance's name with the draws its cases fly (x20 turbulence seeds, x4 noise draws)."""
+    nt, nn = draws(cases, "turbulence_seed"), draws(cases, "sensor_seed")
+    return dist.format(t=f" x{nt}" if nt > 1 else "", n=f" x{nn}" if nn > 1 else "",
+                       n_all=f" (noise x{nn})" if nn > 1 else "")
+
+
+def main(run_dir, by: str = "law"):
     groups = defaultdict(list)
     for path in glob.glob(f"{run_dir}/cases/*/summary.json"):
         s = json.load(open(path))
-        groups[group(s)].append(s)
+        groups[(Path(s.get("aircraft", "f16")).name, *group(s))].append(s)
+    if by == "aircraft":
+        dists = sorted({k[3] for k in groups})
+        heads = [condition(d, [c for k, v in groups.items() if k[3] == d for c in v]) for d in dists]
+        print("| aircraft | maneuver | " + " | ".join(heads) + " |")
+        print("| --- | --- | " + " | ".join("---" for _ in dists) + " |")
+        for ac, man in sorted({(k[0], k[2]) for k in groups}):
+            cells = [cell([c for k, v in groups.items() if (k[0], k[2], k[3]) == (ac, man, d) for c in v]) for d in dists]
+            print(f"| {ac} | {man} | " + " | ".join(cells) + " |")
+        return
     laws = ("paper", "constraint-aware", "least-squares")
     print("| maneuver | condition | " + " | ".join(laws) + " |")
     print("| --- | --- | " + " | ".join("---" for _ in laws) + " |")
-    for man, dist in sorted({(k[1], k[2]) for k in groups}):
-        every = [c for law in laws for c in groups.get((law, man, dist), [])]
-        nt, nn = draws(every, "turbulence_seed"), draws(every, "sensor_seed")
-        condition = dist.format(t=f" x{nt}" if nt > 1 else "", n=f" x{nn}" if nn > 1 else "",
-                                n_all=f" (noise x{nn})" if nn > 1 else "")
-        cells = []
-        for law in laws:
-            cases = groups.get((law, man, dist), [])
-            flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
-            div = sum(c["diverged"] for c in cases)
-            cell = f"{div}/{len(cases)} diverged" if div else ""
-            if flown:
-                p95 = ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
-                cell += ("; " if cell else "") + (f"p95 {p95}" if len(cases) > 1 else p95)
-            cells.append(cell)
-        print(f"| {man} | {condition} | " + " | ".join(cells) + " |")
+    for man, dist in sorted({(k[2], k[3]) for k in groups}):
+        rows = {law: [c for k, v in groups.items() if k[1:] == (law, man, dist) for c in v] for law in laws}
+        every = [c for law in laws for c in rows[law]]
+        print(f"| {man} | {condition(dist, every)} | " + " | ".join(cell(rows[law]) for law in laws) + " |")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", help="the campaign's --out folder")
+    parser.add_argument("--by", choices=("law", "aircraft"), default="law",
+                        help="columns: the laws (rows maneuver, disturbance), or the disturbances (rows aircraft, maneuver)")
+    args = parser.parse_args()
+    main(args.run_dir, args.by)

@@ -13,9 +13,9 @@ table = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(table)
 
 
-def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True):
-    return {"adaptation": "ls" if law == "least-squares" else "lyapunov", "command_filter": law == "constraint-aware",
-            "maneuver": "paper-fig3", "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
+def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True, aircraft="f16", maneuver="paper-fig3"):
+    return {"aircraft": aircraft, "adaptation": "ls" if law == "least-squares" else "lyapunov", "command_filter": law == "constraint-aware",
+            "maneuver": maneuver, "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
             "turbulence_seed": turbulence_seed, "sensor_noise_deg": [0.1] * 7 if noise else None,
             "sensor_delay_s": 0.01 if noise else 0.0, "rate_hz": 100.0, "e_max_deg": e_max, "diverged": diverged,
             "settings": {"sensor_seed": sensor_seed} if noise else {}}
@@ -43,3 +43,25 @@ def test_the_table_pools_the_turbulence_and_noise_draws_and_names_them(tmp_path,
     assert cfb == "2/6 diverged; p95 " + ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
     flown = [s["e_max_deg"] for s in cases if s["adaptation"] == "ls" and s["sensor_noise_deg"]]
     assert ls == "p95 " + ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
+
+
+def test_by_aircraft_a_row_an_aircraft_and_maneuver_a_column_a_disturbance(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    cases = [summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist(), aircraft=ac, maneuver=m,
+                     diverged=(ac, m, t, n) == ("aircraft/T38", "fig3-FC2", 2, 1))
+             for ac in ("aircraft/T38", "A4") for m in ("fig1-FC1", "fig3-FC2") for t in (1, 2) for n in (0, 1)]
+    cases += [summary("least-squares", t, None, rng.uniform(0.1, 1.0, 3).tolist(), noise=False, aircraft=ac, maneuver=m)
+              for ac in ("aircraft/T38", "A4") for m in ("fig1-FC1", "fig3-FC2") for t in (1, 2, 3)]
+    for i, s in enumerate(cases):
+        (tmp_path / "cases" / str(i)).mkdir(parents=True)
+        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    table.main(str(tmp_path), by="aircraft")
+    lines = capsys.readouterr().out.splitlines()
+    assert [c.strip() for c in lines[0].split("|")[1:-1]] == [
+        "aircraft", "maneuver", "light turbulence x3", "light turbulence x2 + noise x2 + 10 ms delay"]
+    rows = {tuple(c.strip() for c in r.split("|")[1:3]): [c.strip() for c in r.split("|")[3:5]] for r in lines[2:]}
+    assert set(rows) == {(a, m) for a in ("T38", "A4") for m in ("fig1-FC1", "fig3-FC2")}
+    mine = [s for s in cases if s["aircraft"] == "aircraft/T38" and s["maneuver"] == "fig3-FC2" and s["sensor_noise_deg"]]
+    flown = [s["e_max_deg"] for s in mine if not s["diverged"]]
+    assert rows[("T38", "fig3-FC2")][1] == "1/4 diverged; p95 " + ", ".join(
+        f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
