@@ -139,6 +139,10 @@ GEARING = 8.0
 # the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
 # below which its output loop takes the high gain (modular_gains)
 SIDESLIP_RATE_LOOP = 15.0
+# the sideslip loop's small-error gearing, rad of rudder per rad of sideslip below the knee
+# (c22 (c11 + K0) / b there): the F-16's (15 x 15 / 3.02), past which a weaker rudder's rate loop
+# slows (modular_gains)
+SIDESLIP_GEARING = 75.0
 SIDESLIP_KNEE_DEG = 0.1
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
@@ -1336,13 +1340,32 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     The cap keeps the fastest poles (rad/s) at a seventh of the sample rate (Hz) or less, where a
     sampled and held law loses little phase. Sideslip, whose surface is the weakest (the F-16's
     rudder: 3 per rad s^2, w 4.9 rad/s) and whose error a crosswind steps, takes a nonlinear output
-    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz)``, beyond the knee
-    (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b / c22, c22)`` (the same gearing, split 1 : 4),
-    below it ``c11 = c22``: calm-air sideslip tracks with the high gain (f16-fig1 at 100 Hz from 10 %:
-    beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's 1.8 deg step meets
-    the gearing. Roll and pitch keep the linear loop: the same knee there cost more under the
-    issue's sensor noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with
-    noise and delay, roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
+    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz, sqrt(75 b))``, beyond
+    the knee (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b / c22, c22)`` (the same gearing,
+    split 1 : 4), below it ``c11 = c22``: calm-air sideslip tracks with the high gain (f16-fig1 at
+    100 Hz from 10 %: beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's
+    1.8 deg step meets the gearing. Below the knee the rudder is geared at about ``c22^2 / b``,
+    which :data:`SIDESLIP_GEARING` (75, the F-16's: 15 x 15 / 3.02) caps: on a weaker rudder a fixed
+    15 rad/s geared it at 185-447 rad per rad (the F-80C's 1.26 per rad s^2, the Concorde's 1.22,
+    the T-38's 0.51 per unit of its normalised rudder), and turbulence held the rudder at its rate
+    limit 70-90 % of the steps, its roll coupling the roll error's source. Measured on JSBSim
+    (``python scripts/law_comparison_table.py --by aircraft`` of ``scripts/fleet_turbulence.toml``:
+    each onboarded aircraft's fig1 at FC1 and fig3 at FC2 at 100 Hz from 10 %, roll e_max p95 in deg
+    over 20 turbulence seeds, with the issue's noise 4 draws): light turbulence with noise, the T-38
+    1.6 -> 0.15 and 1.4 -> 0.45 (on its maneuvers onboarded again, below), the F-80C 1.8 -> 0.25 and 2.5 -> 0.38, the Concorde 1.5 -> 0.20 and
+    3.3 -> 0.51; moderate turbulence, the Concorde's fig3 5.3 -> 0.77. At a cap of 40 (sensor seed
+    0) roll fell further on the F-80C and calm sideslip rose (the T-38's fig1 at 1 kHz 0.027 deg);
+    at 160 the F-80C's and the Concorde's roll in light turbulence with noise came back to 0.8-2.2.
+    The F-16, F-15, A-4, F-4N and Global 5000 (``sqrt(75 b)`` above 15) fly as before to the digit.
+    What it costs: calm sideslip on the three (the T-38's fig1 at FC1 0.0053 -> 0.018 deg at 1 kHz,
+    over the paper's e_m of 0.013), so that ``jsbadapt onboard`` slows the T-38's maneuvers once or
+    twice more (its fig1 at FC1 to 0.483 of the paper's poles from 0.604, its fig3 at FC2 to 0.64
+    from 1), which then fly within e_m. Keeping the output loop's small-error gain at 15 over the
+    slower rate loop kept more of the calm sideslip (0.0089 deg) but only halved the turbulence's
+    roll (the T-38's 0.26, the F-80C's 0.49 and 0.69, the Concorde's 0.47 and 0.76; sensor seed 0).
+    Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
+    noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
+    roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
     The residual is cancelled at ``ls_residual_wn = min(50, 0.4 rate_hz)`` rad/s (one Euler step of
     the law moves its filters by at most 0.4 of their gap), on filters of its own: the identifier's
     stays at 10 rad/s, which learns faster. The output equations' residuals (cancelled by
@@ -1420,7 +1443,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         c11, K0, c22 = w / 5.0, 4.0 * w / 5.0, w.copy()
         # sideslip: the rate loop at SIDESLIP_RATE_LOOP, the output loop's large-error gain holding
         # the gearing, its small-error gain the rate loop's, below the knee
-        c22[2] = min(SIDESLIP_RATE_LOOP, 0.15 * rate_hz)
+        c22[2] = min(SIDESLIP_RATE_LOOP, 0.15 * rate_hz, math.sqrt(SIDESLIP_GEARING * b[2]))
         total = min(gearing * b[2] / c22[2], c22[2])
         large = c11.copy()
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0

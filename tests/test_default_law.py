@@ -9,7 +9,7 @@ import pytest
 
 from design_flight import rk4_flight
 from jsbadapt import maneuvers, model
-from jsbadapt.law import (GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _output_residual, _residual,
+from jsbadapt.law import (GEARING, SIDESLIP_GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _output_residual, _residual,
                           _sigma, initial_state, modular_gains)
 from jsbadapt.outputs import Phi_of, output_set
 from jsbadapt.surrogate import SurrogatePlant
@@ -26,6 +26,13 @@ def test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap(f16_sets):
     np.testing.assert_allclose(K0, 4 * large, rtol=1e-12)
     np.testing.assert_array_equal(c11[:2], large[:2])
     assert c22[2] == SIDESLIP_RATE_LOOP == c11[2] and g["s_knee_deg"] == [0.0, 0.0, SIDESLIP_KNEE_DEG]
+    # a weaker rudder is geared below the knee no harder than the F-16's: c22^2 / b at most SIDESLIP_GEARING
+    for weak in (0.5, 1.2, 2.9):
+        w = modular_gains(100.0, control_power=[b[0], b[1], weak])
+        rate, small = w["c22"][2], w["c11"][2]
+        assert small == rate < SIDESLIP_RATE_LOOP and rate * rate / weak == pytest.approx(SIDESLIP_GEARING, rel=1e-12)
+        assert rate * (w["c11_large"][2] + w["K0"][2]) / weak == pytest.approx(GEARING, rel=1e-12)
+    assert b[2] * SIDESLIP_GEARING > SIDESLIP_RATE_LOOP ** 2     # the F-16's own rudder is not capped
     slow = modular_gains(50.0, control_power=b)
     np.testing.assert_allclose(slow["c22"], [7.5, 7.5, 7.5], rtol=1e-12)
     assert max(slow["c11"]) == 7.5 and max(np.add(slow["c11_large"], slow["K0"])) <= 7.5

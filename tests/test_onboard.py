@@ -200,6 +200,24 @@ def test_t38_fig3_at_fc2_tracks_under_the_default_law_as_its_estimates_meet_thei
     assert rc == 0 and s["adaptation"] == "ls" and max(s["e_max_deg"]) < 0.05, (err, s["e_max_deg"])
 
 
+def test_t38_s_weak_rudder_is_geared_no_harder_than_the_f16_s_in_turbulence(t38_both, monkeypatch):
+    # the T-38's rudder (0.51 per unit, normalised) under the sideslip loop's fixed 15 rad/s was
+    # geared at 447 rad per rad below the knee: turbulence held it at its rate limit and its roll
+    # coupling rolled the aircraft (measured, seeds 1-6: roll 0.58-0.99 deg without the cap, 0.06-0.09 with)
+    import jsbadapt
+    from jsbadapt import law
+
+    def roll(cap):
+        monkeypatch.setattr(law, "SIDESLIP_GEARING", cap)
+        f = jsbadapt.fly(aircraft=str(t38_both.directory), maneuver="fig1-FC1", rate=100.0, plots=False,
+                         turbulence="light", turbulence_seed=1, sensor_noise=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05),
+                         sensor_delay=0.01)
+        assert not f.diverged and f.case.law.c22[2] == pytest.approx(min(15.0, math.sqrt(cap * 0.51)), rel=0.05)
+        return f.summary["e_max_deg"][0]
+
+    assert roll(law.SIDESLIP_GEARING) < 0.25 < 0.5 < roll(math.inf)
+
+
 def test_a_rad_aircraft_is_drawn_in_degrees(cli, tmp_path):
     rc, out, err = cli("fly", "--plant", "surrogate", "--duration", "0.5", "--no-plots", "--out", tmp_path / "r")
     assert rc == 0, err
