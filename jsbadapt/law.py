@@ -139,10 +139,9 @@ GEARING = 8.0
 # the sideslip channel's rate loop (rad/s, at most 0.15 x the sample rate) and the knee (deg of s)
 # below which its output loop takes the high gain (modular_gains)
 SIDESLIP_RATE_LOOP = 15.0
-# the sideslip loop's small-error gearing, rad of rudder per rad of sideslip below the knee
-# (c22 (c11 + K0) / b there): the F-16's (15 x 15 / 3.02), past which a weaker rudder's rate loop
-# slows (modular_gains)
-SIDESLIP_GEARING = 75.0
+# the sideslip loop's small-error gearing, rad of rudder per rad of sideslip below the knee (about
+# c22^2 / b there): the rate loop is at most sqrt(SIDESLIP_GEARING b) (modular_gains)
+SIDESLIP_GEARING = 55.0
 SIDESLIP_KNEE_DEG = 0.1
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
@@ -1340,29 +1339,33 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     The cap keeps the fastest poles (rad/s) at a seventh of the sample rate (Hz) or less, where a
     sampled and held law loses little phase. Sideslip, whose surface is the weakest (the F-16's
     rudder: 3 per rad s^2, w 4.9 rad/s) and whose error a crosswind steps, takes a nonlinear output
-    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz, sqrt(75 b))``, beyond
-    the knee (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b / c22, c22)`` (the same gearing,
-    split 1 : 4), below it ``c11 = c22``: calm-air sideslip tracks with the high gain (f16-fig1 at
-    100 Hz from 10 %: beta e_max 0.015 deg against 0.26 with the linear rule) while a crosswind's
-    1.8 deg step meets the gearing. Below the knee the rudder is geared at about ``c22^2 / b``,
-    which :data:`SIDESLIP_GEARING` (75, the F-16's: 15 x 15 / 3.02) caps: on a weaker rudder a fixed
-    15 rad/s geared it at 185-447 rad per rad (the F-80C's 1.26 per rad s^2, the Concorde's 1.22,
-    the T-38's 0.51 per unit of its normalised rudder), and turbulence held the rudder at its rate
-    limit 70-90 % of the steps, its roll coupling the roll error's source. Measured on JSBSim
-    (``python scripts/law_comparison_table.py --by aircraft`` of ``scripts/fleet_turbulence.toml``:
-    each onboarded aircraft's fig1 at FC1 and fig3 at FC2 at 100 Hz from 10 %, roll e_max p95 in deg
-    over 20 turbulence seeds, with the issue's noise 4 draws): light turbulence with noise, the T-38
-    1.6 -> 0.15 and 1.4 -> 0.45 (on its maneuvers onboarded again, below), the F-80C 1.8 -> 0.25 and 2.5 -> 0.38, the Concorde 1.5 -> 0.20 and
-    3.3 -> 0.51; moderate turbulence, the Concorde's fig3 5.3 -> 0.77. At a cap of 40 (sensor seed
-    0) roll fell further on the F-80C and calm sideslip rose (the T-38's fig1 at 1 kHz 0.027 deg);
-    at 160 the F-80C's and the Concorde's roll in light turbulence with noise came back to 0.8-2.2.
-    The F-16, F-15, A-4, F-4N and Global 5000 (``sqrt(75 b)`` above 15) fly as before to the digit.
-    What it costs: calm sideslip on the three (the T-38's fig1 at FC1 0.0053 -> 0.018 deg at 1 kHz,
-    over the paper's e_m of 0.013), so that ``jsbadapt onboard`` slows the T-38's maneuvers once or
-    twice more (its fig1 at FC1 to 0.483 of the paper's poles from 0.604, its fig3 at FC2 to 0.64
-    from 1), which then fly within e_m. Keeping the output loop's small-error gain at 15 over the
-    slower rate loop kept more of the calm sideslip (0.0089 deg) but only halved the turbulence's
-    roll (the T-38's 0.26, the F-80C's 0.49 and 0.69, the Concorde's 0.47 and 0.76; sensor seed 0).
+    loop instead (:func:`_sigma`): its rate loop ``c22 = min(15, 0.15 rate_hz, sqrt(55 b))``
+    (:data:`SIDESLIP_GEARING`), beyond the knee (``s`` of 0.1 deg) ``c11_large + K0 = min(gearing b
+    / c22, c22)`` (the same gearing, split 1 : 4), below it ``c11 = c22``: calm-air sideslip tracks
+    with the high gain (f16-fig1 at 100 Hz from 10 %: beta e_max 0.015 deg against 0.26 with the
+    linear rule) while a crosswind's 1.8 deg step meets the gearing. Below the knee the rudder is
+    geared at about ``c22^2 / b``, 55 rad per rad at most (the F-16: c22 12.9 rad/s at 100 Hz and 1
+    kHz, 7.5 at 50 Hz). Before, at a fixed 15 rad/s (75 on the F-16; 185-447 on the F-80C's,
+    Concorde's and T-38's weaker rudders, 1.26 and 1.22 per rad s^2 and 0.51 per unit of the T-38's
+    normalised one), turbulence held the rudder at its rate limit most of the time, and its roll
+    coupling was the roll error's source: the F-16 in light turbulence at 100 Hz, the rudder at its
+    rate limit 61-68 % of the steps (median of 10 seeds), 52-56 % at 55, 43-45 % at 40, 27-30 % at
+    20; the three weaker rudders 70-90 %. Measured on JSBSim, the gearing 75 -> 55 -> 40, p95 (deg)
+    over ``scripts/law_comparison.toml``'s 418 least-squares flights (20 turbulence seeds, with
+    noise 4 draws): f16-fig1's roll in light turbulence with noise 0.37 -> 0.23 -> 0.18, moderate
+    0.41 -> 0.23 -> 0.21, every disturbance together 0.47 -> 0.35 -> 0.34; paper-fig3's roll in
+    light turbulence 0.70 -> 0.57 -> 0.47, moderate 1.8 -> 1.5 -> 1.6, every disturbance 3.1 -> 2.8
+    -> 2.8, light turbulence with noise 0.79 -> 0.78 -> 0.78 (one of its 80 flights 1.02 deg at 55).
+    What it costs is sideslip: the gust 0.60 -> 0.64 -> 0.67 (f16-fig1) and 1.0 -> 1.1 -> 1.1,
+    f16-fig1's moderate 0.88 -> 0.91 -> 0.96, calm paper-fig3 at 1 kHz 0.0055 -> 0.0060 -> 0.0066
+    (the paper's e_m 0.0074; at 20 0.0081, past it); the control derivatives at 3 s moved by half a
+    point at most. On the weaker rudders (``scripts/fleet_turbulence.toml``, each onboarded
+    aircraft's fig1 at FC1 and fig3 at FC2 at 100 Hz, roll p95 in light turbulence with noise): the
+    T-38 1.6 -> 0.13 and 1.4 -> 0.43, the F-80C 1.8 -> 0.18 and 2.5 -> 0.19, the Concorde 1.5 ->
+    0.16 and 3.3 -> 0.49 over 80 flights a cell (the Concorde's fig3 in moderate turbulence 5.3 ->
+    0.77), on their maneuvers onboarded again, which the calmer sideslip loop slowed (the T-38's
+    four, to 0.48-0.64 of the paper's poles, and the F-80C's fig3 at FC2) so that they fly within
+    e_m.
     Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
     noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
     roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
@@ -1384,7 +1387,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     rate loop) none of the 172 diverge, f16-fig1's calm alpha is 0.026 deg at 1 kHz, and the T-38's
     fig1 at FC1 0.088 deg against 0.30 (0.27 within 0.2 deg/s). On the F-16 (FC1 control power) at
     100 Hz and 1 kHz:
-    roll w 12.8, pitch 11.2 rad/s, sideslip c22 15, c11 15 below the knee, c11_large + K0 1.6
+    roll w 12.8, pitch 11.2 rad/s, sideslip c22 12.9, c11 12.9 below the knee, c11_large + K0 1.9
     beyond it; at 50 Hz roll and pitch 7.5, sideslip c22 7.5, c11_large + K0 3.2. Beyond the knee
     the 1.8 deg of sideslip a 30 ft/s crosswind makes at FC1 asks for about 15 deg of the 30 deg
     rudder, where the paper's gains ask for hundreds (measured on JSBSim: the earlier rule, c11 5, K0 20, c22 15 in

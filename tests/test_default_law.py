@@ -3,6 +3,7 @@ the identifier's residual cancelled in the rate loop and the state predicted ove
 delay. Its input-to-state balance on the design model, and short disturbed JSBSim flights."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -17,22 +18,21 @@ from jsbadapt.surrogate import SurrogatePlant
 
 def test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap(f16_sets):
     """Beyond the knee c22 (c11_large + K0) / b is the gearing in every channel, c11_large : K0 = 1 : 4;
-    sideslip's rate loop at 15 rad/s with c11 = c22 below its knee, roll and pitch linear; at 50 Hz
-    no pole beyond 0.15 x the rate."""
+    sideslip's rate loop at min(15, sqrt(SIDESLIP_GEARING b)) rad/s with c11 = c22 below its knee (the
+    rudder geared there at c22^2 / b), roll and pitch linear; at 50 Hz no pole beyond 0.15 x the rate."""
     b = np.abs(f16_sets["FC1"].wu[[0, 3, 6]])
     g = modular_gains(100.0, control_power=b)
     c11, large, K0, c22 = (np.asarray(g[n]) for n in ("c11", "c11_large", "K0", "c22"))
     np.testing.assert_allclose(c22 * (large + K0) / b, GEARING, rtol=1e-12)
     np.testing.assert_allclose(K0, 4 * large, rtol=1e-12)
     np.testing.assert_array_equal(c11[:2], large[:2])
-    assert c22[2] == SIDESLIP_RATE_LOOP == c11[2] and g["s_knee_deg"] == [0.0, 0.0, SIDESLIP_KNEE_DEG]
-    # a weaker rudder is geared below the knee no harder than the F-16's: c22^2 / b at most SIDESLIP_GEARING
-    for weak in (0.5, 1.2, 2.9):
-        w = modular_gains(100.0, control_power=[b[0], b[1], weak])
+    assert g["s_knee_deg"] == [0.0, 0.0, SIDESLIP_KNEE_DEG]
+    for rudder in (0.5, 1.2, b[2], 5.0, 10.0):       # the F-16's 3.02 among weaker and stronger ones
+        w = modular_gains(100.0, control_power=[b[0], b[1], rudder])
         rate, small = w["c22"][2], w["c11"][2]
-        assert small == rate < SIDESLIP_RATE_LOOP and rate * rate / weak == pytest.approx(SIDESLIP_GEARING, rel=1e-12)
-        assert rate * (w["c11_large"][2] + w["K0"][2]) / weak == pytest.approx(GEARING, rel=1e-12)
-    assert b[2] * SIDESLIP_GEARING > SIDESLIP_RATE_LOOP ** 2     # the F-16's own rudder is not capped
+        assert small == rate == pytest.approx(min(SIDESLIP_RATE_LOOP, math.sqrt(SIDESLIP_GEARING * rudder)), rel=1e-12)
+        assert rate * rate / rudder <= SIDESLIP_GEARING * (1 + 1e-12)
+        assert rate * (w["c11_large"][2] + w["K0"][2]) / rudder == pytest.approx(GEARING, rel=1e-12)
     slow = modular_gains(50.0, control_power=b)
     np.testing.assert_allclose(slow["c22"], [7.5, 7.5, 7.5], rtol=1e-12)
     assert max(slow["c11"]) == 7.5 and max(np.add(slow["c11_large"], slow["K0"])) <= 7.5

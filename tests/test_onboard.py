@@ -200,10 +200,10 @@ def test_t38_fig3_at_fc2_tracks_under_the_default_law_as_its_estimates_meet_thei
     assert rc == 0 and s["adaptation"] == "ls" and max(s["e_max_deg"]) < 0.05, (err, s["e_max_deg"])
 
 
-def test_t38_s_weak_rudder_is_geared_no_harder_than_the_f16_s_in_turbulence(t38_both, monkeypatch):
+def test_t38_s_weak_rudder_geared_within_the_cap_flies_turbulence_without_rolling(t38_both, monkeypatch):
     # the T-38's rudder (0.51 per unit, normalised) under the sideslip loop's fixed 15 rad/s was
     # geared at 447 rad per rad below the knee: turbulence held it at its rate limit and its roll
-    # coupling rolled the aircraft (measured, seeds 1-6: roll 0.58-0.99 deg without the cap, 0.06-0.09 with)
+    # coupling rolled the aircraft (measured, seeds 1-6: roll 0.58-0.99 deg without the cap, 0.06-0.17 with)
     import jsbadapt
     from jsbadapt import law
 
