@@ -1345,7 +1345,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     with the high gain (f16-fig1 at 100 Hz from 10 %: beta e_max 0.015 deg against 0.26 with the
     linear rule) while a crosswind's 1.8 deg step meets the gearing. Below the knee the rudder is
     geared at about ``c22^2 / b``, 55 rad per rad at most (the F-16: c22 12.9 rad/s at 100 Hz and 1
-    kHz, 7.5 at 50 Hz). Before, at a fixed 15 rad/s (75 on the F-16; 185-447 on the F-80C's,
+    kHz, 7.5 at 50 Hz). Before, at a fixed 15 rad/s (75 on the F-16; 179-445 on the F-80C's,
     Concorde's and T-38's weaker rudders, 1.26 and 1.22 per rad s^2 and 0.51 per unit of the T-38's
     normalised one), turbulence held the rudder at its rate limit most of the time, and its roll
     coupling was the roll error's source: the F-16 in light turbulence at 100 Hz, the rudder at its
@@ -1441,11 +1441,14 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     if control_power is None or np.shape(control_power) != (3,):
         raise InputError("the least-squares law's gains need the control power of roll, pitch and yaw (3 values)")
     b = np.abs(np.asarray(control_power, float))
+    if not np.all(np.isfinite(b) & (b > 0)):
+        raise InputError(f"the least-squares law's gains need a nonzero control power of roll, pitch and yaw, got {b.tolist()}")
     if noise_deg <= 0:
         w = np.minimum(np.sqrt(gearing * b), 0.15 * rate_hz)
         c11, K0, c22 = w / 5.0, 4.0 * w / 5.0, w.copy()
-        # sideslip: the rate loop at SIDESLIP_RATE_LOOP, the output loop's large-error gain holding
-        # the gearing, its small-error gain the rate loop's, below the knee
+        # sideslip: the rate loop at SIDESLIP_RATE_LOOP, or slower where the rudder is weak
+        # (SIDESLIP_GEARING), the output loop's large-error gain holding the gearing, its
+        # small-error gain the rate loop's, below the knee
         c22[2] = min(SIDESLIP_RATE_LOOP, 0.15 * rate_hz, math.sqrt(SIDESLIP_GEARING * b[2]))
         total = min(gearing * b[2] / c22[2], c22[2])
         large = c11.copy()

@@ -10,6 +10,7 @@ import pytest
 
 from design_flight import rk4_flight
 from jsbadapt import maneuvers, model
+from jsbadapt.errors import InputError
 from jsbadapt.law import (GEARING, SIDESLIP_GEARING, SIDESLIP_KNEE_DEG, SIDESLIP_RATE_LOOP, LawConfig, _output_residual, _residual,
                           _sigma, initial_state, modular_gains)
 from jsbadapt.outputs import Phi_of, output_set
@@ -36,6 +37,11 @@ def test_the_rule_holds_each_channels_gearing_and_the_sample_rate_cap(f16_sets):
     slow = modular_gains(50.0, control_power=b)
     np.testing.assert_allclose(slow["c22"], [7.5, 7.5, 7.5], rtol=1e-12)
     assert max(slow["c11"]) == 7.5 and max(np.add(slow["c11_large"], slow["K0"])) <= 7.5
+
+
+def test_a_channel_without_control_power_is_bad_input_not_nan_gains():
+    with pytest.raises(InputError, match="nonzero control power"):
+        modular_gains(100.0, control_power=[20.4, 15.7, 0.0])
 
 
 def test_the_knee_gives_the_paper_gain_below_and_the_large_one_beyond():
