@@ -276,6 +276,16 @@ def test_the_sensor_seed_is_a_grid_axis_of_distinct_cases(tmp_path):
     assert len({c.id for c in cases}) == 3
 
 
+def test_an_aircraft_on_the_grid_names_its_cases_by_its_folder(tmp_path):
+    # two aircraft flying maneuvers of the same name (their own fig1-FC1) are told apart by name
+    path = tmp_path / "fleet.toml"
+    path.write_text('[[grid]]\naircraft = ["f16", "aircraft/T38"]\nmaneuver = ["fig1-FC1"]\n'
+                    '[[grid]]\nmaneuver = ["f16-fig1"]\n')
+    _, cases = load_campaign(path)
+    names = sorted(c.id.rsplit("-", 1)[0] for c in cases)
+    assert names == ["T38-fig1-FC1-jsbsim", "f16-fig1-FC1-jsbsim", "f16-fig1-jsbsim"], names    # no axis, no name
+
+
 def test_a_run_option_of_the_wrong_type_is_bad_input(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('[run]\nwind_ned_fps = [1.0, 2.0]\n[[grid]]\nmaneuver = ["f16-fig1"]\n')
