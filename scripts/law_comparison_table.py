@@ -1,6 +1,7 @@
 """The README's tables of a campaign: per maneuver and disturbance, for each law, how many cases
 diverged and e_max (deg; its 95th percentile over the seeds that flew to the end); or, with ``--by
-aircraft``, per aircraft and maneuver, for each disturbance.
+aircraft``, per aircraft and maneuver, for each disturbance, every law and other setting of a cell
+pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml).
 
     python scripts/law_comparison_table.py runs/law-comparison
     python scripts/law_comparison_table.py runs/fleet-turbulence --by aircraft
@@ -77,7 +78,7 @@ def main(run_dir, by: str = "law"):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="A campaign's table in markdown: divergences and e_max p95 per cell.")
     parser.add_argument("run_dir", help="the campaign's --out folder")
     parser.add_argument("--by", choices=("law", "aircraft"), default="law",
                         help="columns: the laws (rows maneuver, disturbance), or the disturbances (rows aircraft, maneuver)")
