@@ -184,7 +184,10 @@ def cmd_list(args) -> int:
     def describe(kind: str, entry) -> str:
         try:
             if kind == "aircraft":
-                return "flight conditions " + ", ".join(load_aircraft(str(entry.path)).flight_conditions)
+                # its own maneuvers (jsbadapt onboard's), which a flight of it finds by name first
+                own = sorted(f.stem for f in (entry.path / "maneuvers").glob("*.toml"))
+                return "flight conditions " + ", ".join(load_aircraft(str(entry.path)).flight_conditions) + \
+                    (f"; its maneuvers {', '.join(own)}" if own else "")
             m = load(str(entry.path))
             return f"{m.outputs}, {m.duration_s:g} s" + (f", {m.fc}" if m.fc else "")
         except InputError as exc:

@@ -92,6 +92,9 @@ def test_an_aircraft_s_own_maneuver_by_name_flies_before_the_search_path(elsewhe
     assert s["maneuver"] == "nudge-own" and s["sim_time_s"] == pytest.approx(0.5)
     rc, out, err = cli("fly", "--plant", "surrogate", "--aircraft", "f16-mine", "--maneuver", "fig9", "--no-plots")
     assert rc == 2 and err.count("\n") == 1 and f"{(mine / 'maneuvers').resolve()}: nudge;" in err
+    rc, out, err = cli("list")
+    assert rc == 0 and any(line.split()[:2] == ["f16-mine", "cwd"] and line.endswith("its maneuvers nudge")
+                           for line in out.splitlines()), out
 
 
 def test_list_shows_what_is_found_where(elsewhere, cli):
