@@ -173,7 +173,7 @@ def cmd_onboard(args) -> int:
 def cmd_list(args) -> int:
     from . import data_path
     from .aircraft import load_aircraft
-    from .maneuvers import load
+    from .maneuvers import aircraft_maneuvers, load
 
     home = str(Path.home())
 
@@ -185,7 +185,7 @@ def cmd_list(args) -> int:
         try:
             if kind == "aircraft":
                 # its own maneuvers (jsbadapt onboard's), which a flight of it finds by name first
-                own = sorted(f.stem for f in (entry.path / "maneuvers").glob("*.toml"))
+                own = aircraft_maneuvers(entry.path)
                 return "flight conditions " + ", ".join(load_aircraft(str(entry.path)).flight_conditions) + \
                     (f"; its maneuvers {', '.join(own)}" if own else "")
             m = load(str(entry.path))

@@ -82,18 +82,23 @@ def from_dict(data: dict, where: str) -> Maneuver:
                     m.reference.model_dump(exclude_defaults=True))
 
 
+def aircraft_maneuvers(aircraft_dir: str | Path) -> dict[str, Path]:
+    """An aircraft folder's own maneuver files by name (its ``maneuvers/*.toml``, which ``jsbadapt
+    onboard`` writes), in name order; ``{}`` without any."""
+    return {f.stem: f for f in sorted((Path(aircraft_dir) / "maneuvers").glob("*.toml"))}
+
+
 def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
     """A maneuver file by path, or a maneuver by name: in ``aircraft_dir``'s ``maneuvers/`` folder
-    (the flown aircraft's own), then on the search path."""
+    (the flown aircraft's own, :func:`aircraft_maneuvers`), then on the search path."""
     path = Path(name_or_path)
     if not path.suffix == ".toml" or not path.exists():
-        own = None if aircraft_dir is None else Path(aircraft_dir) / "maneuvers" / f"{name_or_path}.toml"
-        found = own if own is not None and own.is_file() else data_path.find("maneuvers", name_or_path)
+        own = {} if aircraft_dir is None else aircraft_maneuvers(aircraft_dir)
+        found = own.get(name_or_path) or data_path.find("maneuvers", name_or_path)
         if found is not None:
             path = found
         elif path.suffix != ".toml":
-            mine = sorted(f.stem for f in own.parent.glob("*.toml")) if own is not None and own.parent.is_dir() else []
-            where = f"{own.parent}: {', '.join(mine)}; " if mine else ""
+            where = f"{Path(aircraft_dir) / 'maneuvers'}: {', '.join(own)}; " if own else ""
             raise InputError(f"unknown maneuver {name_or_path!r} (found: {where}{', '.join(data_path.names('maneuvers'))}; "
                              "jsbadapt list shows where; or give a .toml file)")
     data = read_toml(path, "maneuver file")

@@ -66,13 +66,13 @@ def onboarded_cases(aircraft_dir: str | Path) -> list[dict]:
     of its flight conditions that has them, at each of :data:`RATES_HZ`, and fig1 as
     :data:`TURBULENCE_CHECK`."""
     from .aircraft import load_aircraft
+    from .maneuvers import aircraft_maneuvers
     ac = load_aircraft(str(aircraft_dir))
-    folder = Path(ac.directory) / "maneuvers"
-    cases = [dict(maneuver=str(folder / f"{kind}-{fc}.toml"), fc=fc, rate_hz=hz)
-             for fc in ac.flight_conditions for kind in ("fig1", "fig3") for hz in RATES_HZ
-             if (folder / f"{kind}-{fc}.toml").is_file()]
-    cases += [dict(maneuver=str(folder / f"fig1-{fc}.toml"), fc=fc, **TURBULENCE_CHECK)
-              for fc in ac.flight_conditions if (folder / f"fig1-{fc}.toml").is_file()]
+    own = aircraft_maneuvers(ac.directory)
+    cases = [dict(maneuver=str(own[f"{kind}-{fc}"]), fc=fc, rate_hz=hz)
+             for fc in ac.flight_conditions for kind in ("fig1", "fig3") for hz in RATES_HZ if f"{kind}-{fc}" in own]
+    cases += [dict(maneuver=str(own[f"fig1-{fc}"]), fc=fc, **TURBULENCE_CHECK)
+              for fc in ac.flight_conditions if f"fig1-{fc}" in own]
     if not cases:
         from .errors import InputError
         raise InputError(f"{ac.name}: no maneuvers/fig1-<FC>.toml or fig3-<FC>.toml to tune on (jsbadapt onboard writes them)")
