@@ -116,6 +116,8 @@ def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
                 tags += [f"{fmt}".format(base[a]) for a, fmt in (("turbulence_seed", "s{}"), ("sensor_seed", "n{}"),
                                                                    ("rate_hz", "{:g}Hz"), ("initial_wu_fraction", "wu{:g}"))
                          if a in base]
+                if base.get("oracle"):
+                    tags.append("oracle")
                 if base.get("projection") is False:
                     tags.append("plain")
                 if settings.get("command_filter"):
@@ -160,9 +162,9 @@ def make_case(settings: dict):
         values["adaptation"] = settings["adaptation"]
     law = law_for(settings.get("aircraft", Case.aircraft), bool(settings.get("command_filter")), values,
                   rate_hz=float(settings.get("rate_hz") or Case.rate_hz), plant=settings.get("plant") or Case.plant,
-                  initial_estimates=estimates)
+                  initial_estimates=estimates, oracle=bool(settings.get("oracle")))
     kw = {k: settings[k] for k in ("plant", "aircraft", "fc", "maneuver", "duration_s", "initial_wu_fraction",
-                                   "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection",
+                                   "autothrottle", "sampled", "turbulence", "turbulence_seed", "projection", "oracle",
                                    "command_filter", "surface_limits")
           if settings.get(k) is not None}
     for key in ("wind_ned_fps", "sensor_noise_deg", "gust_direction_ned", "gust_durations_s"):

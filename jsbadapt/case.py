@@ -50,7 +50,9 @@ class Case:
     truth) and, for the initial estimates, its reference set (FC1's, the paper's choice, where it has one). ``initial_wu_fraction``
     defaults to 0.1 (the paper's) on the surrogate and for the constraint-aware law, 0.5 for the
     paper's law on JSBSim. ``initial_estimates`` sets
-    single estimates by parameter name; ``oracle`` starts every estimate at the truth (surrogate).
+    single estimates by parameter name; ``oracle`` starts every estimate at the truth: the
+    surrogate's, or on JSBSim the Eq. 28 set identified from the aircraft at ``fc`` (its own truth
+    is not Eq. 28's), the issue's "true estimates".
     """
 
     plant: str = "jsbsim"
@@ -106,7 +108,8 @@ def knows_the_model(estimates: dict) -> bool:
 
 
 def law_for(aircraft: str, command_filter: bool, values: dict | None = None, adapt: bool = True,
-            rate_hz: float = 1000.0, plant: str = "jsbsim", initial_estimates: dict | None = None) -> LawConfig:
+            rate_hz: float = 1000.0, plant: str = "jsbsim", initial_estimates: dict | None = None,
+            oracle: bool = False) -> LawConfig:
     """The law a case on ``plant`` flies, under ``values`` by name (an ``adaptation`` not named is
     :func:`default_adaptation`'s). Its gains by default: the paper's for its law; for
     the constraint-aware law the aircraft's ``[command_filtered_law]`` (gains that tolerate the
@@ -119,7 +122,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
     times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
     :func:`jsbadapt.law.identification_input`'s at the loop rate. A law that starts from an identified
-    model (:func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
+    model (``oracle``, or :func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
     1 kHz and 100 Hz fly up to 4.3 % worse than from 10 % at c41aa9e's law, because its P0 1e10 lets the first data
@@ -160,7 +163,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         ores = {} if noise else {"ls_output_residual": [1.0, 1.0]}
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
-        known = knows_the_model(initial_estimates or {})
+        known = oracle or knows_the_model(initial_estimates or {})
         ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) \
             if (IDENTIFICATION_INPUT and not known if named is None else named) else {}
         if ident:
@@ -189,8 +192,10 @@ def law_config(values: dict, adapt: bool = True) -> LawConfig:
         raise InputError(f"bad law option: {exc}") from None
 
 
-def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mod.ParameterSet | None,
+def _initial_xi(case: Case, reference: params_mod.ParameterSet, start: params_mod.ParameterSet | None,
                 cfg: LawConfig):
+    """The law's initial state: wuh from ``reference`` scaled by the case's fraction, or under
+    ``oracle`` every estimate from ``start``; then the case's scale and single estimates."""
     fraction = case.initial_wu_fraction
     if fraction is None:
         # the plain law on JSBSim needs a better start than the paper's; the constraint-aware law's
@@ -204,9 +209,7 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, truth: params_mo
                         cfg.ls_p0 if cfg.adaptation == "ls" else None, cfg.ls_w1_p0,
                         **{name: getattr(cfg, name) for name in LS_PRIORS})
     if case.oracle:
-        if truth is None:
-            raise InputError("--oracle needs the true parameters: it is for the surrogate plant")
-        xi0[3:26] = truth.w
+        xi0[3:26] = start.w
     if case.estimates_scale is not None:
         xi0[3:26] *= _scale(case.estimates_scale, "estimates_scale")
     for name, value in case.initial_estimates.items():
@@ -323,10 +326,14 @@ def prepare(case: Case) -> Prepared:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz,
                                                          plant=case.plant,
-                                                         initial_estimates=case.initial_estimates)
+                                                         initial_estimates=case.initial_estimates,
+                                                         oracle=case.oracle)
     if case.command_filter and cfg.adaptation == "ls":
         raise InputError("the least-squares adaptation flies the law without the command filter")
-    xi0, fraction = _initial_xi(case, reference, truth, cfg)
+    start = truth
+    if case.oracle and truth is None:
+        start = reference if case.params else params_mod.load(ac.params_path(fc))
+    xi0, fraction = _initial_xi(case, reference, start, cfg)
     if case.projection and cfg.adapt:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:

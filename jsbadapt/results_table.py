@@ -33,6 +33,8 @@ SETTINGS = (
                                    "(null: 0.5 for the plain law on JSBSim, else 0.1)"),
     ("projection", BOOL, "Remark 1's projection (null: on)"),
     ("command_filter", BOOL, "the constraint-aware law (null: off)"),
+    ("oracle", BOOL, "every estimate at the truth: the surrogate's, on JSBSim the set identified at the case's "
+                     "condition (null: off)"),
     ("turbulence", STRING, "JSBSim turbulence: light, moderate or severe (null: none)"),
     ("turbulence_seed", INT, "JSBSim turbulence seed"),
     ("duration_s", FLOAT, "duration, s (null: the maneuver's)"),

@@ -308,6 +308,7 @@ SETTING_TYPES = {
     "turbulence_seed": (NonNegativeInt, "JSBSim turbulence seed"),
     "projection": (bool, "Remark 1's projection (true)"),
     "command_filter": (bool, "the constraint-aware law (false)"),
+    "oracle": (bool, "start every estimate at the truth: the surrogate's, on JSBSim the identified set at the case's condition (false)"),
     "fdm_rate_hz": (Positive, "JSBSim's rate, Hz (1000, or the next multiple of rate_hz above it)"),
     "gust_fps": (NonNegative, "JSBSim 1-cosine gust magnitude, ft/s (0: none)"),
     "adaptation": (Literal["lyapunov", "ls"], "the estimates' update (lyapunov, the paper's)"),
@@ -328,7 +329,7 @@ SETTING_TYPES = {
 }
 GRID_AXES = ("plant", "aircraft", "fc", "maneuver", "rate_hz", "initial_wu_fraction", "turbulence",
              "turbulence_seed", "projection", "command_filter", "fdm_rate_hz", "gust_fps", "adaptation",
-             "wind_ned_fps", "sensor_noise_deg", "sensor_delay_s", "sensor_seed")
+             "wind_ned_fps", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "oracle")
 RUN_SETTINGS = ("duration_s", "autothrottle", "sampled", "wind_ned_fps", "projection", "command_filter",
                 "surface_limits", "sensor_noise_deg", "sensor_delay_s", "sensor_seed", "fdm_rate_hz", "gust_fps",
                 "gust_direction_ned", "gust_start_s", "gust_durations_s")

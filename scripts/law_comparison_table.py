@@ -1,10 +1,13 @@
 """The README's tables of a campaign: per maneuver and disturbance, for each law, how many cases
 diverged and e_max (deg; its 95th percentile over the seeds that flew to the end); or, with ``--by
 aircraft``, per aircraft and maneuver, for each disturbance, every law and other setting of a cell
-pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml).
+pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml); or, with ``--by start``,
+per maneuver and disturbance, the flights from the paper's 10 % against those from the identified
+set (``oracle``), laws pooled, and the ratio of their p95s (it is for scripts/better_knowledge.toml).
 
     python scripts/law_comparison_table.py runs/law-comparison
     python scripts/law_comparison_table.py runs/fleet-turbulence --by aircraft
+    python scripts/law_comparison_table.py runs/better-knowledge --by start
 """
 
 import argparse
@@ -36,14 +39,28 @@ def draws(cases, key):
     return len({c[key] if key in c else c["settings"].get(key) for c in cases})     # a sensor seed is a setting only
 
 
+def p95(cases):
+    """The 95th percentile of the e_max (deg, per output) of the cases that flew to the end."""
+    flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
+    return np.percentile(flown, 95, axis=0) if flown else None
+
+
+def ratio(better, base) -> str:
+    """``better``'s p95 over ``base``'s, per output, bold where above 1 (the better start's worse)."""
+    a, b = p95(better), p95(base)
+    if a is None or b is None:
+        return ""
+    return ", ".join(f"**{r:.3f}**" if r > 1 else f"{r:.3f}" for r in a / b)
+
+
 def cell(cases) -> str:
     """How many of ``cases`` diverged, and the p95 of the others' e_max (one case: its e_max)."""
-    flown = [c["e_max_deg"] for c in cases if not c["diverged"]]
     div = sum(c["diverged"] for c in cases)
     text = f"{div}/{len(cases)} diverged" if div else ""
-    if flown:
-        p95 = ", ".join(f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
-        text += ("; " if text else "") + (f"p95 {p95}" if len(cases) > 1 else p95)
+    e = p95(cases)
+    if e is not None:
+        figures = ", ".join(f"{v:.2g}" for v in e)
+        text += ("; " if text else "") + (f"p95 {figures}" if len(cases) > 1 else figures)
     return text
 
 
@@ -58,7 +75,7 @@ def main(run_dir, by: str = "law"):
     groups = defaultdict(list)
     for path in glob.glob(f"{run_dir}/cases/*/summary.json"):
         s = json.load(open(path))
-        groups[(Path(s.get("aircraft", "f16")).name, *group(s))].append(s)
+        groups[(Path(s.get("aircraft", "f16")).name, *group(s), bool(s.get("oracle")))].append(s)
     if by == "aircraft":
         dists = sorted({k[3] for k in groups})
         heads = [condition(d, [c for k, v in groups.items() if k[3] == d for c in v]) for d in dists]
@@ -68,11 +85,19 @@ def main(run_dir, by: str = "law"):
             cells = [cell([c for k, v in groups.items() if (k[0], k[2], k[3]) == (ac, man, d) for c in v]) for d in dists]
             print(f"| {ac} | {man} | " + " | ".join(cells) + " |")
         return
+    if by == "start":
+        print("| maneuver | condition | from 10 % | from the identified set | identified / 10 % (p95) |")
+        print("| --- | --- | --- | --- | --- |")
+        for man, dist in sorted({(k[2], k[3]) for k in groups}):
+            rows = [[c for k, v in groups.items() if k[2:] == (man, dist, start) for c in v] for start in (False, True)]
+            print(f"| {man} | {condition(dist, rows[0] + rows[1])} | {cell(rows[0])} | {cell(rows[1])} | "
+                  f"{ratio(rows[1], rows[0])} |")
+        return
     laws = ("paper", "constraint-aware", "least-squares")
     print("| maneuver | condition | " + " | ".join(laws) + " |")
     print("| --- | --- | " + " | ".join("---" for _ in laws) + " |")
     for man, dist in sorted({(k[2], k[3]) for k in groups}):
-        rows = {law: [c for k, v in groups.items() if k[1:] == (law, man, dist) for c in v] for law in laws}
+        rows = {law: [c for k, v in groups.items() if k[1:4] == (law, man, dist) for c in v] for law in laws}
         every = [c for law in laws for c in rows[law]]
         print(f"| {man} | {condition(dist, every)} | " + " | ".join(cell(rows[law]) for law in laws) + " |")
 
@@ -80,7 +105,9 @@ def main(run_dir, by: str = "law"):
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description="A campaign's table in markdown: divergences and e_max p95 per cell.")
     parser.add_argument("run_dir", help="the campaign's --out folder")
-    parser.add_argument("--by", choices=("law", "aircraft"), default="law",
-                        help="columns: the laws (rows maneuver, disturbance), or the disturbances (rows aircraft, maneuver)")
+    parser.add_argument("--by", choices=("law", "aircraft", "start"), default="law",
+                        help="columns: the laws (rows maneuver, disturbance), the disturbances (rows aircraft, "
+                             "maneuver), or the start: the paper's 10 % against the identified set (rows maneuver, "
+                             "disturbance)")
     args = parser.parse_args()
     main(args.run_dir, args.by)

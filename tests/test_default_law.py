@@ -189,6 +189,22 @@ def test_every_door_takes_a_known_model_as_one(f16_sets):
             assert bool(np.any(np.asarray(law.excitation_deg) > 0)) == probing
 
 
+def test_the_oracle_on_jsbsim_starts_from_the_set_identified_at_the_cases_condition(f16_sets):
+    """``oracle`` on JSBSim: every estimate at the Eq. 28 set of the case's condition (paper-fig3's
+    FC2, not the reference FC1 the 10 % start scales), a known model to the law (no identification
+    input, covariances from KNOWN_MODEL_P0), the same from a Case and from a campaign's settings."""
+    from jsbadapt.campaign import make_case
+    from jsbadapt.case import KNOWN_MODEL_P0, Case, prepare
+    fc2, fc1 = f16_sets["FC2"].w, f16_sets["FC1"].w
+    api = prepare(Case(maneuver="paper-fig3", rate_hz=100.0, oracle=True))
+    campaign = prepare(make_case({"maneuver": "paper-fig3", "rate_hz": 100.0, "oracle": True}))
+    ten = prepare(Case(maneuver="paper-fig3", rate_hz=100.0))
+    for p in (api, campaign):
+        assert np.allclose(p.xi0[3:26], fc2) and not np.allclose(p.xi0[3:26], fc1)
+        assert p.law.ls_p0 == KNOWN_MODEL_P0 and not np.any(p.law.excitation_deg)
+    assert ten.law.ls_p0 != KNOWN_MODEL_P0 and np.all(np.asarray(ten.law.excitation_deg) > 0)
+
+
 def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_tracks_better(f16_sets, tmp_path):
     """paper-fig3 at FC2, 100 Hz, calm air: initial estimates for every parameter the identifier
     learns turn the identification input off by default (``identification_input = true`` turns it

@@ -65,3 +65,26 @@ def test_by_aircraft_a_row_an_aircraft_and_maneuver_a_column_a_disturbance(tmp_p
     flown = [s["e_max_deg"] for s in mine if not s["diverged"]]
     assert rows[("T38", "fig3-FC2")][1] == "1/4 diverged; p95 " + ", ".join(
         f"{v:.2g}" for v in np.percentile(flown, 95, axis=0))
+
+
+def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_their_ratio(tmp_path, capsys):
+    # the ratio is the identified start's p95 over the 10 % start's, bold where it is the worse
+    rng = np.random.default_rng(5)
+    cases = []
+    for t in (1, 2, 3):
+        for n in (0, 1):
+            cases.append(summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist()))
+            cases.append({**summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist()), "oracle": True})
+    for i, s in enumerate(cases):
+        (tmp_path / "cases" / str(i)).mkdir(parents=True)
+        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    table.main(str(tmp_path), by="start")
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3
+    row = [c.strip() for c in lines[2].split("|")[1:-1]]
+    assert row[1] == "light turbulence x3 + noise x2 + 10 ms delay"
+    p95 = [np.percentile([s["e_max_deg"] for s in cases if bool(s.get("oracle")) == o], 95, axis=0) for o in (False, True)]
+    assert row[2:4] == ["p95 " + ", ".join(f"{v:.2g}" for v in e) for e in p95]
+    r = p95[1] / p95[0]
+    assert row[4] == ", ".join(f"**{v:.3f}**" if v > 1 else f"{v:.3f}" for v in r)
+    assert "**" in row[4] and np.any(r <= 1)      # the draw holds both kinds
