@@ -602,3 +602,19 @@ def test_z_alpha_identifier_takes_the_pitch_axis_normalisation_unless_given_its_
     np.testing.assert_array_equal(g["ls_kappa"], [0.01, 0.04, 0.3])
     assert g["w1_kappa"] == 0.04
     assert LawConfig(adaptation="ls", ls_kappa=(0.01, 0.04, 0.3), ls_w1_kappa=0.05).gains[0]["w1_kappa"] == 0.05
+
+
+def test_a_constraint_row_across_axes_is_bad_input_for_the_least_squares_identifier():
+    # its projection works in one axis's covariance: a row coupling the roll and yaw control
+    # derivatives would be projected on one of them only, silently; the gradient law takes it
+    from jsbadapt.errors import InputError
+    from jsbadapt.law import LawConfig
+    from jsbadapt.params import WU_NAMES
+    row = np.zeros(8)
+    row[WU_NAMES.index("l_delta_r")], row[WU_NAMES.index("n_delta_r")] = 1.0, -1.0
+    with pytest.raises(InputError, match=r"row 0 \(l_delta_r, n_delta_r\) spans several axes"):
+        LawConfig(adaptation="ls", constraints=row[None]).gains
+    assert LawConfig(adaptation="lyapunov", constraints=row[None]).gains["n_constraints"][0] == 1
+    one = np.zeros(8)
+    one[WU_NAMES.index("l_delta_a")], one[WU_NAMES.index("l_alpha_delta_a")] = 1.0, 0.2
+    assert LawConfig(adaptation="ls", constraints=one[None]).gains["n_constraints"][0] == 1
