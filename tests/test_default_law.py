@@ -508,3 +508,15 @@ def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path)
     bounded = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).columns["l_p_hat"]
     free = jsbadapt.fly(**case).columns["l_p_hat"]
     assert bounded.max() <= 0.0 and free.max() > 5.0, (bounded.max(), free.max())
+
+
+def test_the_oracle_on_jsbsim_says_where_its_estimates_start(cli, tmp_path):
+    # fly's heading and the report's estimates column name the identified set, not "the truth":
+    # JSBSim's truth is its own, not Eq. 28's
+    out_dir = tmp_path / "oracle"
+    rc, out, err = cli("fly", "--oracle", "--rate", "100", "--duration", "0.3", "--no-plots", "--out", out_dir)
+    assert rc == 0, err
+    assert "the identified set (--oracle)" in out.splitlines()[0]
+    rc, out, err = cli("report", out_dir, "--out", tmp_path / "report")
+    assert rc == 0, err
+    assert "identified set (oracle)" in out and "truth" not in out
