@@ -82,10 +82,16 @@ def from_dict(data: dict, where: str) -> Maneuver:
                     m.reference.model_dump(exclude_defaults=True))
 
 
+def aircraft_maneuver_dir(aircraft_dir: str | Path) -> Path:
+    """The folder of an aircraft's own maneuvers, its ``maneuvers/`` (``jsbadapt onboard`` writes
+    there; it need not exist)."""
+    return Path(aircraft_dir) / "maneuvers"
+
+
 def aircraft_maneuvers(aircraft_dir: str | Path) -> dict[str, Path]:
-    """An aircraft folder's own maneuver files by name (its ``maneuvers/*.toml``, which ``jsbadapt
-    onboard`` writes), in name order; ``{}`` without any."""
-    return {f.stem: f for f in sorted((Path(aircraft_dir) / "maneuvers").glob("*.toml"))}
+    """An aircraft folder's own maneuver files by name (the ``*.toml`` in
+    :func:`aircraft_maneuver_dir`), in name order; ``{}`` without any."""
+    return {f.stem: f for f in sorted(aircraft_maneuver_dir(aircraft_dir).glob("*.toml"))}
 
 
 def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import maneuvers
 from . import params as params_mod
 from .aircraft import CONTROL_SIGN_NAMES, load_aircraft, terrain_below_ft
 from .command import PAPER_POLES
@@ -719,7 +720,8 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     if not sets:
         raise InputError(f"{r.name}: trims at none of the conditions " + "; ".join(notes.values()))
     signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
-    (out / "maneuvers").mkdir(exist_ok=True)
+    own = maneuvers.aircraft_maneuver_dir(out)
+    own.mkdir(exist_ok=True)
     report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "flights": {}}
     for fc in list(sets):
         grounded_at = []        # the altitudes (ft) where a maneuver met the ground before it flew
@@ -735,7 +737,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
                   f"{math.degrees(auth['qdot_full_rad_s2']):.0f} deg/s^2")
             landed = []
             for kind in FIG_TARGETS:
-                path = out / "maneuvers" / f"{kind}-{fc}.toml"
+                path = own / f"{kind}-{fc}.toml"
                 scale, flown, cut = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name,
                                                   command)
                 report["scales"][(kind, fc)] = scale
@@ -772,7 +774,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             report["signs"] = signs
     if tune_budget_s is not None:
         report["command_filter"] = tune_command_filter(out, tune_budget_s, command, say)
-    written = sorted((out / "maneuvers").glob("*.toml"))
-    say(f"wrote {shown or out}/aircraft.toml, " + ", ".join(f"{fc}.toml" for fc in sets) + ", maneuvers/"
+    written = maneuvers.aircraft_maneuvers(out).values()
+    say(f"wrote {shown or out}/aircraft.toml, " + ", ".join(f"{fc}.toml" for fc in sets) + f", {own.name}/"
         + ", ".join(p.name for p in written))
     return report
