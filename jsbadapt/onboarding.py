@@ -64,6 +64,10 @@ FCS_PROPERTY = re.compile(r"fcs/[A-Za-z0-9_\-\[\]]+")     # a flight-control pro
 # a maneuver the default law does not fly (diverged, or beyond the paper's Fig. 1 e_m): its poles
 # this much slower, at most this many times
 SLOWER, SLOWDOWNS = 0.8, 5
+# one that no pole speed flies and whose elevator sat at its travel: its pitch target (Fig. 1's alpha,
+# Fig. 3's theta) this much smaller, at most this many times (slower poles ask no less elevator of a
+# held pull: an airliner's elevator holds no 40 deg climb at M 0.9)
+SMALLER, SHRINKS = 0.8, 5
 # a condition where a maneuver's path meets the ground at every pole speed: trimmed this much
 # higher, at most this high (ft)
 CLIMB_FT, CLIMB_MAX_FT = 5000.0, 15000.0
@@ -562,15 +566,20 @@ def pole_scale(auth: dict, targets_deg) -> float:
     return min(1.0, s_roll, s_pitch)
 
 
-def maneuver_text(kind: str, fc: str, scale: float, name: str, command: str, slowed: int = 0) -> str:
-    """The maneuver file: the paper's targets of ``kind`` at ``fc``, its poles x ``scale``, each
-    segment as long as the slower generator needs (the paper's 5 s at scale 1)."""
+def maneuver_text(kind: str, fc: str, scale: float, name: str, command: str, slowed: int = 0,
+                  amplitude: float = 1.0, shrunk: int = 0) -> str:
+    """The maneuver file: the paper's targets of ``kind`` at ``fc``, the pitch target x
+    ``amplitude``, its poles x ``scale``, each segment as long as the slower generator needs (the
+    paper's 5 s at scale 1)."""
     outputs, targets, fig, paper = FIG_TARGETS[kind]
+    targets = (targets[0], round(targets[1] * amplitude, 4), targets[2])
     segment = max(PAPER_SEGMENT_S, math.ceil(0.8 * PAPER_SEGMENT_S / scale))
     why = f", then {slowed} x {SLOWER:g} slower for the default law to fly it" if slowed else ""
+    smaller = (f"; its pitch target {shrunk} x {SMALLER:g} smaller, {targets[1]:g} deg, the elevator at its "
+               "travel" if shrunk else "")
     head = {"name": f"{name}-{kind}-{fc}",
             "description": f"the paper's {fig} targets on {name} at {fc}, its command poles x {scale:.3g} "
-                           f"({paper}'s scaled to {name}'s roll and pitch authority{why})",
+                           f"({paper}'s scaled to {name}'s roll and pitch authority{why}{smaller})",
             "outputs": outputs, "fc": fc, "duration_s": float(2 * segment),
             "command_poles": [[round(p.real * scale, 4), round(p.imag * scale, 4)] for p in PAPER_POLES]}
     return "\n".join([f"# made by: {command}", _toml(head), "", "[[segment]]",
@@ -597,29 +606,48 @@ def _shortfall(summary: dict) -> tuple:
     return (summary["diverged"], max(e / m for e, m in zip(summary["e_max_deg"], FIG_REFERENCE["fig1"]["e_max_deg"])))
 
 
-def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str, command: str) -> tuple[float, dict, bool]:
+def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str,
+                  command: str) -> tuple[float, float, dict, bool]:
     """Write the maneuver at ``path`` with the poles x ``scale``; fly it on JSBSim with ``jsbadapt
-    fly``'s default law from its default start, the law a user flies it with; slow the poles by
-    :data:`SLOWER` while it does not :func:`flies`, at most :data:`SLOWDOWNS` times and not past a
-    ground contact (a slower roll holds the pull longer: the path only dives further). Keeps the
-    first that flies, else the nearest to it (:func:`_shortfall`). Returns the scale kept, its
-    flight's summary and whether the ground ended the search before a pole speed flew."""
+    fly``'s default law from its default start, the law a user flies it with; while it does not
+    :func:`flies`, slow the poles by :data:`SLOWER` (at most :data:`SLOWDOWNS` times); where none
+    of those flies and the nearest held its elevator at its travel, shrink the pitch target by
+    :data:`SMALLER` at that flight's poles while the elevator still sits there (at most
+    :data:`SHRINKS` times); never past a ground contact (a slower roll holds the pull longer: the
+    path only dives further). Keeps the first that flies, else the nearest to it
+    (:func:`_shortfall`). Returns the scale and pitch target's factor kept, its flight's summary and
+    whether the ground ended the search before one flew."""
     from .case import law_for
     from .runner import Case, fly
     aircraft = str(path.parent.parent)
     law = law_for(aircraft, False)
     tried = []
-    for attempt in range(SLOWDOWNS + 1):
-        path.write_text(maneuver_text(kind, fc, scale, name, command, attempt))
+    amplitude, slowed, shrunk = 1.0, 0, 0
+    while True:
+        path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, amplitude, shrunk))
         _, summary = fly(Case(aircraft=aircraft, fc=fc, maneuver=str(path), law=law))
-        tried.append((_shortfall(summary), attempt, scale, summary))
+        tried.append((_shortfall(summary), slowed, shrunk, scale, amplitude, summary))
         if flies(summary) or grounded(summary):
             break
-        scale *= SLOWER
-    cut = grounded(tried[-1][3])
-    _, attempt, scale, summary = min(tried, key=lambda t: t[0])
-    path.write_text(maneuver_text(kind, fc, scale, name, command, attempt))
-    return scale, summary, cut
+        nearest = min(tried, key=lambda t: t[0])
+        if slowed < SLOWDOWNS and not shrunk:
+            scale, slowed = scale * SLOWER, slowed + 1
+        elif shrunk < SHRINKS and elevator_at_travel(summary if shrunk else nearest[5]):
+            if not shrunk:          # at the poles of the nearest flight the slowing found
+                _, slowed, _, scale, _, _ = nearest
+            amplitude, shrunk = amplitude * SMALLER, shrunk + 1
+        else:
+            break
+    cut = grounded(tried[-1][5])
+    _, slowed, shrunk, scale, amplitude, summary = min(tried, key=lambda t: t[0])
+    path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, amplitude, shrunk))
+    return scale, amplitude, summary, cut
+
+
+def elevator_at_travel(summary: dict) -> bool:
+    """Whether the flight's elevator sat at a position limit (its share of the steps there)."""
+    saturation = summary.get("saturation")
+    return bool(saturation) and saturation["position"][2] > 0.0
 
 
 def trim_nearest(ac, fc: str, mach: float):
@@ -722,7 +750,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
     own = maneuvers.aircraft_maneuver_dir(out)
     own.mkdir(exist_ok=True)
-    report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "flights": {}}
+    report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "amplitudes": {}, "flights": {}}
     for fc in list(sets):
         grounded_at = []        # the altitudes (ft) where a maneuver met the ground before it flew
         while True:
@@ -738,13 +766,15 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             landed = []
             for kind in FIG_TARGETS:
                 path = own / f"{kind}-{fc}.toml"
-                scale, flown, cut = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name,
-                                                  command)
+                scale, amplitude, flown, cut = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]),
+                                                             name, command)
                 report["scales"][(kind, fc)] = scale
+                report["amplitudes"][(kind, fc)] = amplitude
                 report["flights"][(kind, fc)] = flown
                 e = "{reason} at {diverged_at_s:.1f} s".format(**flown) if flown["diverged"] else \
                     "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg"
-                say(f"    {path.name}: poles x {scale:.3g}: {e}")
+                pitch = f", pitch target x {amplitude:.3g}" if amplitude != 1.0 else ""
+                say(f"    {path.name}: poles x {scale:.3g}{pitch}: {e}")
                 if cut:
                     landed.append(kind)
             mach, alt = trimmed[fc]

@@ -405,6 +405,22 @@ def test_an_aircraft_names_where_identification_samples(f16, tmp_path):
     assert math.radians(-10.0) <= x[:, 6].min() and x[:, 6].max() <= math.radians(20.0)
 
 
+def test_a_pitch_target_the_elevator_cannot_hold_is_made_smaller_until_it_flies(tmp_path):
+    # the A320 at M 0.9, 20,000 ft: Fig. 3's 40 deg climb holds its elevator at its travel whatever
+    # the poles (measured at the paper's target, poles slowed five times: theta e_max 3.6 deg); the
+    # sizing shrinks the target instead, and writes what it did into the maneuver
+    import jsbadapt
+    from jsbadapt.onboarding import FIG_TARGETS, flies
+    got = jsbadapt.onboard("A320", out=tmp_path / "A320", fc=["FC1=0.9@20000"], samples=600)
+    sized = got.maneuvers[("fig3", "FC1")]
+    assert sized.pitch_scale < 1.0 and flies(sized.flight)
+    maneuver = tomllib.loads((tmp_path / "A320" / "maneuvers" / "fig3-FC1.toml").read_text())
+    theta = maneuver["segment"][0]["target_deg"][1]
+    assert theta == pytest.approx(FIG_TARGETS["fig3"][1][1] * sized.pitch_scale, rel=1e-3)
+    assert "its pitch target" in maneuver["description"] and "the elevator at its travel" in maneuver["description"]
+    assert "pitch target x" in got.table()
+
+
 def test_a_sea_level_condition_whose_fig1_meets_the_ground_is_trimmed_higher(tmp_path):
     # the F-15 rolls slowly (full aileron holds 76 deg/s at M 0.7): at sea level fig1's 10 deg pull,
     # held through the roll, dives it into the ground at the poles its authority allows
@@ -413,7 +429,7 @@ def test_a_sea_level_condition_whose_fig1_meets_the_ground_is_trimmed_higher(tmp
     got = jsbadapt.onboard("f15", out=tmp_path / "f15", fc=["FC2=0.7@0"], samples=600)
     fc = got.aircraft.flight_conditions["FC2"]
     assert fc.altitude_ft > 0.0
-    scale, flown = got.maneuvers[("fig1", "FC2")]
+    flown = got.maneuvers[("fig1", "FC2")].flight
     assert not grounded(flown) and got.sets["FC2"].fc.altitude_ft == fc.altitude_ft
     text = (tmp_path / "f15" / "aircraft.toml").read_text()
     assert "met the ground at 0" in text
