@@ -13,12 +13,20 @@ table = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(table)
 
 
-def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True, aircraft="f16", maneuver="paper-fig3"):
-    return {"aircraft": aircraft, "adaptation": "ls" if law == "least-squares" else "lyapunov", "command_filter": law == "constraint-aware",
+def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True, aircraft="f16", maneuver="paper-fig3",
+            oracle=False):
+    return {"aircraft": aircraft, "oracle": oracle, "adaptation": "ls" if law == "least-squares" else "lyapunov", "command_filter": law == "constraint-aware",
             "maneuver": maneuver, "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
             "turbulence_seed": turbulence_seed, "sensor_noise_deg": [0.1] * 7 if noise else None,
             "sensor_delay_s": 0.01 if noise else 0.0, "rate_hz": 100.0, "e_max_deg": e_max, "diverged": diverged,
             "settings": {"sensor_seed": sensor_seed} if noise else {}}
+
+
+def write_cases(run_dir, cases):
+    """The cases' summaries where jsbadapt batch writes them: ``run_dir/cases/<id>/summary.json``."""
+    for i, s in enumerate(cases):
+        (run_dir / "cases" / str(i)).mkdir(parents=True)
+        (run_dir / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
 
 
 def test_the_table_pools_the_turbulence_and_noise_draws_and_names_them(tmp_path, capsys):
@@ -30,9 +38,7 @@ def test_the_table_pools_the_turbulence_and_noise_draws_and_names_them(tmp_path,
             cases.append(summary("paper", t, n, [99.0] * 3, diverged=True))
             cases.append(summary("constraint-aware", t, n, rng.uniform(1.0, 5.0, 3).tolist(), diverged=t == 1))
         cases.append(summary("least-squares", t, None, rng.uniform(0.1, 1.0, 3).tolist(), noise=False))
-    for i, s in enumerate(cases):
-        (tmp_path / "cases" / str(i)).mkdir(parents=True)
-        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    write_cases(tmp_path, cases)
     table.main(str(tmp_path))
     rows = {r.split("|")[2].strip(): [c.strip() for c in r.split("|")[3:6]]
             for r in capsys.readouterr().out.splitlines()[2:]}
@@ -52,9 +58,7 @@ def test_by_aircraft_a_row_an_aircraft_and_maneuver_a_column_a_disturbance(tmp_p
              for ac in ("aircraft/T38", "A4") for m in ("fig1-FC1", "fig3-FC2") for t in (1, 2) for n in (0, 1)]
     cases += [summary("least-squares", t, None, rng.uniform(0.1, 1.0, 3).tolist(), noise=False, aircraft=ac, maneuver=m)
               for ac in ("aircraft/T38", "A4") for m in ("fig1-FC1", "fig3-FC2") for t in (1, 2, 3)]
-    for i, s in enumerate(cases):
-        (tmp_path / "cases" / str(i)).mkdir(parents=True)
-        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    write_cases(tmp_path, cases)
     table.main(str(tmp_path), by="aircraft")
     lines = capsys.readouterr().out.splitlines()
     assert [c.strip() for c in lines[0].split("|")[1:-1]] == [
@@ -70,14 +74,9 @@ def test_by_aircraft_a_row_an_aircraft_and_maneuver_a_column_a_disturbance(tmp_p
 def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_their_ratio(tmp_path, capsys):
     # the ratio is the identified start's p95 over the 10 % start's, bold where it is the worse
     rng = np.random.default_rng(5)
-    cases = []
-    for t in (1, 2, 3):
-        for n in (0, 1):
-            cases.append(summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist()))
-            cases.append({**summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist()), "oracle": True})
-    for i, s in enumerate(cases):
-        (tmp_path / "cases" / str(i)).mkdir(parents=True)
-        (tmp_path / "cases" / str(i) / "summary.json").write_text(json.dumps(s))
+    cases = [summary("least-squares", t, n, rng.uniform(0.1, 1.0, 3).tolist(), oracle=oracle)
+             for t in (1, 2, 3) for n in (0, 1) for oracle in (False, True)]
+    write_cases(tmp_path, cases)
     table.main(str(tmp_path), by="start")
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 3
