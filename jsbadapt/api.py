@@ -14,7 +14,6 @@ import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
@@ -22,7 +21,7 @@ from . import files, options
 from .errors import InputError
 
 __all__ = ["fly", "case", "compare", "batch", "identify", "onboard", "FlightResult", "Comparison", "Campaign",
-           "Identification", "Onboarding", "SizedManeuver"]
+           "Identification", "Onboarding"]
 
 def _units(name: str) -> str:
     if name == "t":
@@ -395,22 +394,12 @@ def identify(*, aircraft: str = "f16", fc: str = "FC1", samples: int = 3000, see
     return result
 
 
-class SizedManeuver(NamedTuple):
-    """One maneuver the onboarding sized: its command poles' factor on the paper's, its pitch
-    target's factor on the paper's (below 1 where the elevator could not hold it), and the summary
-    of the flight that sized it."""
-
-    pole_scale: float
-    pitch_scale: float
-    flight: dict
-
-
 @dataclass
 class Onboarding:
     """An aircraft folder written for a JSBSim model (``dir``, the aircraft ``name``): the Eq. 28 sets
     identified at each flight condition it trims at (``sets``, :class:`jsbadapt.params.ParameterSet`
     by name), its ``[control_signs]`` (None where the sets do not agree on them) and each maneuver
-    it sized (``maneuvers``: ``{(kind, fc): SizedManeuver}``) and, where
+    it sized (``maneuvers``: a :class:`jsbadapt.onboarding.SizedManeuver` by ``(kind, fc)``) and, where
     asked, the constraint-aware law's gain search (``command_filter``, :class:`jsbadapt.tuning.Search`)."""
 
     dir: Path
@@ -427,15 +416,14 @@ class Onboarding:
         return load_aircraft(str(self.dir))
 
     def table(self) -> str:
-        """Each sized maneuver: its poles' scale and how its sizing flight ended."""
+        """Each sized maneuver: its poles' and pitch target's scales and how its sizing flight ended."""
         lines = [f"{self.name}: " + ", ".join(f"{fc} (M {ps.fc.mach:g}, {ps.fc.altitude_ft:g} ft)"
                                              for fc, ps in self.sets.items())]
         for (kind, fc), sized in self.maneuvers.items():
             flown = sized.flight
             end = (f"diverged at {flown['diverged_at_s']:.1f} s" if flown["diverged"] else
                    "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg")
-            pitch = f", pitch target x {sized.pitch_scale:.3g}" if sized.pitch_scale != 1.0 else ""
-            lines.append(f"  {kind}-{fc}: poles x {sized.pole_scale:.3g}{pitch}: {end}")
+            lines.append(f"  {kind}-{fc}: {sized.text()}: {end}")
         return "\n".join(lines)
 
     def write(self, directory) -> Path:
@@ -485,6 +473,4 @@ def onboard(model: str, *, out=None, name: str | None = None, fc=None, samples: 
     with files.written_whole(out) as tmp:
         report = onboard_model(model, tmp, conditions, samples, 0, rates, name, command,
                                say=print if progress else (lambda *_: None), shown=out, tune_budget_s=budget)
-    maneuvers = {key: SizedManeuver(report["scales"][key], report["amplitudes"][key], report["flights"][key])
-                 for key in report["flights"]}
-    return Onboarding(out, name, report["sets"], report["signs"], maneuvers, report.get("command_filter"))
+    return Onboarding(out, name, report["sets"], report["signs"], report["maneuvers"], report.get("command_filter"))

@@ -27,6 +27,7 @@ import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -606,8 +607,35 @@ def _shortfall(summary: dict) -> tuple:
     return (summary["diverged"], max(e / m for e, m in zip(summary["e_max_deg"], FIG_REFERENCE["fig1"]["e_max_deg"])))
 
 
-def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str,
-                  command: str) -> tuple[float, float, dict, bool]:
+class SizedManeuver(NamedTuple):
+    """One maneuver the onboarding sized: its command poles' factor on the paper's, its pitch
+    target's factor on the paper's (below 1 where the elevator could not hold it), the summary of
+    the flight that sized it, and whether the ground ended the search before a flight flew it."""
+
+    pole_scale: float
+    pitch_scale: float
+    flight: dict
+    ground_cut: bool = False
+
+    def text(self) -> str:
+        """``poles x S`` and, where it was made smaller, ``pitch target x A``."""
+        pitch = f", pitch target x {self.pitch_scale:.3g}" if self.pitch_scale != 1.0 else ""
+        return f"poles x {self.pole_scale:.3g}{pitch}"
+
+
+class _Attempt(NamedTuple):
+    """One sizing flight: how far it is from flying (:func:`_shortfall`), the slowdowns and shrinks
+    that made it, its pole scale and pitch target's factor, its summary."""
+
+    shortfall: tuple
+    slowed: int
+    shrunk: int
+    scale: float
+    amplitude: float
+    summary: dict
+
+
+def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str, command: str) -> SizedManeuver:
     """Write the maneuver at ``path`` with the poles x ``scale``; fly it on JSBSim with ``jsbadapt
     fly``'s default law from its default start, the law a user flies it with; while it does not
     :func:`flies`, slow the poles by :data:`SLOWER` (at most :data:`SLOWDOWNS` times); where none
@@ -615,8 +643,7 @@ def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str,
     :data:`SMALLER` at that flight's poles while the elevator still sits there (at most
     :data:`SHRINKS` times); never past a ground contact (a slower roll holds the pull longer: the
     path only dives further). Keeps the first that flies, else the nearest to it
-    (:func:`_shortfall`). Returns the scale and pitch target's factor kept, its flight's summary and
-    whether the ground ended the search before one flew."""
+    (:func:`_shortfall`)."""
     from .case import law_for
     from .runner import Case, fly
     aircraft = str(path.parent.parent)
@@ -626,22 +653,21 @@ def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str,
     while True:
         path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, amplitude, shrunk))
         _, summary = fly(Case(aircraft=aircraft, fc=fc, maneuver=str(path), law=law))
-        tried.append((_shortfall(summary), slowed, shrunk, scale, amplitude, summary))
+        tried.append(_Attempt(_shortfall(summary), slowed, shrunk, scale, amplitude, summary))
         if flies(summary) or grounded(summary):
             break
-        nearest = min(tried, key=lambda t: t[0])
+        nearest = min(tried, key=lambda t: t.shortfall)
         if slowed < SLOWDOWNS and not shrunk:
             scale, slowed = scale * SLOWER, slowed + 1
-        elif shrunk < SHRINKS and elevator_at_travel(summary if shrunk else nearest[5]):
+        elif shrunk < SHRINKS and elevator_at_travel(summary if shrunk else nearest.summary):
             if not shrunk:          # at the poles of the nearest flight the slowing found
-                _, slowed, _, scale, _, _ = nearest
+                slowed, scale = nearest.slowed, nearest.scale
             amplitude, shrunk = amplitude * SMALLER, shrunk + 1
         else:
             break
-    cut = grounded(tried[-1][5])
-    _, slowed, shrunk, scale, amplitude, summary = min(tried, key=lambda t: t[0])
-    path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, amplitude, shrunk))
-    return scale, amplitude, summary, cut
+    kept = min(tried, key=lambda t: t.shortfall)
+    path.write_text(maneuver_text(kind, fc, kept.scale, name, command, kept.slowed, kept.amplitude, kept.shrunk))
+    return SizedManeuver(kept.scale, kept.amplitude, kept.summary, grounded(tried[-1].summary))
 
 
 def elevator_at_travel(summary: dict) -> bool:
@@ -750,7 +776,7 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
     signs, ac = _signed(r, out, name, trimmed, command, notes, sets, say)
     own = maneuvers.aircraft_maneuver_dir(out)
     own.mkdir(exist_ok=True)
-    report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "scales": {}, "amplitudes": {}, "flights": {}}
+    report = {"reading": r, "sets": sets, "signs": signs, "authority": {}, "maneuvers": {}}
     for fc in list(sets):
         grounded_at = []        # the altitudes (ft) where a maneuver met the ground before it flew
         while True:
@@ -766,16 +792,13 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             landed = []
             for kind in FIG_TARGETS:
                 path = own / f"{kind}-{fc}.toml"
-                scale, amplitude, flown, cut = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]),
-                                                             name, command)
-                report["scales"][(kind, fc)] = scale
-                report["amplitudes"][(kind, fc)] = amplitude
-                report["flights"][(kind, fc)] = flown
+                sized = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name, command)
+                report["maneuvers"][(kind, fc)] = sized
+                flown = sized.flight
                 e = "{reason} at {diverged_at_s:.1f} s".format(**flown) if flown["diverged"] else \
                     "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg"
-                pitch = f", pitch target x {amplitude:.3g}" if amplitude != 1.0 else ""
-                say(f"    {path.name}: poles x {scale:.3g}{pitch}: {e}")
-                if cut:
+                say(f"    {path.name}: {sized.text()}: {e}")
+                if sized.ground_cut:
                     landed.append(kind)
             mach, alt = trimmed[fc]
             if not landed or alt + CLIMB_FT > CLIMB_MAX_FT:
