@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import __version__, api, files, options
 from .errors import InputError
-from .case import JSBSIM_WU_FRACTION, LAW_KEYS, PAPER_WU_FRACTION
+from .case import JSBSIM_WU_FRACTION, KNOWN_MODEL_P0, LAW_KEYS, PAPER_WU_FRACTION
 from .make_aircraft import DEFAULT_IXX_SLUG_FT2, DEFAULT_WEIGHT_LBS
 from .tuning import BUDGET_S
 
@@ -285,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "(default 0.1: it stops a bank towards 90 deg in (phi, theta, beta) at 84 deg; 1 is orthogonal rows, 0 singular)")
     fly.add_argument("--oracle", action="store_true", help="start every estimate at the truth: the surrogate's, or on jsbsim the "
                      "aircraft's identified set at --fc (the least-squares law then trusts it: no "
-                     "identification input, covariances from 1e5)")
+                     f"identification input, covariances from {KNOWN_MODEL_P0:g})")
     fly.add_argument("--sampled", action="store_true",
                      help="surrogate: run the law as a sampled controller at --rate (u held over each "
                           "step, the plant integrated by RK4 at 1 ms), as on JSBSim")
