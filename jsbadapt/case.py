@@ -51,8 +51,10 @@ class Case:
     defaults to 0.1 (the paper's) on the surrogate and for the constraint-aware law, 0.5 for the
     paper's law on JSBSim. ``initial_estimates`` sets
     single estimates by parameter name; ``oracle`` starts every estimate at the truth: the
-    surrogate's, or on JSBSim the Eq. 28 set identified from the aircraft at ``fc`` (its own truth
-    is not Eq. 28's), the issue's "true estimates".
+    surrogate's, or on JSBSim the Eq. 28 set at the flight's nominal condition (``params``, else
+    the set identified from the aircraft there; its own truth is not Eq. 28's), the issue's "true
+    estimates" (``initial_wu_fraction`` then unused). A case with a ``law`` of its own flies it as
+    given: :func:`law_for` with ``oracle`` makes the law that trusts such a start.
     """
 
     plant: str = "jsbsim"
@@ -318,10 +320,10 @@ def prepare(case: Case) -> Prepared:
         reference = params_mod.load(case.params)
     else:
         reference = params_mod.load(ac.params_path(ac.reference_fc))
+    at_fc = reference if case.params else params_mod.load(ac.params_path(fc))     # the set at the flight's condition
     truth = None
     if case.plant == "surrogate":
-        truth = perturbed(reference if case.params else params_mod.load(ac.params_path(fc)),
-                          case.params_scale, case.mach_scale)
+        truth = perturbed(at_fc, case.params_scale, case.mach_scale)
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz,
@@ -330,10 +332,9 @@ def prepare(case: Case) -> Prepared:
                                                          oracle=case.oracle)
     if case.command_filter and cfg.adaptation == "ls":
         raise InputError("the least-squares adaptation flies the law without the command filter")
-    start = truth
-    if case.oracle and truth is None:
-        start = reference if case.params else params_mod.load(ac.params_path(fc))
-    xi0, fraction = _initial_xi(case, reference, start, cfg)
+    # JSBSim's own truth is not Eq. 28's: the nearest the law can know is the set identified at the
+    # flight's (nominal) condition
+    xi0, fraction = _initial_xi(case, reference, truth if truth is not None else at_fc, cfg)
     if case.projection and cfg.adapt:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:
@@ -347,8 +348,7 @@ def prepare(case: Case) -> Prepared:
                 project_estimates(xi0, cfg.gains)
     if case.command_filter or (cfg.adaptation == "ls" and (case.plant == "jsbsim" or case.surface_limits)):
         # the actuators' limits about the trim deflections of the set at this condition
-        trim_u = np.radians(params_mod.load(ac.params_path(fc)).trim_u_deg if not case.params
-                            else reference.trim_u_deg)
+        trim_u = np.radians(at_fc.trim_u_deg)
         lower, upper = ac.limits()
         cfg = replace(cfg, command_filter=case.command_filter, u_lower=lower - trim_u, u_upper=upper - trim_u,
                       u_rate=ac.rate_limits().min(axis=0),
@@ -368,7 +368,7 @@ def prepare(case: Case) -> Prepared:
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())
     extra = {"aircraft": ac.name, "fc": fc, "params": str(case.params or ac.params_path(fc)),
-             "initial_wu_fraction": fraction,
+             "initial_wu_fraction": None if case.oracle else fraction,     # the oracle starts every estimate
              "initial_wu_reference": "the params file" if case.params else f"{ac.name} {ac.reference_fc}",
              "surface_units": list(ac.units),
              "oracle": case.oracle, "adapt": cfg.adapt, "reference": maneuver.reference,

@@ -82,8 +82,8 @@ def cmd_fly(args) -> int:
     case, summary, out = flight.case, flight.summary, flight.dir
     default_note = " (the JSBSim default; the paper's is 0.1)" if case.plant == "jsbsim" and not case.command_filter and \
         case.law.adaptation != "ls" and case.initial_wu_fraction is None else ""
-    start = ("the true parameters (--oracle)" if case.plant == "surrogate" else "the identified set (--oracle)") \
-        if case.oracle else \
+    start = ("the true parameters (--oracle)" if case.plant == "surrogate" else
+             "the --params set (--oracle)" if case.params else "the identified set (--oracle)") if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{flight.result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
@@ -284,7 +284,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="stop when the Hadamard ratio |det M| / prod(row norms) of B or Dh falls below this "
                           "(default 0.1: it stops a bank towards 90 deg in (phi, theta, beta) at 84 deg; 1 is orthogonal rows, 0 singular)")
     fly.add_argument("--oracle", action="store_true", help="start every estimate at the truth: the surrogate's, or on jsbsim the "
-                     "aircraft's identified set at --fc (the least-squares law then trusts it: no "
+                     "aircraft's identified set at the flight's condition (--params: that set; the "
+                     "least-squares law then trusts it: no "
                      f"identification input, covariances from {KNOWN_MODEL_P0:g})")
     fly.add_argument("--sampled", action="store_true",
                      help="surrogate: run the law as a sampled controller at --rate (u held over each "

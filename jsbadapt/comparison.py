@@ -84,7 +84,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
     out = Path(out_dir)
     if case.law is None:        # both plants fly the law JSBSim flies by default
         case = replace(case, law=law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz, plant="jsbsim",
-                                         initial_estimates=case.initial_estimates))
+                                         initial_estimates=case.initial_estimates, oracle=case.oracle))
     js_result, js_summary = fly(replace(case, plant="jsbsim"))
     write_run(out / "jsbsim", js_result, js_summary)
     ac = load_aircraft(case.aircraft)
@@ -130,8 +130,10 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
 
 def headline(report: dict) -> str:
     """The rows a user looks at first."""
+    fraction = report["initial_wu_fraction"]       # None: the oracle's start
+    start = "the identified set (oracle)" if fraction is None else f"wuh(0) = {fraction:g} x FC1 wu"
     lines = [f"{report['maneuver']} on {report['aircraft']} at {report['fc']}: JSBSim minus surrogate "
-             f"({report['mode']}, {report['rate_hz']:g} Hz, wuh(0) = {report['initial_wu_fraction']:g} x FC1 wu)"]
+             f"({report['mode']}, {report['rate_hz']:g} Hz, {start})"]
     lines.append(f"{'':<14} {'max':>10} {'rms':>10} {'at t (s)':>9}")
     for name, st in report["states"].items():
         lines.append(f"{name:<14} {st['max']:10.4f} {st['rms']:10.4f} {st['t_max_s']:9.3f}")

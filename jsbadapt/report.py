@@ -28,8 +28,8 @@ def table_rows(runs: list[plots.Run]) -> tuple[list[str], list[list[str]]]:
     rows, refs = [], {}
     for run in runs:
         s = run.summary
-        truth = "truth" if s["plant"] == "surrogate" else "identified set"
-        est = f"{truth} (oracle)" if s.get("oracle") else (f"{s.get('initial_wu_fraction', '?'):g} wu, "
+        start = "truth" if s["plant"] == "surrogate" else "identified set"
+        est = f"{start} (oracle)" if s.get("oracle") else (f"{s.get('initial_wu_fraction', '?'):g} wu, "
                                                        + ("adaptive" if s.get("adapt", True) else "frozen"))
         if s.get("command_filter"):
             est += ", command filtered"
