@@ -330,10 +330,9 @@ class LawConfig:
             c = np.atleast_2d(np.asarray(self.constraints, float))
             if c.shape[1] != 8 or len(c) > MAX_CONSTRAINTS or not np.all(np.isfinite(c)):
                 raise InputError(f"constraints: at most {MAX_CONSTRAINTS} finite rows of 7 coefficients and a bound")
-            for j, row in enumerate(c):
-                axes = {WU_AXIS[i] for i in range(7) if row[i] != 0.0}
-                if self.adaptation == "ls" and len(axes) > 1:
-                    # _project_ls_rate projects in one axis's covariance
+            # the least-squares identifier's projection (_project_ls_rate) works in one axis's covariance
+            for j, row in enumerate(c if self.adaptation == "ls" else ()):
+                if len({WU_AXIS[i] for i in range(7) if row[i] != 0.0}) > 1:
                     names = ", ".join(WU_NAMES[i] for i in range(7) if row[i] != 0.0)
                     raise InputError(f"constraints: row {j} ({names}) spans several axes; the least-squares "
                                      "identifier's projection takes rows of one axis's control derivatives")

@@ -613,7 +613,7 @@ def test_a_constraint_row_across_axes_is_bad_input_for_the_least_squares_identif
     row = np.zeros(8)
     row[WU_NAMES.index("l_delta_r")], row[WU_NAMES.index("n_delta_r")] = 1.0, -1.0
     with pytest.raises(InputError, match=r"row 0 \(l_delta_r, n_delta_r\) spans several axes"):
-        LawConfig(adaptation="ls", constraints=row[None]).gains
+        LawConfig(adaptation="ls", constraints=row[None])
     assert LawConfig(adaptation="lyapunov", constraints=row[None]).gains["n_constraints"][0] == 1
     one = np.zeros(8)
     one[WU_NAMES.index("l_delta_a")], one[WU_NAMES.index("l_alpha_delta_a")] = 1.0, 0.2
