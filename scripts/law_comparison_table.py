@@ -2,8 +2,9 @@
 diverged and e_max (deg; its 95th percentile over the seeds that flew to the end); or, with ``--by
 aircraft``, per aircraft and maneuver, for each disturbance, every law and other setting of a cell
 pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml); or, with ``--by start``,
-per maneuver and disturbance, the flights from the paper's 10 % against those from the identified
-set (``oracle``), laws pooled, and the ratio of their p95s (it is for scripts/better_knowledge.toml).
+per maneuver and disturbance, the flights from the initial estimates' fraction against those from the
+identified set (``oracle``), laws and aircraft pooled, and the ratio of their p95s (it is for
+scripts/better_knowledge.toml). The other two refuse a campaign that mixes the starts.
 
     python scripts/law_comparison_table.py runs/law-comparison
     python scripts/law_comparison_table.py runs/fleet-turbulence --by aircraft
@@ -50,7 +51,7 @@ def ratio(better, base) -> str:
     a, b = p95(better), p95(base)
     if a is None or b is None:
         return ""
-    return ", ".join(f"**{r:.3f}**" if r > 1 else f"{r:.3f}" for r in a / b)
+    return ", ".join("-" if y == 0 else f"**{x / y:.3f}**" if x > y else f"{x / y:.3f}" for x, y in zip(a, b))
 
 
 def cell(cases) -> str:
@@ -76,6 +77,8 @@ def main(run_dir, by: str = "law"):
     for path in glob.glob(f"{run_dir}/cases/*/summary.json"):
         s = json.load(open(path))
         groups[(Path(s.get("aircraft", "f16")).name, *group(s), bool(s.get("oracle")))].append(s)
+    if by != "start" and len({k[4] for k in groups}) > 1:
+        raise SystemExit(f"{run_dir}: the campaign flies from the identified set (oracle) and from a fraction: --by start")
     if by == "aircraft":
         dists = sorted({k[3] for k in groups})
         heads = [condition(d, [c for k, v in groups.items() if k[3] == d for c in v]) for d in dists]
@@ -86,7 +89,9 @@ def main(run_dir, by: str = "law"):
             print(f"| {ac} | {man} | " + " | ".join(cells) + " |")
         return
     if by == "start":
-        print("| maneuver | condition | from 10 % | from the identified set | identified / 10 % (p95) |")
+        fractions = {c.get("initial_wu_fraction") for k, v in groups.items() if not k[4] for c in v}
+        base = f"{100 * fractions.pop():g} %" if len(fractions) == 1 else "the fraction"
+        print(f"| maneuver | condition | from {base} | from the identified set | identified / {base} (p95) |")
         print("| --- | --- | --- | --- | --- |")
         for man, dist in sorted({(k[2], k[3]) for k in groups}):
             rows = [[c for k, v in groups.items() if k[2:] == (man, dist, start) for c in v] for start in (False, True)]

@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "law_comparison_table.py"
 spec = importlib.util.spec_from_file_location("law_comparison_table", SCRIPT)
@@ -19,7 +20,7 @@ def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True
             "maneuver": maneuver, "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
             "turbulence_seed": turbulence_seed, "sensor_noise_deg": [0.1] * 7 if noise else None,
             "sensor_delay_s": 0.01 if noise else 0.0, "rate_hz": 100.0, "e_max_deg": e_max, "diverged": diverged,
-            "settings": {"sensor_seed": sensor_seed} if noise else {}}
+            "settings": {"sensor_seed": sensor_seed} if noise else {}, "initial_wu_fraction": 0.1}
 
 
 def write_cases(run_dir, cases):
@@ -87,3 +88,7 @@ def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_t
     r = p95[1] / p95[0]
     assert row[4] == ", ".join(f"**{v:.3f}**" if v > 1 else f"{v:.3f}" for v in r)
     assert "**" in row[4] and np.any(r <= 1)      # the draw holds both kinds
+    assert lines[0].split("|")[3].strip() == "from 10 %"      # the cases' fraction, 0.1
+    for by in ("law", "aircraft"):      # the other tables would pool the two starts
+        with pytest.raises(SystemExit, match="--by start"):
+            table.main(str(tmp_path), by=by)
