@@ -254,3 +254,17 @@ def test_a_resumes_progress_bar_ends_at_every_case(flown, tmp_path, capsys):
 def test_a_resumes_progress_bar_counts_the_failures_it_flew(flown, tmp_path, capsys):
     bar, again = resumed_with_progress(flown, tmp_path, capsys)
     assert re.search(r"failed=(\d+)", bar).group(1) == str(sum(not s["passed"] for s in again)), bar
+
+
+def test_an_oracle_axis_names_its_cases_and_leaves_the_others_ids_as_they_were(tmp_path):
+    # resume finds a case by its id: a grid without the axis must keep the ids it had (its settings
+    # hold no "oracle"), and the two starts of a grid with it must differ, the oracle's tagged
+    body = 'plant = ["jsbsim"]\nmaneuver = ["paper-fig3"]\nrate_hz = [100.0]\n'
+    plain, both = tmp_path / "plain.toml", tmp_path / "both.toml"
+    plain.write_text('name = "c"\n[[grid]]\n' + body)
+    both.write_text('name = "c"\n[[grid]]\n' + body + "oracle = [false, true]\n")
+    (only,) = load_campaign(plain)[1]
+    assert "oracle" not in only.settings and "oracle" not in only.id
+    ids = [c.id for c in load_campaign(both)[1]]
+    assert len(set(ids)) == 2 and only.id not in ids
+    assert sum("-oracle-" in i for i in ids) == 1
