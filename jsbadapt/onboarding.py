@@ -38,6 +38,7 @@ from .command import PAPER_POLES
 from .errors import InputError, TrimError
 from .identification import POORLY_EXCITED, JSBSimEvaluator, identify
 from .kernels import DEPARTURE_REASONS, GROUND_CONTACT
+from .schemas import SURFACE_AXES
 
 AXES = ("roll", "yaw", "pitch")      # the law's u = (da, dr, de)
 AXIS_WORDS = {"roll": "aileron", "yaw": "rudder", "pitch": "elevator"}
@@ -65,9 +66,11 @@ FCS_PROPERTY = re.compile(r"fcs/[A-Za-z0-9_\-\[\]]+")     # a flight-control pro
 # a maneuver the default law does not fly (diverged, or beyond the paper's Fig. 1 e_m): its poles
 # this much slower, at most this many times
 SLOWER, SLOWDOWNS = 0.8, 5
-# one that no pole speed flies and whose elevator sat at its travel: its pitch target (Fig. 1's alpha,
-# Fig. 3's theta) this much smaller, at most this many times (slower poles ask no less elevator of a
-# held pull: an airliner's elevator holds no 40 deg climb at M 0.9)
+# one that no pole speed flies and whose elevator sat at its travel in more than this share of the
+# steps: its pitch target (Fig. 1's alpha, Fig. 3's theta) this much smaller, at most this many times
+# (slower poles ask no less elevator of a held pull: an airliner's elevator holds no 40 deg climb at
+# M 0.9)
+ELEVATOR_HELD_SHARE = 0.01
 SMALLER, SHRINKS = 0.8, 5
 # a condition where a maneuver's path meets the ground at every pole speed: trimmed this much
 # higher, at most this high (ft)
@@ -568,16 +571,17 @@ def pole_scale(auth: dict, targets_deg) -> float:
 
 
 def maneuver_text(kind: str, fc: str, scale: float, name: str, command: str, slowed: int = 0,
-                  amplitude: float = 1.0, shrunk: int = 0) -> str:
-    """The maneuver file: the paper's targets of ``kind`` at ``fc``, the pitch target x
-    ``amplitude``, its poles x ``scale``, each segment as long as the slower generator needs (the
-    paper's 5 s at scale 1)."""
+                  shrunk: int = 0) -> str:
+    """The maneuver file: the paper's targets of ``kind`` at ``fc``, the pitch target ``shrunk``
+    times :data:`SMALLER`, its poles x ``scale``, each segment as long as the slower generator needs
+    (the paper's 5 s at scale 1)."""
     outputs, targets, fig, paper = FIG_TARGETS[kind]
-    targets = (targets[0], round(targets[1] * amplitude, 4), targets[2])
+    targets = (targets[0], round(targets[1] * SMALLER ** shrunk, 4), targets[2])
     segment = max(PAPER_SEGMENT_S, math.ceil(0.8 * PAPER_SEGMENT_S / scale))
     why = f", then {slowed} x {SLOWER:g} slower for the default law to fly it" if slowed else ""
-    smaller = (f"; its pitch target {shrunk} x {SMALLER:g} smaller, {targets[1]:g} deg, the elevator at its "
-               "travel" if shrunk else "")
+    smaller = (f"; its pitch target {shrunk} x {SMALLER:g} smaller, {targets[1]:g} deg: at the paper's the "
+               "elevator sat at its travel" if shrunk else "")
+    source = f"Singh & Steinberg, {fig}" + (" (at the paper's pitch target, not this one's)" if shrunk else "")
     head = {"name": f"{name}-{kind}-{fc}",
             "description": f"the paper's {fig} targets on {name} at {fc}, its command poles x {scale:.3g} "
                            f"({paper}'s scaled to {name}'s roll and pitch authority{why}{smaller})",
@@ -587,7 +591,7 @@ def maneuver_text(kind: str, fc: str, scale: float, name: str, command: str, slo
                       _toml({"start_s": 0.0, "target_deg": list(targets)}), "", "[[segment]]",
                       _toml({"start_s": float(segment), "target_deg": [0.0, "trim", 0.0]}), "",
                       "# the paper's published figures for this maneuver, shown beside a run's", "[reference]",
-                      _toml({"source": f"Singh & Steinberg, {fig}", **FIG_REFERENCE[kind]})]) + "\n"
+                      _toml({"source": source, **FIG_REFERENCE[kind]})]) + "\n"
 
 
 def flies(summary: dict) -> bool:
@@ -618,62 +622,64 @@ class SizedManeuver(NamedTuple):
     ground_cut: bool = False
 
     def text(self) -> str:
-        """``poles x S`` and, where it was made smaller, ``pitch target x A``."""
+        """``poles x S`` and, where it was made smaller, ``pitch target x P``."""
         pitch = f", pitch target x {self.pitch_scale:.3g}" if self.pitch_scale != 1.0 else ""
         return f"poles x {self.pole_scale:.3g}{pitch}"
 
 
 class _Attempt(NamedTuple):
     """One sizing flight: how far it is from flying (:func:`_shortfall`), the slowdowns and shrinks
-    that made it, its pole scale and pitch target's factor, its summary."""
+    that made it, its pole scale, its summary."""
 
     shortfall: tuple
     slowed: int
     shrunk: int
     scale: float
-    amplitude: float
     summary: dict
 
 
-def size_maneuver(path: Path, kind: str, fc: str, scale: float, name: str, command: str) -> SizedManeuver:
-    """Write the maneuver at ``path`` with the poles x ``scale``; fly it on JSBSim with ``jsbadapt
-    fly``'s default law from its default start, the law a user flies it with; while it does not
-    :func:`flies`, slow the poles by :data:`SLOWER` (at most :data:`SLOWDOWNS` times); where none
-    of those flies and the nearest held its elevator at its travel, shrink the pitch target by
-    :data:`SMALLER` at that flight's poles while the elevator still sits there (at most
-    :data:`SHRINKS` times); never past a ground contact (a slower roll holds the pull longer: the
-    path only dives further). Keeps the first that flies, else the nearest to it
-    (:func:`_shortfall`)."""
+def size_maneuver(aircraft_dir: Path, kind: str, fc: str, scale: float, name: str, command: str) -> SizedManeuver:
+    """Write the aircraft's maneuver ``<kind>-<fc>`` (in :func:`jsbadapt.maneuvers.aircraft_maneuver_dir`)
+    with the poles x ``scale``; fly it on JSBSim with ``jsbadapt fly``'s default law from its
+    default start, the law a user flies it with; while it does not :func:`flies`, slow the poles by
+    :data:`SLOWER` (at most :data:`SLOWDOWNS` times); where none of those flies and the nearest held
+    its elevator at its travel (:func:`elevator_held`), shrink the pitch target by :data:`SMALLER`
+    at that flight's poles while the elevator is still held there (at most :data:`SHRINKS` times);
+    never past a ground contact (a slower roll holds the pull longer: the path only dives further).
+    Keeps the first that flies, else the nearest to it (:func:`_shortfall`)."""
     from .case import law_for
     from .runner import Case, fly
-    aircraft = str(path.parent.parent)
-    law = law_for(aircraft, False)
+    path = maneuvers.aircraft_maneuver_dir(aircraft_dir) / f"{kind}-{fc}.toml"
+    law = law_for(str(aircraft_dir), False)
     tried = []
-    amplitude, slowed, shrunk = 1.0, 0, 0
+    slowed, shrunk = 0, 0
     while True:
-        path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, amplitude, shrunk))
-        _, summary = fly(Case(aircraft=aircraft, fc=fc, maneuver=str(path), law=law))
-        tried.append(_Attempt(_shortfall(summary), slowed, shrunk, scale, amplitude, summary))
+        path.write_text(maneuver_text(kind, fc, scale, name, command, slowed, shrunk))
+        _, summary = fly(Case(aircraft=str(aircraft_dir), fc=fc, maneuver=str(path), law=law))
+        tried.append(_Attempt(_shortfall(summary), slowed, shrunk, scale, summary))
         if flies(summary) or grounded(summary):
             break
-        nearest = min(tried, key=lambda t: t.shortfall)
         if slowed < SLOWDOWNS and not shrunk:
             scale, slowed = scale * SLOWER, slowed + 1
-        elif shrunk < SHRINKS and elevator_at_travel(summary if shrunk else nearest.summary):
-            if not shrunk:          # at the poles of the nearest flight the slowing found
-                slowed, scale = nearest.slowed, nearest.scale
-            amplitude, shrunk = amplitude * SMALLER, shrunk + 1
-        else:
+            continue
+        if shrunk:
+            held = elevator_held(summary)
+        else:                       # the slowing is spent: shrink at the poles of its nearest flight
+            nearest = min(tried, key=lambda t: t.shortfall)
+            held, slowed, scale = elevator_held(nearest.summary), nearest.slowed, nearest.scale
+        if shrunk >= SHRINKS or not held:
             break
+        shrunk += 1
     kept = min(tried, key=lambda t: t.shortfall)
-    path.write_text(maneuver_text(kind, fc, kept.scale, name, command, kept.slowed, kept.amplitude, kept.shrunk))
-    return SizedManeuver(kept.scale, kept.amplitude, kept.summary, grounded(tried[-1].summary))
+    path.write_text(maneuver_text(kind, fc, kept.scale, name, command, kept.slowed, kept.shrunk))
+    return SizedManeuver(kept.scale, SMALLER ** kept.shrunk, kept.summary, grounded(tried[-1].summary))
 
 
-def elevator_at_travel(summary: dict) -> bool:
-    """Whether the flight's elevator sat at a position limit (its share of the steps there)."""
+def elevator_held(summary: dict) -> bool:
+    """Whether the flight's elevator sat at a position limit in more than
+    :data:`ELEVATOR_HELD_SHARE` of the steps."""
     saturation = summary.get("saturation")
-    return bool(saturation) and saturation["position"][2] > 0.0
+    return bool(saturation) and saturation["position"][SURFACE_AXES.index("pitch")] > ELEVATOR_HELD_SHARE
 
 
 def trim_nearest(ac, fc: str, mach: float):
@@ -791,13 +797,13 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
                   f"{math.degrees(auth['qdot_full_rad_s2']):.0f} deg/s^2")
             landed = []
             for kind in FIG_TARGETS:
-                path = own / f"{kind}-{fc}.toml"
-                sized = size_maneuver(path, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name, command)
+                sized = size_maneuver(out, kind, fc, pole_scale(auth, FIG_TARGETS[kind][1]), name, command)
                 report["maneuvers"][(kind, fc)] = sized
                 flown = sized.flight
                 e = "{reason} at {diverged_at_s:.1f} s".format(**flown) if flown["diverged"] else \
                     "e_max " + ", ".join(f"{v:.3g}" for v in flown["e_max_deg"]) + " deg"
-                say(f"    {path.name}: {sized.text()}: {e}")
+                ground = "; a slower one met the ground" if sized.ground_cut and not flown["diverged"] else ""
+                say(f"    {kind}-{fc}.toml: {sized.text()}: {e}{ground}")
                 if sized.ground_cut:
                     landed.append(kind)
             mach, alt = trimmed[fc]

@@ -13,7 +13,7 @@ from jsbadapt import params
 from jsbadapt.aircraft import CONTROL_SIGN_NAMES, load_aircraft
 from jsbadapt.case import law_for
 from jsbadapt.kernels import DEPARTURE_REASONS, GROUND_CONTACT
-from jsbadapt.maneuvers import aircraft_maneuver_dir
+from jsbadapt.maneuvers import aircraft_maneuvers
 from jsbadapt.onboarding import authority
 from jsbadapt.runner import Case, fly
 
@@ -32,7 +32,7 @@ def main(names, adaptation: str) -> None:
             auth = authority(ps, ac)
             r2 = min(e["R2"] for e in ps.identification["equations"].values())
             for kind in ("fig1", "fig3"):
-                path = aircraft_maneuver_dir(ac.directory) / f"{kind}-{fc}.toml"
+                path = aircraft_maneuvers(ac.directory)[f"{kind}-{fc}"]
                 _, s = fly(Case(aircraft=str(ac.directory), fc=fc, maneuver=str(path), law=law))
                 e = ", ".join(f"{v:.3g}" for v in s["e_max_deg"])
                 if s["diverged"] and s["reason"] == DEPARTURE_REASONS[GROUND_CONTACT]:

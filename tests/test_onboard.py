@@ -405,19 +405,70 @@ def test_an_aircraft_names_where_identification_samples(f16, tmp_path):
     assert math.radians(-10.0) <= x[:, 6].min() and x[:, 6].max() <= math.radians(20.0)
 
 
+def _scripted_sizing(f16, tmp_path, monkeypatch, flights):
+    """size_maneuver on a copy of the F-16 with the sizing flights scripted: ``flights`` a function
+    of the flight's number, its pitch target (deg) and poles' scale, giving (e_max over e_m, the
+    elevator's share at its travel, ground contact). Returns what it sized and each flight's
+    (pitch target, poles' scale)."""
+    import jsbadapt.runner
+    from jsbadapt.maneuvers import aircraft_maneuver_dir, load
+    from jsbadapt.onboarding import FIG_REFERENCE, PAPER_POLES, size_maneuver
+    aircraft = tmp_path / "f16"
+    shutil.copytree(f16.directory, aircraft)
+    aircraft_maneuver_dir(aircraft).mkdir(exist_ok=True)
+    flown = []
+
+    def fly(case):
+        m = load(case.maneuver)
+        pitch, scale = m.segments[0][1][1], m.command_poles[0].real / PAPER_POLES[0].real
+        over, held, ground = flights(len(flown), pitch, scale)
+        flown.append((pitch, scale))
+        return None, {"diverged": ground, "reason": "ground contact" if ground else "",
+                      "e_max_deg": [over * e for e in FIG_REFERENCE["fig1"]["e_max_deg"]],
+                      "saturation": {"position": [0.0, 0.0, held], "rate": [0.0] * 3}}
+    monkeypatch.setattr(jsbadapt.runner, "fly", fly)
+    return size_maneuver(aircraft, "fig3", "FC1", 1.0, "f16", "test"), flown
+
+
+def test_the_sizing_shrinks_a_held_pitch_target_only_once_slower_poles_are_spent(f16, tmp_path, monkeypatch):
+    from jsbadapt.onboarding import SHRINKS, SLOWDOWNS, SLOWER, SMALLER
+    # never within e_m, the elevator held throughout: five slowdowns, then five shrinks at the
+    # nearest flight's poles (the third: 1.5 x e_m, the others 2 x), and the nearest kept
+    sized, flown = _scripted_sizing(f16, tmp_path, monkeypatch, lambda n, pitch, scale: (1.5 if n == 2 else 2.0, 0.3, False))
+    assert len(flown) == 1 + SLOWDOWNS + SHRINKS
+    assert [p for p, _ in flown[:SLOWDOWNS + 1]] == [40.0] * (SLOWDOWNS + 1)
+    assert [s for _, s in flown[SLOWDOWNS + 1:]] == pytest.approx([SLOWER ** 2] * SHRINKS, rel=1e-3)
+    assert [p for p, _ in flown[SLOWDOWNS + 1:]] == pytest.approx([40.0 * SMALLER ** k for k in range(1, SHRINKS + 1)], rel=1e-3)
+    assert sized.pitch_scale == 1.0 and sized.pole_scale == pytest.approx(SLOWER ** 2) and not sized.ground_cut
+    # the elevator not held at the nearest: no shrink
+    sized, flown = _scripted_sizing(f16, tmp_path / "b", monkeypatch, lambda n, pitch, scale: (2.0, 0.005, False))
+    assert len(flown) == 1 + SLOWDOWNS and sized.pitch_scale == 1.0
+    # the first shrink frees the elevator but does not fly: it stops there, the shrunk flight kept as the nearest
+    sized, flown = _scripted_sizing(f16, tmp_path / "c", monkeypatch,
+                                    lambda n, pitch, scale: (2.0 if pitch == 40.0 else 1.2, 0.3 if pitch == 40.0 else 0.0, False))
+    assert len(flown) == 2 + SLOWDOWNS and sized.pitch_scale == pytest.approx(SMALLER)
+    text = (tmp_path / "c" / "f16" / "maneuvers" / "fig3-FC1.toml").read_text()
+    assert "at the paper's the elevator sat at its travel" in text and "not this one's" in text
+    # a ground contact while shrinking ends the search, and says so
+    sized, flown = _scripted_sizing(f16, tmp_path / "d", monkeypatch,
+                                    lambda n, pitch, scale: (2.0, 0.3, n == SLOWDOWNS + 2))
+    assert len(flown) == SLOWDOWNS + 3 and sized.ground_cut
+
+
 def test_a_pitch_target_the_elevator_cannot_hold_is_made_smaller_until_it_flies(tmp_path):
     # the A320 at M 0.9, 20,000 ft: Fig. 3's 40 deg climb holds its elevator at its travel whatever
     # the poles (measured at the paper's target, poles slowed five times: theta e_max 3.6 deg); the
     # sizing shrinks the target instead, and writes what it did into the maneuver
     import jsbadapt
+    from jsbadapt.maneuvers import aircraft_maneuvers
     from jsbadapt.onboarding import FIG_TARGETS, flies
     got = jsbadapt.onboard("A320", out=tmp_path / "A320", fc=["FC1=0.9@20000"], samples=600)
     sized = got.maneuvers[("fig3", "FC1")]
     assert sized.pitch_scale < 1.0 and flies(sized.flight)
-    maneuver = tomllib.loads((tmp_path / "A320" / "maneuvers" / "fig3-FC1.toml").read_text())
+    maneuver = tomllib.loads(aircraft_maneuvers(tmp_path / "A320")["fig3-FC1"].read_text())
     theta = maneuver["segment"][0]["target_deg"][1]
     assert theta == pytest.approx(FIG_TARGETS["fig3"][1][1] * sized.pitch_scale, rel=1e-3)
-    assert "its pitch target" in maneuver["description"] and "the elevator at its travel" in maneuver["description"]
+    assert "its pitch target" in maneuver["description"] and "the elevator sat at its travel" in maneuver["description"]
     assert "pitch target x" in got.table()
 
 
