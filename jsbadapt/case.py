@@ -7,6 +7,7 @@ the aircraft, the true parameters (surrogate), the law's gains and initial state
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -320,10 +321,12 @@ def prepare(case: Case) -> Prepared:
         reference = params_mod.load(case.params)
     else:
         reference = params_mod.load(ac.params_path(ac.reference_fc))
-    at_fc = reference if case.params else params_mod.load(ac.params_path(fc))     # the set at the flight's condition
+    # the set at the flight's condition, read where the case needs it (a JSBSim condition may have
+    # none: an untrimmable one is reported as it flies)
+    at_fc = functools.cache(lambda: reference if case.params else params_mod.load(ac.params_path(fc)))
     truth = None
     if case.plant == "surrogate":
-        truth = perturbed(at_fc, case.params_scale, case.mach_scale)
+        truth = perturbed(at_fc(), case.params_scale, case.mach_scale)
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
     cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz,
@@ -334,7 +337,7 @@ def prepare(case: Case) -> Prepared:
         raise InputError("the least-squares adaptation flies the law without the command filter")
     # JSBSim's own truth is not Eq. 28's: the nearest the law can know is the set identified at the
     # flight's (nominal) condition
-    xi0, fraction = _initial_xi(case, reference, truth if truth is not None else at_fc, cfg)
+    xi0, fraction = _initial_xi(case, reference, truth if truth is not None or not case.oracle else at_fc(), cfg)
     if case.projection and cfg.adapt:
         constraints = ac.control_constraints(reference.wu)
         if constraints is not None:
@@ -348,7 +351,7 @@ def prepare(case: Case) -> Prepared:
                 project_estimates(xi0, cfg.gains)
     if case.command_filter or (cfg.adaptation == "ls" and (case.plant == "jsbsim" or case.surface_limits)):
         # the actuators' limits about the trim deflections of the set at this condition
-        trim_u = np.radians(at_fc.trim_u_deg)
+        trim_u = np.radians(at_fc().trim_u_deg)
         lower, upper = ac.limits()
         cfg = replace(cfg, command_filter=case.command_filter, u_lower=lower - trim_u, u_upper=upper - trim_u,
                       u_rate=ac.rate_limits().min(axis=0),
