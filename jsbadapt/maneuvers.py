@@ -104,7 +104,7 @@ def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
         if found is not None:
             path = found
         elif path.suffix != ".toml":
-            where = f"{Path(aircraft_dir) / 'maneuvers'}: {', '.join(own)}; " if own else ""
+            where = f"{aircraft_maneuver_dir(aircraft_dir)}: {', '.join(own)}; " if own else ""
             raise InputError(f"unknown maneuver {name_or_path!r} (found: {where}{', '.join(data_path.names('maneuvers'))}; "
                              "jsbadapt list shows where; or give a .toml file)")
     data = read_toml(path, "maneuver file")
