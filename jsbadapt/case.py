@@ -8,6 +8,7 @@ the aircraft, the true parameters (surrogate), the law's gains and initial state
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -90,6 +91,44 @@ class Case:
     surface_limits: bool = False           # surrogate: the aircraft's surface position and rate limits (sampled)
     flightgear: tuple | None = None        # JSBSim: (host, port) of JSBSim's FlightGear output, UDP
     realtime: bool = False                 # JSBSim: paced to the wall clock
+
+
+def run_tags(case: Case) -> list[str]:
+    """Short tags of what ``case`` sets beyond the default flight of its plant, aircraft, maneuver
+    and condition (empty for that flight), so that a command's default folder for another flight
+    is another folder: the rate, the start, the law and the disturbances readable (``100Hz``,
+    ``oracle``, ``light-s3``), then a hash of the whole case (a gain, a wind's direction), so that
+    flights differing only there differ too."""
+    c = case
+    tags = [f"{c.rate_hz:g}Hz"] if c.rate_hz != 1000.0 else []
+    tags += [f"fdm{c.fdm_rate_hz:g}Hz"] if c.fdm_rate_hz is not None else []
+    tags += [f"{c.duration_s:g}s"] if c.duration_s is not None else []
+    tags += [f"params-{Path(c.params).stem}"] if c.params is not None else []
+    tags += [f"wu{c.initial_wu_fraction:g}"] if c.initial_wu_fraction is not None else []
+    tags += [tag for on, tag in ((bool(c.initial_estimates), "estimates"), (c.oracle, "oracle"),
+                                 (c.command_filter, "cf"), (not c.projection, "plain"),
+                                 (not c.autothrottle, "no-autothrottle"), (c.sampled, "sampled"),
+                                 (c.surface_limits, "limits"), (any(c.wind_ned_fps), "wind")) if on]
+    tags += [f"{c.turbulence}-s{c.turbulence_seed}"] if c.turbulence is not None else []
+    tags += [f"gust{c.gust_fps:g}"] if c.gust_fps != 0.0 else []
+    tags += [f"noise-n{c.sensor_seed}"] if c.sensor_noise_deg is not None else []
+    tags += [f"delay{c.sensor_delay_s * 1000:g}ms"] if c.sensor_delay_s != 0.0 else []
+    default_law = law_for(c.aircraft, c.command_filter, rate_hz=c.rate_hz, plant=c.plant,
+                          initial_estimates=c.initial_estimates, oracle=c.oracle)
+    law = None if c.law is None else _exact(c.law)
+    if law is not None and law != _exact(default_law):
+        tags.append(c.law.adaptation if c.law.adaptation != default_law.adaptation else "gains")
+    if not tags:
+        return []
+    # the viewers' options do not change the flight
+    key = repr({**_exact(replace(c, flightgear=None, realtime=False, law=None)), "law": law})
+    return tags + [hashlib.sha256(key.encode()).hexdigest()[:8]]
+
+
+def _exact(obj) -> dict:
+    """A dataclass's fields by name, arrays as lists: its repr is exact (numpy's rounds)."""
+    return {f.name: (lambda v: v.tolist() if isinstance(v, np.ndarray) else v)(getattr(obj, f.name))
+            for f in fields(obj)}
 
 
 def load_law_file(path: str | Path) -> dict:

@@ -112,6 +112,31 @@ def test_bad_options(cli, tmp_path, argv, message):
     assert rc == 2 and one_line(err) and message in err, err
 
 
+def test_default_folders_keep_flights_of_other_settings_apart(cli, tmp_path, monkeypatch):
+    """The default flight writes the folder the README names; another rate, start or gain its own,
+    named for them; the same flight again its own folder again."""
+    monkeypatch.chdir(tmp_path)
+    short = ["fly", "--plant", "surrogate", "--maneuver", "paper-fig3", "--no-plots"]
+    folders, outs = [], []
+    for extra in ([], ["--duration", "0.2"], ["--duration", "0.2", "--rate", "100", "--oracle"],
+                  ["--duration", "0.2", "--rate", "100", "--oracle"], ["--duration", "0.2", "--c11", "3,3,3"]):
+        before = set((tmp_path / "runs").iterdir()) if (tmp_path / "runs").exists() else set()
+        rc, out, err = cli(*short, *extra)
+        assert rc == 0, err
+        new = set((tmp_path / "runs").iterdir()) - before
+        folders.append(new.pop().name if new else None)
+        outs.append(out)
+    plain, short_run, fast, again, gains = folders
+    assert plain == "paper-fig3-surrogate-FC2"
+    assert short_run.startswith("paper-fig3-surrogate-FC2-0.2s-")
+    assert fast.startswith("paper-fig3-surrogate-FC2-100Hz-0.2s-oracle-")
+    assert again is None and f"wrote runs/{fast}/summary.json" in outs[3]     # the same flight: its folder
+    assert gains.startswith("paper-fig3-surrogate-FC2-0.2s-gains-")
+    s = json.loads((tmp_path / "runs" / fast / "summary.json").read_text())
+    assert s["rate_hz"] == 100.0 and s["oracle"] is True
+    assert json.loads((tmp_path / "runs" / plain / "summary.json").read_text())["rate_hz"] == 1000.0
+
+
 def test_console_entry_point_reports_without_traceback(tmp_path):
     p = tmp_path / "p.toml"
     p.write_text("[flight_condition]\nname = 'x'\n")
