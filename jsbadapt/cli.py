@@ -413,8 +413,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.func(args)
-    except InputError as exc:
-        print(f"jsbadapt: error: {exc}", file=sys.stderr)
+    except InputError as exc:       # the prefix argparse gives the command's own usage errors
+        print(f"jsbadapt {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("jsbadapt: interrupted", file=sys.stderr)

@@ -112,6 +112,14 @@ def test_bad_options(cli, tmp_path, argv, message):
     assert rc == 2 and one_line(err) and message in err, err
 
 
+def test_a_command_s_errors_carry_one_prefix(cli, tmp_path):
+    """A usage error (argparse's) and an input error (the command's own) read alike."""
+    rc, out, usage = cli("fly", "--rate", "abc")
+    assert rc == 2 and one_line(usage) and usage.startswith("jsbadapt fly: error: argument --rate"), usage
+    rc, out, bad = cli("fly", "--plant", "surrogate", "--maneuver", "no-such-maneuver", "--out", tmp_path)
+    assert rc == 2 and one_line(bad) and bad.startswith("jsbadapt fly: error: unknown maneuver"), bad
+
+
 def test_default_folders_keep_flights_of_other_settings_apart(cli, tmp_path, monkeypatch):
     """The default flight writes the folder the README names; another rate, start or gain its own,
     named for them; the same flight again its own folder again."""
