@@ -3,8 +3,9 @@ diverged and e_max (deg; its 95th percentile over the seeds that flew to the end
 aircraft``, per aircraft and maneuver, for each disturbance, every law and other setting of a cell
 pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml); or, with ``--by start``,
 per maneuver and disturbance, the flights from the initial estimates' fraction against those from the
-identified set (``oracle``), laws and aircraft pooled, and the ratio of their p95s (it is for
-scripts/better_knowledge.toml). The other two refuse a campaign that mixes the starts.
+identified set (``oracle``), laws and aircraft pooled, the ratio of their p95s, and flight against
+flight (the same draws) how often the identified start is the worse and the median ratio (it is
+for scripts/better_knowledge.toml). The other two refuse a campaign that mixes the starts.
 
     python scripts/law_comparison_table.py runs/law-comparison
     python scripts/law_comparison_table.py runs/fleet-turbulence --by aircraft
@@ -54,6 +55,28 @@ def ratio(better, base) -> str:
     return ", ".join("-" if y == 0 else f"**{x / y:.3f}**" if x > y else f"{x / y:.3f}" for x, y in zip(a, b))
 
 
+# flight against flight, a pair counts as the worse where its e_max is this share above the other's
+WORSE_BY = 0.01
+
+
+def paired(better, base) -> str:
+    """Flight against flight (the same aircraft, law and draws, both flown to the end), per output:
+    in how many pairs ``better``'s e_max is more than :data:`WORSE_BY` above ``base``'s, and the
+    median of its ratio to ``base``'s; a p95's ratio moves with the few worst draws, this says
+    whether a difference is systematic. Empty where one pair or none: the ratio of p95s says it."""
+    def key(c):
+        return (c.get("aircraft"), c.get("adaptation"), c.get("command_filter"), c.get("turbulence_seed"),
+                c.get("settings", {}).get("sensor_seed"))
+    theirs = {key(c): c for c in base if not c["diverged"]}
+    pairs = [(c["e_max_deg"], theirs[key(c)]["e_max_deg"]) for c in better if not c["diverged"] and key(c) in theirs]
+    if len(pairs) < 2:
+        return ""
+    a, b = np.array([x for x, _ in pairs]), np.array([y for _, y in pairs])
+    worse = ", ".join(f"{n}/{len(pairs)}" for n in (a > (1.0 + WORSE_BY) * b).sum(axis=0))
+    ratios = np.divide(a, b, out=np.full(a.shape, np.nan), where=b > 0)
+    return f"{worse}; median {', '.join('-' if np.isnan(r) else f'{r:.3f}' for r in np.median(ratios, axis=0))}"
+
+
 def cell(cases) -> str:
     """How many of ``cases`` diverged, and the p95 of the others' e_max (one case: its e_max)."""
     div = sum(c["diverged"] for c in cases)
@@ -91,12 +114,13 @@ def main(run_dir, by: str = "law"):
     if by == "start":
         fractions = {c.get("initial_wu_fraction") for k, v in groups.items() if not k[4] for c in v}
         base = f"{100 * fractions.pop():g} %" if len(fractions) == 1 else "the fraction"
-        print(f"| maneuver | condition | from {base} | from the identified set | identified / {base} (p95) |")
-        print("| --- | --- | --- | --- | --- |")
+        print(f"| maneuver | condition | from {base} | from the identified set | identified / {base} (p95) "
+              f"| flight against flight: identified worse by > 1 %; median ratio |")
+        print("| --- | --- | --- | --- | --- | --- |")
         for man, dist in sorted({(k[2], k[3]) for k in groups}):
             rows = [[c for k, v in groups.items() if k[2:] == (man, dist, start) for c in v] for start in (False, True)]
             print(f"| {man} | {condition(dist, rows[0] + rows[1])} | {cell(rows[0])} | {cell(rows[1])} | "
-                  f"{ratio(rows[1], rows[0])} |")
+                  f"{ratio(rows[1], rows[0])} | {paired(rows[1], rows[0])} |")
         return
     laws = ("paper", "constraint-aware", "least-squares")
     print("| maneuver | condition | " + " | ".join(laws) + " |")

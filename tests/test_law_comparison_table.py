@@ -88,7 +88,23 @@ def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_t
     r = p95[1] / p95[0]
     assert row[4] == ", ".join(f"**{v:.3f}**" if v > 1 else f"{v:.3f}" for v in r)
     assert "**" in row[4] and np.any(r <= 1)      # the draw holds both kinds
+    # flight against flight: the same draws paired, whichever order the summaries come in
+    mine = {(s["turbulence_seed"], s["settings"]["sensor_seed"]): np.array(s["e_max_deg"]) for s in cases if s["oracle"]}
+    base = {(s["turbulence_seed"], s["settings"]["sensor_seed"]): np.array(s["e_max_deg"]) for s in cases
+            if not s["oracle"]}
+    worse = sum(mine[k] > 1.01 * base[k] for k in mine)
+    median = np.median([mine[k] / base[k] for k in mine], axis=0)
+    assert row[5] == ", ".join(f"{n}/6" for n in worse) + "; median " + ", ".join(f"{v:.3f}" for v in median)
     assert lines[0].split("|")[3].strip() == "from 10 %"      # the cases' fraction, 0.1
+    # a flight that diverged has no pair; worse means by more than 1 %
+    write_cases(tmp_path / "d", [summary("least-squares", 1, 0, [0.1] * 3, oracle=True),
+                                 summary("least-squares", 1, 0, [0.2] * 3, diverged=True),
+                                 summary("least-squares", 2, 0, [0.3, 0.2, 0.2], oracle=True),
+                                 summary("least-squares", 2, 0, [0.2] * 3),
+                                 summary("least-squares", 3, 0, [0.2, 0.2, 0.2019], oracle=True),
+                                 summary("least-squares", 3, 0, [0.2] * 3)])
+    table.main(str(tmp_path / "d"), by="start")
+    assert capsys.readouterr().out.splitlines()[2].split("|")[6].strip() == "1/2, 0/2, 0/2; median 1.250, 1.000, 1.005"
     for by in ("law", "aircraft"):      # the other tables would pool the two starts
         with pytest.raises(SystemExit, match="--by start"):
             table.main(str(tmp_path), by=by)
