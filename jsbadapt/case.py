@@ -19,8 +19,8 @@ from . import maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
-from .law import (LS_PRIORS, W1H, W2H, WUH, LawConfig, identification_input, initial_state, modular_gains,
-                  project_estimates)
+from .law import (IDENTIFICATION_MIN_HZ, IDENTIFICATION_SAMPLES, LS_PRIORS, W1H, W2H, WUH, LawConfig,
+                  identification_input, initial_state, modular_gains, project_estimates)
 from .maneuvers import Maneuver
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -28,8 +28,10 @@ from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
 PAPER_WU_FRACTION = 0.1
 JSBSIM_WU_FRACTION = 0.5
-# the least-squares law's identification input (law.identification_input) unless a case names it
+# the least-squares law's identification input (law.identification_input) unless a case names it,
+# from this loop rate (its 9 Hz at 11 samples a period); below, a case that names it flies it slower
 IDENTIFICATION_INPUT = True
+IDENTIFICATION_INPUT_FROM_HZ = 99.0
 # the identifier's covariances (ls_p0) from a known model: its start weighs against the flight's
 # first data (law_for)
 KNOWN_MODEL_P0 = 1e5
@@ -162,8 +164,14 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     (``ls_residual`` 1) and, without a design noise, the angle of attack's and the sideslip equations'
     in the virtual control (``ls_output_residual`` (1, 1)), its normalisation ``ls_kappa`` 0.05 s and z_alpha identified (``ls_w1``)
     within 0.5 to 2 times the reference condition's (``z_alpha_range``: the F-16's FC2 value is 1.6
-    times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default) adds
-    :func:`jsbadapt.law.identification_input`'s at the loop rate. A law that starts from an identified
+    times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default from
+    :data:`IDENTIFICATION_INPUT_FROM_HZ`, 99 Hz) adds :func:`jsbadapt.law.identification_input`'s at
+    the loop rate; named below 99 Hz it flies at the rate's eleventh, an :class:`InputError` below
+    44 Hz (measured on JSBSim at 50 Hz, 4.5 Hz, from 10 %, 414 flights over law_comparison.toml's
+    disturbances: calm air better, f16-fig1's roll e_max 0.060 against 0.12 deg, paper-fig3's 0.076
+    against 0.14, but its sideslip 0.014 against 0.0094; in turbulence with noise worse, paper-fig3's
+    roll p95 1.5 against 1.1 deg, with every disturbance 3.6 against 2.3, the noise's sideslip 0.14
+    and 0.18 against 0.08; none diverged). A law that starts from an identified
     model (``oracle``, or :func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
@@ -206,8 +214,12 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         defaults = {**defaults, "ls_residual": 1.0, "ls_kappa": 0.05, "ls_w1": True, "z_alpha_range": z_range,
                     **ores, **rule}
         known = oracle or knows_the_model(initial_estimates or {})
-        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) \
-            if (IDENTIFICATION_INPUT and not known if named is None else named) else {}
+        on = IDENTIFICATION_INPUT and not known and rate_hz >= IDENTIFICATION_INPUT_FROM_HZ if named is None else named
+        ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) if on else {}
+        if on and not ident:
+            raise InputError(f"identification_input: a {rate_hz:g} Hz loop is too slow for it (at least "
+                             f"{IDENTIFICATION_SAMPLES * IDENTIFICATION_MIN_HZ:g} Hz: {IDENTIFICATION_SAMPLES:g} "
+                             f"samples a period at {IDENTIFICATION_MIN_HZ:g} Hz)")
         if ident:
             # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
             keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],

@@ -487,14 +487,23 @@ def test_with_the_identification_input_z_alpha_keeps_its_identifiers_settings_in
 
 
 @pytest.mark.parametrize("rate, named, excited", [(100.0, None, True), (1000.0, None, True), (50.0, None, False),
-                                                  (100.0, False, False)])
+                                                  (100.0, False, False), (50.0, True, True)])
 def test_the_default_law_carries_the_identification_input_where_the_rate_allows(rate, named, excited):
     """`jsbadapt fly`'s least-squares law flies the rule's identification input unless a law file
-    turns it off (``identification_input = false``) or the loop is too slow for it (below 99 Hz)."""
+    turns it off (``identification_input = false``) or the loop is slower than 99 Hz; named, it flies
+    down to 44 Hz, at the rate's eleventh, and is refused below."""
     from jsbadapt.case import law_for
     values = {} if named is None else {"identification_input": named}
     law_ = law_for("f16", False, {"adaptation": "ls", **values}, rate_hz=rate)
     assert bool(np.any(np.asarray(law_.excitation_deg) > 0)) == excited
+    if excited:
+        assert law_.excitation_hz[0] == pytest.approx(min(9.0, rate / 11))
+
+
+def test_an_identification_input_too_fast_for_the_loop_is_refused(cli, tmp_path):
+    (tmp_path / "law.toml").write_text("identification_input = true\n")
+    rc, out, err = cli("fly", "--rate", "40", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")
+    assert rc == 2 and err.count("\n") == 1 and "a 40 Hz loop is too slow for it (at least 44 Hz" in err, err
 
 
 def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path):

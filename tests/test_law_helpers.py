@@ -456,16 +456,18 @@ def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_c
     assert _excited((0.1, 0.2, 0.3), 2.0, g) == (0.1, 0.2, 0.3)
 
 
-def test_the_identification_rule_takes_a_share_of_each_rate_limit_and_stops_below_eleven_samples():
+def test_the_identification_rule_takes_a_share_of_each_rate_limit_at_eleven_samples_a_period():
     import math
-    from jsbadapt.law import IDENTIFICATION_HZ, identification_input
+    from jsbadapt.law import IDENTIFICATION_HZ, IDENTIFICATION_MIN_HZ, identification_input
     R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
-    rule = identification_input(100.0, R)
-    f = np.array(rule["excitation_hz"])
-    assert np.all(f == IDENTIFICATION_HZ)
-    # the sine's peak rate a 2 pi f is 0.9 of each limit
-    np.testing.assert_allclose(np.radians(rule["excitation_deg"]) * 2 * math.pi * f, 0.9 * R, rtol=1e-12)
-    assert identification_input(98.0, R) == {} and identification_input(99.0, R) != {}
+    for rate, want_hz in ((1000.0, IDENTIFICATION_HZ), (99.0, IDENTIFICATION_HZ), (98.0, 98.0 / 11),
+                          (50.0, 50.0 / 11), (44.0, IDENTIFICATION_MIN_HZ)):
+        rule = identification_input(rate, R)
+        f = np.array(rule["excitation_hz"])
+        np.testing.assert_allclose(f, want_hz, rtol=1e-12)
+        # the sine's peak rate a 2 pi f is 0.9 of each limit
+        np.testing.assert_allclose(np.radians(rule["excitation_deg"]) * 2 * math.pi * f, 0.9 * R, rtol=1e-12)
+    assert identification_input(43.9, R) == {}
 
 
 def test_the_identification_rule_moves_no_output_by_more_than_its_response_bound(f16_sets):
