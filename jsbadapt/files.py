@@ -54,6 +54,8 @@ def written_whole(out: Path, replaces: tuple[str, ...] = ()):
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+        # mkdtemp's folder is its owner's alone; the run it becomes is as readable as any folder here
+        os.chmod(tmp, 0o777 & ~_umask())
     except OSError as exc:
         raise InputError(f"cannot write {out}: {exc.strerror}") from None
     try:
@@ -75,6 +77,13 @@ def written_whole(out: Path, replaces: tuple[str, ...] = ()):
                 stale.unlink()
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _umask() -> int:
+    """The process's umask (reading it means setting it: set back at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _strict(value):

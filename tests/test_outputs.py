@@ -90,6 +90,17 @@ def test_written_whole_leaves_the_old_folder_when_it_fails(tmp_path):
     assert (new / "a").read_text() == "x"
 
 
+def test_a_new_folder_written_whole_has_the_umask_s_permissions(tmp_path):
+    import os
+    old = os.umask(0o027)
+    try:
+        with files.written_whole(tmp_path / "run") as tmp:
+            (tmp / "a").write_text("x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "run").stat().st_mode & 0o777 == 0o750      # not mkdtemp's 0o700
+
+
 def test_json_is_strict():
     text = files.json_text({"e": [1.0, math.nan, np.float64(math.inf)], "n": np.int64(3), "a": np.array([0.5])})
     assert json.loads(text, parse_constant=lambda c: pytest.fail(f"bare {c}")) == {"e": [1.0, None, None], "n": 3,
