@@ -175,17 +175,17 @@ def case(*, plant: str = "jsbsim", aircraft: str = "f16", fc: str | None = None,
 def fly(*, out=None, record_hz: float = 100.0, plots: bool = True, acmi=None, **case_options) -> FlightResult:
     """Fly a maneuver under the adaptive law, as ``jsbadapt fly`` does: ``case_options`` are
     :func:`case`'s (``plant``, ``maneuver``, ``rate``, ``initial_wu_fraction``, ...). ``out``: a
-    folder to write the run into (``True``: the command's default, ``runs/<maneuver>-<plant>-<fc>``
-    after the aircraft's name, other than the F-16's, and before :func:`jsbadapt.case.run_tags`;
+    folder to write the run into (``True``: the command's default, ``runs/`` and
+    :func:`jsbadapt.case.run_name`, ``runs/f16-fig1-jsbsim-FC1`` for the main job;
     None: write nothing, see :meth:`FlightResult.write`) with ``record_hz`` and ``plots``; ``acmi`` a
     Tacview file to write (:meth:`FlightResult.write_acmi`); both checked before the flight."""
     from . import acmi as acmi_mod
-    from .case import prepare, run_tags
+    from .case import prepare, run_name
     from .runner import fly as fly_case
     c = case(**case_options)
     p = prepare(c)       # every problem of the input, and of the output folder, before the flight
     if out is True:
-        out = Path("runs") / "-".join([*_aircraft_tag(c), p.maneuver.name, c.plant, p.fc, *run_tags(c)])
+        out = Path("runs") / run_name(c, p)
     record_hz = options.positive(record_hz)
     if out is not None:
         files.check_output_dir(out)
@@ -198,12 +198,6 @@ def fly(*, out=None, record_hz: float = 100.0, plots: bool = True, acmi=None, **
     if acmi:
         flight.write_acmi(acmi, record_hz)
     return flight
-
-
-def _aircraft_tag(case) -> list[str]:
-    """The aircraft's name for a default folder, none for the F-16 the commands fly by default."""
-    name = Path(case.aircraft).name
-    return [] if name == "f16" else [name]
 
 
 def _copy_folder(source: Path, directory) -> Path:
@@ -250,11 +244,11 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
             sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int = 0, open_loop: bool = False,
             plots: bool = True, acmi: bool = False, out=True) -> Comparison:
     """Fly the same law on JSBSim and the surrogate, as ``jsbadapt compare`` does, into the folder
-    ``out`` (``True``: ``runs/compare-<maneuver>-<aircraft>-<fc>`` and
-    :func:`jsbadapt.case.run_tags`); ``acmi``: each plant's run
+    ``out`` (``True``: ``runs/`` and :func:`jsbadapt.case.run_name`,
+    ``runs/compare-f16-fig1-FC1`` by default); ``acmi``: each plant's run
     folder also gets its Tacview recording, ``flight.acmi``."""
     from .comparison import OUTPUTS, compare as compare_case
-    from .case import Case, law_for, prepare, run_tags
+    from .case import Case, law_for, prepare, run_name
     rate = options.positive(rate)
     # both plants under the law fly flies on JSBSim (unless told another)
     law = law_for(aircraft, command_filter, {"adaptation": adaptation}, rate_hz=rate, plant="jsbsim")
@@ -266,7 +260,8 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
                                 fdm_rate, sensor_noise, sensor_delay, sensor_seed))
     p = prepare(case)          # the input's problems before either flight
     if out is True:
-        out = Path("runs") / "-".join(["compare", p.maneuver.name, Path(aircraft).name, p.fc, *run_tags(case)])
+        out = Path("runs") / run_name(case, p, prefix=("compare",), extra=("open-loop",) if open_loop else (),
+                                      plant=False)
     out = files.check_output_dir(out)
     with files.written_whole(out, OUTPUTS) as tmp:
         report = compare_case(case, tmp, open_loop=open_loop, plots=plots, acmi=acmi)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import maneuvers, params as params_mod, schemas
+from . import data_path, maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
@@ -93,44 +93,6 @@ class Case:
     surface_limits: bool = False           # surrogate: the aircraft's surface position and rate limits (sampled)
     flightgear: tuple | None = None        # JSBSim: (host, port) of JSBSim's FlightGear output, UDP
     realtime: bool = False                 # JSBSim: paced to the wall clock
-
-
-def run_tags(case: Case) -> list[str]:
-    """Short tags of what ``case`` sets beyond the default flight of its plant, aircraft, maneuver
-    and condition (empty for that flight), so that a command's default folder for another flight
-    is another folder: the rate, the start, the law and the disturbances readable (``100Hz``,
-    ``oracle``, ``light-s3``), then a hash of the whole case (a gain, a wind's direction), so that
-    flights differing only there differ too."""
-    c = case
-    tags = [f"{c.rate_hz:g}Hz"] if c.rate_hz != 1000.0 else []
-    tags += [f"fdm{c.fdm_rate_hz:g}Hz"] if c.fdm_rate_hz is not None else []
-    tags += [f"{c.duration_s:g}s"] if c.duration_s is not None else []
-    tags += [f"params-{Path(c.params).stem}"] if c.params is not None else []
-    tags += [f"wu{c.initial_wu_fraction:g}"] if c.initial_wu_fraction is not None else []
-    tags += [tag for on, tag in ((bool(c.initial_estimates), "estimates"), (c.oracle, "oracle"),
-                                 (c.command_filter, "cf"), (not c.projection, "plain"),
-                                 (not c.autothrottle, "no-autothrottle"), (c.sampled, "sampled"),
-                                 (c.surface_limits, "limits"), (any(c.wind_ned_fps), "wind")) if on]
-    tags += [f"{c.turbulence}-s{c.turbulence_seed}"] if c.turbulence is not None else []
-    tags += [f"gust{c.gust_fps:g}"] if c.gust_fps != 0.0 else []
-    tags += [f"noise-n{c.sensor_seed}"] if c.sensor_noise_deg is not None else []
-    tags += [f"delay{c.sensor_delay_s * 1000:g}ms"] if c.sensor_delay_s != 0.0 else []
-    default_law = law_for(c.aircraft, c.command_filter, rate_hz=c.rate_hz, plant=c.plant,
-                          initial_estimates=c.initial_estimates, oracle=c.oracle)
-    law = None if c.law is None else _exact(c.law)
-    if law is not None and law != _exact(default_law):
-        tags.append(c.law.adaptation if c.law.adaptation != default_law.adaptation else "gains")
-    if not tags:
-        return []
-    # the viewers' options do not change the flight
-    key = repr({**_exact(replace(c, flightgear=None, realtime=False, law=None)), "law": law})
-    return tags + [hashlib.sha256(key.encode()).hexdigest()[:8]]
-
-
-def _exact(obj) -> dict:
-    """A dataclass's fields by name, arrays as lists: its repr is exact (numpy's rounds)."""
-    return {f.name: (lambda v: v.tolist() if isinstance(v, np.ndarray) else v)(getattr(obj, f.name))
-            for f in fields(obj)}
 
 
 def load_law_file(path: str | Path) -> dict:
@@ -250,12 +212,7 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, start: params_mo
                 cfg: LawConfig):
     """The law's initial state: wuh from ``reference`` scaled by the case's fraction, or under
     ``oracle`` every estimate from ``start``; then the case's scale and single estimates."""
-    fraction = case.initial_wu_fraction
-    if fraction is None:
-        # the plain law on JSBSim needs a better start than the paper's; the constraint-aware law's
-        # gains were tuned from the paper's, and the least-squares law learns from it
-        fraction = JSBSIM_WU_FRACTION if case.plant == "jsbsim" and not case.command_filter \
-            and cfg.adaptation != "ls" else PAPER_WU_FRACTION
+    fraction = case.initial_wu_fraction if case.initial_wu_fraction is not None else default_wu_fraction(case, cfg)
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not math.isfinite(fraction) \
             or fraction <= 0:
         raise InputError(f"initial_wu_fraction must be a positive number, got {fraction!r}")
@@ -273,6 +230,20 @@ def _initial_xi(case: Case, reference: params_mod.ParameterSet, start: params_mo
             raise InputError(f"[initial_estimates] {name} must be a finite number, got {value!r}")
         xi0[_ESTIMATE_SLOTS[name]] = value
     return xi0, float(fraction)
+
+
+def default_wu_fraction(case: Case, cfg: LawConfig) -> float:
+    """The fraction of the reference wu the estimates start at unless the case names one."""
+    # the plain law on JSBSim needs a better start than the paper's; the constraint-aware law's
+    # gains were tuned from the paper's, and the least-squares law learns from it
+    return JSBSIM_WU_FRACTION if case.plant == "jsbsim" and not case.command_filter \
+        and cfg.adaptation != "ls" else PAPER_WU_FRACTION
+
+
+def default_law(case: Case) -> LawConfig:
+    """The law ``case`` flies unless it carries one: :func:`law_for` its aircraft, plant and rate."""
+    return law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz, plant=case.plant,
+                   initial_estimates=case.initial_estimates, oracle=case.oracle)
 
 
 def _scale(values, name: str) -> np.ndarray:
@@ -380,10 +351,7 @@ def prepare(case: Case) -> Prepared:
         truth = perturbed(at_fc(), case.params_scale, case.mach_scale)
     elif case.params_scale is not None:
         raise InputError("params_scale perturbs the surrogate's parameters: it is for the surrogate plant")
-    cfg = case.law if case.law is not None else law_for(case.aircraft, case.command_filter, rate_hz=case.rate_hz,
-                                                         plant=case.plant,
-                                                         initial_estimates=case.initial_estimates,
-                                                         oracle=case.oracle)
+    cfg = case.law if case.law is not None else default_law(case)
     if case.command_filter and cfg.adaptation == "ls":
         raise InputError("the least-squares adaptation flies the law without the command filter")
     # JSBSim's own truth is not Eq. 28's: the nearest the law can know is the set identified at the
@@ -436,3 +404,66 @@ def prepare(case: Case) -> Prepared:
                  np.asarray(case.sensor_noise_deg, float), (7,))),
              "sensor_delay_s": case.sensor_delay_s}
     return Prepared(case, maneuver, ac, fc, truth, xi0, cfg, extra)
+
+
+def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = (), plant: bool = True) -> str:
+    """The folder name a command writes ``case`` into by default: ``[prefix-][aircraft-]maneuver
+    [-plant]-fc`` (the aircraft's name other than the F-16's), then, for any flight but the one of
+    the package's own aircraft and maneuver under the defaults, tags of what it sets (``100Hz``,
+    ``oracle``, ``light-s3``, the command's ``extra``) and a hash of all of it (a gain, a wind's
+    direction, the aircraft's and the maneuver's files), so that another flight is another folder.
+    An option that changes nothing (a turbulence seed without turbulence, the default fraction or
+    FDM rate) changes no name; the hash keys on the options, not the law's numbers they make, so a
+    later version's default law writes the same folder."""
+    from .jsbsim_plant import fdm_rate_for
+    c, p = case, prepared
+    law, base_law = c.law if c.law is not None else default_law(c), default_law(c)
+    quiet = (c.sensor_noise_deg is None or not any(np.atleast_1d(c.sensor_noise_deg))) and not c.sensor_delay_s
+    # the flight's settings, those that change nothing at their defaults
+    c = replace(c, flightgear=None, realtime=False, law=None,
+                turbulence_seed=c.turbulence_seed if c.turbulence is not None else Case.turbulence_seed,
+                sensor_seed=Case.sensor_seed if quiet else c.sensor_seed,
+                sensor_noise_deg=None if quiet else c.sensor_noise_deg,
+                initial_wu_fraction=None if c.initial_wu_fraction == default_wu_fraction(c, law) or c.oracle
+                else c.initial_wu_fraction,
+                fdm_rate_hz=None if c.plant != "jsbsim" or c.fdm_rate_hz == fdm_rate_for(c.rate_hz)
+                else c.fdm_rate_hz,
+                **({} if c.gust_fps else {k: getattr(Case, k) for k in
+                                          ("gust_direction_ned", "gust_start_s", "gust_durations_s")}))
+    tags = [f"{c.rate_hz:g}Hz"] if c.rate_hz != Case.rate_hz else []
+    tags += [f"fdm{c.fdm_rate_hz:g}Hz"] if c.fdm_rate_hz is not None else []
+    tags += [f"{c.duration_s:g}s"] if c.duration_s is not None else []
+    tags += [f"params-{Path(c.params).stem}"] if c.params is not None else []
+    tags += [f"wu{c.initial_wu_fraction:g}"] if c.initial_wu_fraction is not None else []
+    tags += [tag for on, tag in ((bool(c.initial_estimates), "estimates"), (c.oracle, "oracle"),
+                                 (c.command_filter, "cf"), (not c.projection, "plain"),
+                                 (not c.autothrottle, "no-autothrottle"), (c.sampled, "sampled"),
+                                 (c.surface_limits, "limits"), (any(c.wind_ned_fps), "wind")) if on]
+    tags += [f"{c.turbulence}-s{c.turbulence_seed}"] if c.turbulence is not None else []
+    tags += [f"gust{c.gust_fps:g}"] if c.gust_fps != 0.0 else []
+    tags += [f"n{c.sensor_seed}"] if c.sensor_noise_deg is not None else []
+    tags += [f"delay{c.sensor_delay_s * 1000:g}ms"] if c.sensor_delay_s != 0.0 else []
+    own, theirs = _fields_exact(law), _fields_exact(base_law)
+    law_set = {k: v for k, v in own.items() if v != theirs[k]}
+    tags += ["no-adapt"] if not law.adapt else []
+    tags += [law.adaptation if law.adaptation != base_law.adaptation else "law"] \
+        if set(law_set) - {"adapt", "adaptation"} or "adaptation" in law_set else []
+    tags += list(extra)
+    package = data_path.package_data_dir().resolve()
+    files = (Path(p.aircraft.directory).resolve(),
+             maneuvers.resolve(case.maneuver, p.aircraft.directory).resolve())
+    name = [*prefix, *([] if Path(case.aircraft).name == "f16" else [Path(case.aircraft).name]), p.maneuver.name,
+            *([case.plant] if plant else []), p.fc]
+    if not tags and all(f.is_relative_to(package) for f in files):
+        return "-".join(name)
+    key = repr({**_fields_exact(c), "law": law_set, "extra": list(extra), "files": [str(f) for f in files]})
+    return "-".join(name + tags + [hashlib.sha256(key.encode()).hexdigest()[:8]])
+
+
+def _fields_exact(obj) -> dict:
+    """A dataclass's fields by name, arrays as lists (numpy's repr rounds them)."""
+    return {f.name: _listed(getattr(obj, f.name)) for f in fields(obj)}
+
+
+def _listed(value):
+    return value.tolist() if isinstance(value, np.ndarray) else value

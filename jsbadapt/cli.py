@@ -255,9 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
                           f"{PAPER_WU_FRACTION} (the paper's) on surrogate and with --command-filter)")
     fly.add_argument("--duration", type=_positive, help="override the maneuver's duration, s")
-    fly.add_argument("--out", help="output directory (default runs/[<aircraft>-]<maneuver>-<plant>-<fc>, then "
-                     "tags of what the flight sets beyond the defaults and a hash: --rate 100 --oracle "
-                     "writes runs/f16-fig1-jsbsim-FC1-100Hz-oracle-<hash>)")
+    fly.add_argument("--out", help="output directory (default: under runs/, the aircraft other than the F-16, "
+                     "maneuver, plant and condition, then for any flight but the defaults' tags of what it sets "
+                     "and a hash)")
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
     fly.add_argument("--law", help="TOML file of gains and initial estimates (keys: " + ", ".join(sorted(LAW_KEYS)) + ")")
     fly.add_argument("--c11", type=_gain_list,
@@ -352,8 +352,9 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--no-plots", action="store_true", help="write no figures")
     cmp_.add_argument("--acmi", action="store_true",
                       help="also write each plant's run as a Tacview recording, flight.acmi in its folder")
-    cmp_.add_argument("--out", help="output directory (default runs/compare-<maneuver>-<aircraft>-<fc>, then "
-                      "tags of what the flight sets beyond the defaults and a hash, as fly's)")
+    cmp_.add_argument("--out", help="output directory (default: under runs/, compare, the aircraft other than the "
+                      "F-16, maneuver and condition, then for any comparison but the defaults' tags of what it "
+                      "sets and a hash)")
     cmp_.set_defaults(func=cmd_compare)
 
     mk = sub.add_parser("make-aircraft", help="a JSBSim aircraft whose aerodynamics is an Eq. 28 parameter set")

@@ -94,9 +94,10 @@ def aircraft_maneuvers(aircraft_dir: str | Path) -> dict[str, Path]:
     return {f.stem: f for f in sorted(aircraft_maneuver_dir(aircraft_dir).glob("*.toml"))}
 
 
-def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
-    """A maneuver file by path, or a maneuver by name: in ``aircraft_dir``'s ``maneuvers/`` folder
-    (the flown aircraft's own, :func:`aircraft_maneuvers`), then on the search path."""
+def resolve(name_or_path: str, aircraft_dir: Path | None = None) -> Path:
+    """The file a maneuver file's path or a maneuver's name means: by name, in ``aircraft_dir``'s
+    ``maneuvers/`` folder (the flown aircraft's own, :func:`aircraft_maneuvers`), then on the
+    search path; an :class:`InputError` for an unknown name."""
     path = Path(name_or_path)
     if not path.suffix == ".toml" or not path.exists():
         own = {} if aircraft_dir is None else aircraft_maneuvers(aircraft_dir)
@@ -107,5 +108,10 @@ def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
             where = f"{aircraft_maneuver_dir(aircraft_dir)}: {', '.join(own)}; " if own else ""
             raise InputError(f"unknown maneuver {name_or_path!r} (found: {where}{', '.join(data_path.names('maneuvers'))}; "
                              "jsbadapt list shows where; or give a .toml file)")
-    data = read_toml(path, "maneuver file")
-    return from_dict(data, str(path))
+    return path
+
+
+def load(name_or_path: str, aircraft_dir: Path | None = None) -> Maneuver:
+    """A maneuver file by path, or a maneuver by name (:func:`resolve`)."""
+    path = resolve(name_or_path, aircraft_dir)
+    return from_dict(read_toml(path, "maneuver file"), str(path))

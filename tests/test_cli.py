@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,10 +140,45 @@ def test_default_folders_keep_flights_of_other_settings_apart(cli, tmp_path, mon
     assert short_run.startswith("paper-fig3-surrogate-FC2-0.2s-")
     assert fast.startswith("paper-fig3-surrogate-FC2-100Hz-0.2s-oracle-")
     assert again is None and f"wrote runs/{fast}/summary.json" in outs[3]     # the same flight: its folder
-    assert gains.startswith("paper-fig3-surrogate-FC2-0.2s-gains-")
+    assert gains.startswith("paper-fig3-surrogate-FC2-0.2s-law-")
     s = json.loads((tmp_path / "runs" / fast / "summary.json").read_text())
     assert s["rate_hz"] == 100.0 and s["oracle"] is True
     assert json.loads((tmp_path / "runs" / plain / "summary.json").read_text())["rate_hz"] == 1000.0
+
+
+def test_a_default_folder_names_what_differs_and_nothing_that_does_not(tmp_path, f16):
+    """jsbadapt.case.run_name without a flight: the main job's folder; options that change nothing
+    name nothing; an aircraft or a maneuver of one's own (a copy of the F-16, a file of
+    f16-fig1's name) is another folder; the law's options, not its numbers, in the hash."""
+    import shutil
+    from jsbadapt.api import case
+    from jsbadapt.case import prepare, run_name
+
+    def name(**kw):
+        c = case(**kw)
+        return run_name(c, prepare(c))
+    main_job = name()
+    assert main_job == "f16-fig1-jsbsim-FC1"           # .ci/run and the README name it
+    for inert in (dict(turbulence_seed=5), dict(sensor_seed=2), dict(initial_wu_fraction=0.1),
+                  dict(fdm_rate=1000.0), dict(gust_start=3.0)):
+        assert name(**inert) == main_job, inert
+    shutil.copytree(f16.directory, tmp_path / "ac" / "f16")
+    mine = tmp_path / "mine.toml"
+    mine.write_text((Path(f16.directory).parents[1] / "maneuvers" / "f16-fig1.toml").read_text()
+                    .replace("target_deg = [360.0", "target_deg = [180.0"))
+    (tmp_path / "law.toml").write_text("[initial_estimates]\nl_p = -1.0\n")
+    names = [name(aircraft=str(tmp_path / "ac" / "f16")), name(maneuver=str(mine)),
+             name(law=str(tmp_path / "law.toml")), name(adapt=False), name(c11="3,3,3"), name(c11="3,3,3.0001"),
+             name(rate=100.0), name(rate=100.0, oracle=True), name(turbulence="light", turbulence_seed=1),
+             name(turbulence="light", turbulence_seed=2), name(wind=(0.0, 30.0, 0.0)), name(wind=(30.0, 0.0, 0.0))]
+    assert len(set(names)) == len(names) and main_job not in names, names
+    assert names[0].startswith("f16-fig1-jsbsim-FC1-") and names[1].startswith("f16-fig1-jsbsim-FC1-")
+    assert "-estimates-" in names[2] and "-no-adapt-" in names[3] and "-law-" in names[4]
+    assert names[7].startswith("f16-fig1-jsbsim-FC1-100Hz-oracle-") and "-light-s2-" in names[9]
+    assert name(rate=100.0) == names[6]                 # the same options, the same folder
+    c = case(rate=100.0)
+    assert run_name(c, prepare(c), prefix=("compare",), extra=("open-loop",), plant=False).startswith(
+        "compare-f16-fig1-FC1-100Hz-open-loop-")
 
 
 def test_console_entry_point_reports_without_traceback(tmp_path):

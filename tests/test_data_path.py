@@ -72,7 +72,9 @@ def test_a_maneuver_by_name_from_the_current_directory_flies(elsewhere, cli):
     (elsewhere / "maneuvers" / "nudge.toml").write_text(SHORT.format(name="nudge", phi=5.0))
     rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", "nudge", "--no-plots")
     assert rc == 0, err
-    s = json.loads((elsewhere / "runs" / "nudge-surrogate-FC1" / "summary.json").read_text())
+    # a maneuver of one's own: its folder is named for it, and hashed (another file may share its name)
+    run, = (elsewhere / "runs").glob("nudge-surrogate-FC1-*")
+    s = json.loads((run / "summary.json").read_text())
     assert s["maneuver"] == "nudge" and s["sim_time_s"] == pytest.approx(0.5)
 
 
@@ -88,7 +90,8 @@ def test_an_aircraft_s_own_maneuver_by_name_flies_before_the_search_path(elsewhe
     assert load("paper-fig3", mine).outputs == "phi-theta-beta"       # the search path after the aircraft's
     rc, out, err = cli("fly", "--plant", "surrogate", "--aircraft", "f16-mine", "--maneuver", "nudge", "--no-plots")
     assert rc == 0, err
-    s = json.loads((elsewhere / "runs" / "f16-mine-nudge-own-surrogate-FC1" / "summary.json").read_text())
+    run, = (elsewhere / "runs").glob("f16-mine-nudge-own-surrogate-FC1-*")
+    s = json.loads((run / "summary.json").read_text())
     assert s["maneuver"] == "nudge-own" and s["sim_time_s"] == pytest.approx(0.5)
     rc, out, err = cli("fly", "--plant", "surrogate", "--aircraft", "f16-mine", "--maneuver", "fig9", "--no-plots")
     assert rc == 2 and err.count("\n") == 1 and f"{(mine / 'maneuvers').resolve()}: nudge;" in err
