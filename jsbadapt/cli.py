@@ -252,8 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--params", help="surrogate parameter file (default: the aircraft's set at --fc)")
     fly.add_argument("--rate", type=_positive, default=1000.0, help="the law's sample rate, Hz (default 1000)")
     fly.add_argument("--initial-wu-fraction", type=_positive,
-                     help=f"wuh(0) as a fraction of the FC1 wu (default {JSBSIM_WU_FRACTION} on jsbsim, "
-                          f"{PAPER_WU_FRACTION} (the paper's) on surrogate and with --command-filter)")
+                     help=f"wuh(0) as a fraction of the FC1 wu (default {PAPER_WU_FRACTION}, the paper's; "
+                          f"{JSBSIM_WU_FRACTION} for the paper's law, --adaptation lyapunov, on jsbsim)")
     fly.add_argument("--duration", type=_positive, help="override the maneuver's duration, s")
     fly.add_argument("--out", help="output directory (default: under runs/, the aircraft other than the F-16, "
                      "maneuver, plant and condition, then for any flight but the defaults' tags of what it sets "
