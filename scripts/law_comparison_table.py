@@ -4,7 +4,7 @@ aircraft``, per aircraft and maneuver, for each disturbance, every law and other
 pooled (it is for a campaign of one law, as scripts/fleet_turbulence.toml); or, with ``--by start``,
 per maneuver and disturbance, the flights from the initial estimates' fraction against those from the
 identified set (``oracle``), laws and aircraft pooled, the ratio of their p95s, and flight against
-flight (the same draws) how often the identified start is the worse and the median ratio (it is
+flight (the same settings) how often the identified start is the worse and the better and the median ratio (it is
 for scripts/better_knowledge.toml). The other two refuse a campaign that mixes the starts.
 
     python scripts/law_comparison_table.py runs/law-comparison
@@ -55,26 +55,42 @@ def ratio(better, base) -> str:
     return ", ".join("-" if y == 0 else f"**{x / y:.3f}**" if x > y else f"{x / y:.3f}" for x, y in zip(a, b))
 
 
-# flight against flight, a pair counts as the worse where its e_max is this share above the other's
+# flight against flight, a pair counts as worse (better) where its e_max is this share above (below) the other's
 WORSE_BY = 0.01
 
 
+def _pair_key(case) -> str:
+    """What pairs a flight from the identified set with one from the fraction: the case's
+    settings but the start (batch writes them whole into its summary)."""
+    return json.dumps({k: v for k, v in case["settings"].items() if k not in ("oracle", "initial_wu_fraction")},
+                      sort_keys=True)
+
+
 def paired(better, base) -> str:
-    """Flight against flight (the same aircraft, law and draws, both flown to the end), per output:
-    in how many pairs ``better``'s e_max is more than :data:`WORSE_BY` above ``base``'s, and the
-    median of its ratio to ``base``'s; a p95's ratio moves with the few worst draws, this says
-    whether a difference is systematic. Empty where one pair or none: the ratio of p95s says it."""
-    def key(c):
-        return (c.get("aircraft"), c.get("adaptation"), c.get("command_filter"), c.get("turbulence_seed"),
-                c.get("settings", {}).get("sensor_seed"))
-    theirs = {key(c): c for c in base if not c["diverged"]}
-    pairs = [(c["e_max_deg"], theirs[key(c)]["e_max_deg"]) for c in better if not c["diverged"] and key(c) in theirs]
+    """Flight against flight (the same settings but the start), per output: in how many pairs
+    ``better``'s e_max is more than :data:`WORSE_BY` above ``base``'s and in how many below, the
+    median of its ratio to ``base``'s (0 over 0 is 1), and how many of ``better``'s flights
+    diverged where their pair flew; a p95's ratio moves with the few worst draws, this says whether
+    a difference is systematic. Empty where fewer than two pairs flew: the ratio of p95s says it."""
+    mine, theirs = {}, {}
+    for cases, by_key in ((better, mine), (base, theirs)):
+        for c in cases:
+            key = _pair_key(c)
+            if key in by_key:
+                raise SystemExit(f"two flights of the same settings from one start: {key}")
+            by_key[key] = c
+    pairs = [(c["e_max_deg"], theirs[k]["e_max_deg"]) for k, c in mine.items()
+             if k in theirs and not c["diverged"] and not theirs[k]["diverged"]]
+    lost = sum(c["diverged"] and k in theirs and not theirs[k]["diverged"] for k, c in mine.items())
     if len(pairs) < 2:
         return ""
     a, b = np.array([x for x, _ in pairs]), np.array([y for _, y in pairs])
-    worse = ", ".join(f"{n}/{len(pairs)}" for n in (a > (1.0 + WORSE_BY) * b).sum(axis=0))
-    ratios = np.divide(a, b, out=np.full(a.shape, np.nan), where=b > 0)
-    return f"{worse}; median {', '.join('-' if np.isnan(r) else f'{r:.3f}' for r in np.median(ratios, axis=0))}"
+    ratios = np.where(b > 0, a / np.where(b > 0, b, 1.0), np.where(a > 0, np.inf, 1.0))
+    worse = ", ".join(str(n) for n in (ratios > 1.0 + WORSE_BY).sum(axis=0))
+    fewer = ", ".join(str(n) for n in (ratios < 1.0 - WORSE_BY).sum(axis=0))
+    text = (f"worse {worse}, better {fewer} of {len(pairs)}; median "
+            + ", ".join(f"{r:.3f}" for r in np.median(ratios, axis=0)))
+    return text + (f"; {lost} diverged where the fraction's flew" if lost else "")
 
 
 def cell(cases) -> str:
@@ -115,7 +131,7 @@ def main(run_dir, by: str = "law"):
         fractions = {c.get("initial_wu_fraction") for k, v in groups.items() if not k[4] for c in v}
         base = f"{100 * fractions.pop():g} %" if len(fractions) == 1 else "the fraction"
         print(f"| maneuver | condition | from {base} | from the identified set | identified / {base} (p95) "
-              f"| flight against flight: identified worse by > 1 %; median ratio |")
+              f"| flight against flight: pairs the identified start is worse, better by > 1 %; median ratio |")
         print("| --- | --- | --- | --- | --- | --- |")
         for man, dist in sorted({(k[2], k[3]) for k in groups}):
             rows = [[c for k, v in groups.items() if k[2:] == (man, dist, start) for c in v] for start in (False, True)]

@@ -20,7 +20,10 @@ def summary(law, turbulence_seed, sensor_seed, e_max, diverged=False, noise=True
             "maneuver": maneuver, "wind_ned_fps": [0.0, 0.0, 0.0], "gust": None, "turbulence": "light",
             "turbulence_seed": turbulence_seed, "sensor_noise_deg": [0.1] * 7 if noise else None,
             "sensor_delay_s": 0.01 if noise else 0.0, "rate_hz": 100.0, "e_max_deg": e_max, "diverged": diverged,
-            "settings": {"sensor_seed": sensor_seed} if noise else {}, "initial_wu_fraction": 0.1}
+            "settings": {"maneuver": maneuver, "aircraft": aircraft, "turbulence": "light",
+                         "turbulence_seed": turbulence_seed, "oracle": oracle, "initial_wu_fraction": 0.1,
+                         **({"sensor_seed": sensor_seed} if noise else {})},
+            "initial_wu_fraction": 0.1}
 
 
 def write_cases(run_dir, cases):
@@ -93,18 +96,35 @@ def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_t
     base = {(s["turbulence_seed"], s["settings"]["sensor_seed"]): np.array(s["e_max_deg"]) for s in cases
             if not s["oracle"]}
     worse = sum(mine[k] > 1.01 * base[k] for k in mine)
+    fewer = sum(mine[k] < 0.99 * base[k] for k in mine)
     median = np.median([mine[k] / base[k] for k in mine], axis=0)
-    assert row[5] == ", ".join(f"{n}/6" for n in worse) + "; median " + ", ".join(f"{v:.3f}" for v in median)
+    assert row[5] == (f"worse {', '.join(map(str, worse))}, better {', '.join(map(str, fewer))} of 6; median "
+                      + ", ".join(f"{v:.3f}" for v in median))
     assert lines[0].split("|")[3].strip() == "from 10 %"      # the cases' fraction, 0.1
-    # a flight that diverged has no pair; worse means by more than 1 %
+    # a pair where one diverged is no pair, but the identified start's divergence is counted; worse
+    # and better mean by more than 1 %; 0 over 0 is 1
     write_cases(tmp_path / "d", [summary("least-squares", 1, 0, [0.1] * 3, oracle=True),
                                  summary("least-squares", 1, 0, [0.2] * 3, diverged=True),
-                                 summary("least-squares", 2, 0, [0.3, 0.2, 0.2], oracle=True),
-                                 summary("least-squares", 2, 0, [0.2] * 3),
-                                 summary("least-squares", 3, 0, [0.2, 0.2, 0.2019], oracle=True),
-                                 summary("least-squares", 3, 0, [0.2] * 3)])
+                                 summary("least-squares", 2, 0, [0.3, 0.2, 0.0], oracle=True),
+                                 summary("least-squares", 2, 0, [0.2, 0.2, 0.0]),
+                                 summary("least-squares", 3, 0, [0.2, 0.1, 0.2019], oracle=True),
+                                 summary("least-squares", 3, 0, [0.2] * 3),
+                                 summary("least-squares", 4, 0, [0.2] * 3, oracle=True, diverged=True),
+                                 summary("least-squares", 4, 0, [0.2] * 3)])
     table.main(str(tmp_path / "d"), by="start")
-    assert capsys.readouterr().out.splitlines()[2].split("|")[6].strip() == "1/2, 0/2, 0/2; median 1.250, 1.000, 1.005"
+    assert capsys.readouterr().out.splitlines()[2].split("|")[6].strip() == (
+        "worse 1, 0, 0, better 0, 1, 0 of 2; median 1.250, 0.750, 1.005; 1 diverged where the fraction's flew")
+    # one pair: the ratio of p95s says it
+    write_cases(tmp_path / "one", [summary("least-squares", 1, 0, [0.1] * 3, oracle=True),
+                                   summary("least-squares", 1, 0, [0.2] * 3)])
+    table.main(str(tmp_path / "one"), by="start")
+    assert capsys.readouterr().out.splitlines()[2].split("|")[6].strip() == ""
+    # two flights of one start and the same settings cannot be paired
+    write_cases(tmp_path / "twice", [summary("least-squares", 1, 0, [0.1] * 3, oracle=True),
+                                     summary("least-squares", 1, 0, [0.2] * 3, oracle=True),
+                                     summary("least-squares", 1, 0, [0.2] * 3)])
+    with pytest.raises(SystemExit, match="two flights of the same settings"):
+        table.main(str(tmp_path / "twice"), by="start")
     for by in ("law", "aircraft"):      # the other tables would pool the two starts
         with pytest.raises(SystemExit, match="--by start"):
             table.main(str(tmp_path), by=by)
