@@ -19,8 +19,8 @@ from . import data_path, maneuvers, params as params_mod, schemas
 from .aircraft import load_aircraft
 from .errors import InputError
 from .files import read_toml
-from .law import (IDENTIFICATION_MIN_HZ, IDENTIFICATION_SAMPLES, LS_PRIORS, W1H, W2H, WUH, LawConfig,
-                  identification_input, initial_state, modular_gains, project_estimates)
+from .law import (IDENTIFICATION_HZ, IDENTIFICATION_MIN_RATE_HZ, IDENTIFICATION_SAMPLES, LS_PRIORS, W1H, W2H, WUH,
+                  LawConfig, identification_input, initial_state, modular_gains, project_estimates)
 from .maneuvers import Maneuver
 from .params import W1_NAMES, W2_NAMES, WU_NAMES
 
@@ -31,7 +31,7 @@ JSBSIM_WU_FRACTION = 0.5
 # the least-squares law's identification input (law.identification_input) unless a case names it,
 # from this loop rate (its 9 Hz at 11 samples a period); below, a case that names it flies it slower
 IDENTIFICATION_INPUT = True
-IDENTIFICATION_INPUT_FROM_HZ = 99.0
+IDENTIFICATION_INPUT_FROM_HZ = IDENTIFICATION_SAMPLES * IDENTIFICATION_HZ
 # the identifier's covariances (ls_p0) from a known model: its start weighs against the flight's
 # first data (law_for)
 KNOWN_MODEL_P0 = 1e5
@@ -129,11 +129,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
     times its FC1's), and ``identification_input`` (:data:`IDENTIFICATION_INPUT` by default from
     :data:`IDENTIFICATION_INPUT_FROM_HZ`, 99 Hz) adds :func:`jsbadapt.law.identification_input`'s at
     the loop rate; named below 99 Hz it flies at the rate's eleventh, an :class:`InputError` below
-    44 Hz (measured on JSBSim at 50 Hz, 4.5 Hz, from 10 %, 414 flights over law_comparison.toml's
-    disturbances: calm air better, f16-fig1's roll e_max 0.060 against 0.12 deg, paper-fig3's 0.076
-    against 0.14, but its sideslip 0.014 against 0.0094; in turbulence with noise worse, paper-fig3's
-    roll p95 1.5 against 1.1 deg, with every disturbance 3.6 against 2.3, the noise's sideslip 0.14
-    and 0.18 against 0.08; none diverged). A law that starts from an identified
+    50 Hz (why not by default there: docs/least-squares-law.md). A law that starts from an identified
     model (``oracle``, or :func:`knows_the_model` of the case's ``initial_estimates``) has nothing to
     probe for: its input is off unless ``identification_input`` is named (measured on JSBSim from
     the identified set, calm air: with the input, 5 of the 12 figures of f16-fig1 and paper-fig3 at
@@ -180,8 +176,7 @@ def law_for(aircraft: str, command_filter: bool, values: dict | None = None, ada
         ident = identification_input(rate_hz, ac.rate_limits().min(axis=0), power) if on else {}
         if on and not ident:
             raise InputError(f"identification_input: a {rate_hz:g} Hz loop is too slow for it (at least "
-                             f"{IDENTIFICATION_SAMPLES * IDENTIFICATION_MIN_HZ:g} Hz: {IDENTIFICATION_SAMPLES:g} "
-                             f"samples a period at {IDENTIFICATION_MIN_HZ:g} Hz)")
+                             f"{IDENTIFICATION_MIN_RATE_HZ:g} Hz)")
         if ident:
             # z_alpha's identifier keeps the settings it has without the input (law._ls_w1_into)
             keep = {"ls_w1_p0": LawConfig.ls_p0, "ls_w1_kappa": defaults["ls_kappa"],

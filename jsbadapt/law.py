@@ -123,9 +123,9 @@ IDENTIFICATION_HZ = 9.0
 # aileron's sine and the rudder's cosine orthogonal, the elevator on its own axis)
 EXCITATION_HZ = (IDENTIFICATION_HZ,) * 3
 IDENTIFICATION_SAMPLES = 11.0
-# the lowest frequency the rule takes where the loop is too slow for IDENTIFICATION_HZ: about twice
-# the loops' bandwidth (12-15 rad/s), so from 44 Hz
-IDENTIFICATION_MIN_HZ = 4.0
+# the slowest loop the rule serves, at its rate's eleventh where that is below IDENTIFICATION_HZ:
+# the rate measured (docs/least-squares-law.md), 4.5 Hz there, above its loops' 7.5 rad/s
+IDENTIFICATION_MIN_RATE_HZ = 50.0
 IDENTIFICATION_RATE_SHARE = 0.9
 # the most the input may move each output (phi, alpha|theta, beta; deg): 15 % of the paper's Fig. 1
 # e_m, which the F-16's rate-limited amplitudes stay within (0.0081, 0.0047, 0.0018 deg at FC1)
@@ -1539,17 +1539,15 @@ def identification_input(rate_hz: float, rate_limits_rad_s, control_power=None) 
     before); paper-fig3's light turbulence with noise 0.78 -> 0.79 over the 80 flights, its every
     disturbance together 2.97 -> 3.05; at 1e9 both, n_delta_a missed the learning target (-20.8 %
     at 3 s, paper-fig3 at 1 kHz; -19.9 at 3e9 as at 1e10). At least ``IDENTIFICATION_SAMPLES``
-    (11) loop samples a period: from 99 Hz at 9 Hz; below, at ``rate_hz / 11`` while that is at least
-    ``IDENTIFICATION_MIN_HZ`` (4 Hz, about twice the loops' bandwidth: from 44 Hz), the amplitudes
-    by the same rule at that frequency; none below. Measured on JSBSim at 50 Hz (4.55 Hz; calm, from
-    10 %), against no input: the five excited control derivatives at 3 s within 20 % (the farthest
-    l_delta_r +19 % in f16-fig1, n_delta_a -18 % in paper-fig3; without, up to 54 % off); at 3.5 and
-    4 Hz the same within 3 points. The default law flies it from 99 Hz only
-    (:data:`jsbadapt.case.IDENTIFICATION_INPUT_FROM_HZ`: at 50 Hz it costs more in turbulence than
-    it gains in calm air)."""
-    f = min(IDENTIFICATION_HZ, rate_hz / IDENTIFICATION_SAMPLES)
-    if f < IDENTIFICATION_MIN_HZ:
+    (11) loop samples a period: from 99 Hz at 9 Hz; below, down to ``IDENTIFICATION_MIN_RATE_HZ``
+    (50 Hz), at ``rate_hz / 11``, the amplitudes by the same rule at that frequency (where the
+    response bound then holds them, each output moves by its bound: at 50 Hz on the F-16 the roll
+    4.8 and alpha 3.5 times what 9 Hz moves them); none below. The default law flies it from 99 Hz
+    only (:data:`jsbadapt.case.IDENTIFICATION_INPUT_FROM_HZ`; at 50 Hz, measured in
+    docs/least-squares-law.md, it learns the five within 20 % by 3 s but costs under noise)."""
+    if rate_hz < IDENTIFICATION_MIN_RATE_HZ:
         return {}
+    f = min(IDENTIFICATION_HZ, rate_hz / IDENTIFICATION_SAMPLES)
     w = 2.0 * math.pi * f
     amp = IDENTIFICATION_RATE_SHARE * np.degrees(np.asarray(rate_limits_rad_s, float)) / w
     if control_power is not None:

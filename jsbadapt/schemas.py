@@ -243,7 +243,7 @@ class LawFile(Table):
     excitation_hz: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(None, description="least squares: identification input's "
                                                                       "frequencies (aileron, rudder, elevator), Hz")
     identification_input: bool | None = Field(None, description="least squares: the rule's identification input "
-                                                                "(law.identification_input; on by default at 99 Hz and above; true flies it from 44 Hz)")
+                                                                "(law.identification_input; on by default at 99 Hz and above; true flies it from 50 Hz)")
     predict_s: NonNegative | None = Field(None, description="least squares: state predictor horizon, s "
                                                             "(the sensor's delay by default)")
     ls_residual_wn: NonNegative | None = Field(None, description="least squares: the residual estimator's own "

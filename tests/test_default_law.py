@@ -491,7 +491,7 @@ def test_with_the_identification_input_z_alpha_keeps_its_identifiers_settings_in
 def test_the_default_law_carries_the_identification_input_where_the_rate_allows(rate, named, excited):
     """`jsbadapt fly`'s least-squares law flies the rule's identification input unless a law file
     turns it off (``identification_input = false``) or the loop is slower than 99 Hz; named, it flies
-    down to 44 Hz, at the rate's eleventh, and is refused below."""
+    down to 50 Hz, at the rate's eleventh, and is refused below."""
     from jsbadapt.case import law_for
     values = {} if named is None else {"identification_input": named}
     law_ = law_for("f16", False, {"adaptation": "ls", **values}, rate_hz=rate)
@@ -503,7 +503,7 @@ def test_the_default_law_carries_the_identification_input_where_the_rate_allows(
 def test_an_identification_input_too_fast_for_the_loop_is_refused(cli, tmp_path):
     (tmp_path / "law.toml").write_text("identification_input = true\n")
     rc, out, err = cli("fly", "--rate", "40", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")
-    assert rc == 2 and err.count("\n") == 1 and "a 40 Hz loop is too slow for it (at least 44 Hz" in err, err
+    assert rc == 2 and err.count("\n") == 1 and "a 40 Hz loop is too slow for it (at least 50 Hz)" in err, err
 
 
 def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path):

@@ -458,16 +458,16 @@ def test_the_identification_input_is_a_windowed_sine_per_surface_the_rudders_a_c
 
 def test_the_identification_rule_takes_a_share_of_each_rate_limit_at_eleven_samples_a_period():
     import math
-    from jsbadapt.law import IDENTIFICATION_HZ, IDENTIFICATION_MIN_HZ, identification_input
+    from jsbadapt.law import IDENTIFICATION_HZ, identification_input
     R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
     for rate, want_hz in ((1000.0, IDENTIFICATION_HZ), (99.0, IDENTIFICATION_HZ), (98.0, 98.0 / 11),
-                          (50.0, 50.0 / 11), (44.0, IDENTIFICATION_MIN_HZ)):
+                          (50.0, 50.0 / 11)):
         rule = identification_input(rate, R)
         f = np.array(rule["excitation_hz"])
         np.testing.assert_allclose(f, want_hz, rtol=1e-12)
         # the sine's peak rate a 2 pi f is 0.9 of each limit
         np.testing.assert_allclose(np.radians(rule["excitation_deg"]) * 2 * math.pi * f, 0.9 * R, rtol=1e-12)
-    assert identification_input(43.9, R) == {}
+    assert identification_input(49.9, R) == {}
 
 
 def test_the_identification_rule_moves_no_output_by_more_than_its_response_bound(f16_sets):
@@ -486,6 +486,20 @@ def test_the_identification_rule_moves_no_output_by_more_than_its_response_bound
     assert got[1] < free[1]
     assert abs(strong[2]) * got[1] / w ** 2 == pytest.approx(IDENTIFICATION_RESPONSE_DEG[2], rel=1e-12)
     np.testing.assert_array_equal(got[[0, 2]], free[[0, 2]])
+
+
+def test_at_50_hz_the_response_bound_holds_every_amplitude(f16_sets):
+    # 4.5 Hz moves the outputs about (9 / 4.5)^3 as far as 9 Hz at the rate limits' amplitudes:
+    # there the F-16's every surface is held to its output's bound
+    import math
+    from jsbadapt.law import IDENTIFICATION_RESPONSE_DEG, identification_input
+    R = np.radians([80.0, 120.0, 60.0])                         # aileron, rudder, elevator
+    f16 = f16_sets["FC1"].wu[[0, 3, 6]]                          # l_delta_a, m_delta_e, n_delta_r
+    rule = identification_input(50.0, R, f16)
+    w = 2 * math.pi * rule["excitation_hz"][0]
+    moved = np.abs(f16[[0, 2, 1]]) * np.array(rule["excitation_deg"]) / w ** 2     # roll, yaw, pitch
+    np.testing.assert_allclose(moved, np.array(IDENTIFICATION_RESPONSE_DEG)[[0, 2, 1]], rtol=1e-12)
+    assert np.all(np.array(rule["excitation_deg"]) < np.array(identification_input(50.0, R)["excitation_deg"]))
 
 
 def test_the_design_noise_rule_holds_the_noise_to_half_an_actuator_step():
