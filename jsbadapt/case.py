@@ -462,3 +462,16 @@ def _fields_exact(obj) -> dict:
 
 def _listed(value):
     return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def conditions(case: Case) -> str:
+    """The disturbances ``case`` flies in, as a heading says them (empty in calm air, no sensor model):
+    ``light turbulence (seed 5), gust 30 ft/s at 1 s, sensor noise (seed 0), 10 ms delay``."""
+    c = case
+    parts = [f"{c.turbulence} turbulence (seed {c.turbulence_seed})"] if c.turbulence else []
+    parts += [f"wind {', '.join(f'{v:g}' for v in c.wind_ned_fps)} ft/s NED"] if any(c.wind_ned_fps) else []
+    parts += [f"gust {c.gust_fps:g} ft/s at {c.gust_start_s:g} s"] if c.gust_fps else []
+    noisy = c.sensor_noise_deg is not None and any(np.atleast_1d(c.sensor_noise_deg))
+    parts += [f"sensor noise (seed {c.sensor_seed})"] if noisy else []
+    parts += [f"{c.sensor_delay_s * 1000:g} ms delay"] if c.sensor_delay_s else []
+    return ", ".join(parts)

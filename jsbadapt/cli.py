@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import __version__, api, files, options
 from .errors import InputError
-from .case import JSBSIM_WU_FRACTION, KNOWN_MODEL_P0, LAW_KEYS, PAPER_WU_FRACTION
+from .case import JSBSIM_WU_FRACTION, KNOWN_MODEL_P0, LAW_KEYS, PAPER_WU_FRACTION, conditions
 from .make_aircraft import DEFAULT_IXX_SLUG_FT2, DEFAULT_WEIGHT_LBS
 from .tuning import BUDGET_S
 
@@ -85,10 +85,12 @@ def cmd_fly(args) -> int:
     start = ("the true parameters (--oracle)" if case.plant == "surrogate" else
              "the --params set (--oracle)" if case.params else "the identified set (--oracle)") if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
+    weather = conditions(case)
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{flight.result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
           + (", command filtered" if case.command_filter else "")
-          + (", least-squares adaptation" if case.law.adaptation == "ls" else ""))
+          + (", least-squares adaptation" if case.law.adaptation == "ls" else "")
+          + (f", law file {args.law}" if args.law else "") + (f"; {weather}" if weather else ""))
     print(flight.table())
     figures = [] if args.no_plots else FIGURE_NAMES
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else "")
@@ -148,7 +150,8 @@ def cmd_compare(args) -> int:
                              open_loop=args.open_loop, plots=not args.no_plots, acmi=args.acmi,
                              out=args.out or True, **_disturbances(args))
     print(comparison.headline())
-    print(f"wrote {comparison.dir}/compare.json")
+    print(f"wrote {comparison.dir}/compare.json and the two runs, {comparison.dir}/jsbsim/ and "
+          f"{comparison.dir}/surrogate/")
     if comparison.diverged:
         print("jsbadapt: " + "; ".join(comparison.diverged), file=sys.stderr)
         return 1

@@ -18,7 +18,7 @@ import numpy as np
 from . import acmi as acmi_mod, params as params_mod
 from .aircraft import load_aircraft
 from .files import json_text
-from .case import Case, law_for
+from .case import Case, conditions, law_for
 from .record import ESTIMATE_NAMES, STATE_NAMES, RunResult, surface_columns, write_run
 from .runner import fly
 from .surrogate import SurrogatePlant
@@ -92,7 +92,8 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
         acmi_mod.write_run(out / "jsbsim" / acmi_mod.RUN_FILE, js_result, js_summary, ac, js_summary["fc"])
     report = {"aircraft": js_summary["aircraft"], "fc": js_summary["fc"], "maneuver": js_summary["maneuver"],
               "rate_hz": case.rate_hz, "initial_wu_fraction": js_summary["initial_wu_fraction"],
-              "mode": "open-loop" if open_loop else "closed-loop",
+              "mode": "open-loop" if open_loop else "closed-loop", "adaptation": case.law.adaptation,
+              "conditions": conditions(case),
               "jsbsim": {k: js_summary.get(k) for k in PLANT_FIGURES}}
     if open_loop:
         truth = params_mod.load(case.params or ac.params_path(js_summary["fc"]))
@@ -132,8 +133,9 @@ def headline(report: dict) -> str:
     """The rows a user looks at first."""
     fraction = report["initial_wu_fraction"]       # None: the oracle's start
     start = "the identified set (oracle)" if fraction is None else f"wuh(0) = {fraction:g} x FC1 wu"
-    lines = [f"{report['maneuver']} on {report['aircraft']} at {report['fc']}: JSBSim minus surrogate "
-             f"({report['mode']}, {report['rate_hz']:g} Hz, {start})"]
+    law = {"ls": "least-squares adaptation", "lyapunov": "the paper's adaptation"}.get(report.get("adaptation"))
+    said = ", ".join(w for w in (report["mode"], f"{report['rate_hz']:g} Hz", start, law, report.get("conditions")) if w)
+    lines = [f"{report['maneuver']} on {report['aircraft']} at {report['fc']}: JSBSim minus surrogate ({said})"]
     lines.append(f"{'':<14} {'max':>10} {'rms':>10} {'at t (s)':>9}")
     for name, st in report["states"].items():
         lines.append(f"{name:<14} {st['max']:10.4f} {st['rms']:10.4f} {st['t_max_s']:9.3f}")

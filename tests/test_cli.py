@@ -181,6 +181,19 @@ def test_a_default_folder_names_what_differs_and_nothing_that_does_not(tmp_path,
         "compare-f16-fig1-FC1-100Hz-open-loop-")
 
 
+def test_fly_s_heading_names_the_disturbances_and_the_law_file(cli, tmp_path):
+    from jsbadapt.case import Case, conditions
+    assert conditions(Case()) == "" and conditions(Case(sensor_noise_deg=(0.0,) * 7)) == ""
+    (tmp_path / "law.toml").write_text("identification_input = false\n")
+    rc, out, err = cli("fly", "--rate", "100", "--duration", "0.3", "--turbulence", "light", "--turbulence-seed", "3",
+                       "--sensor-noise", "0.1", "--sensor-delay", "0.01", "--law", tmp_path / "law.toml",
+                       "--no-plots", "--out", tmp_path / "run")
+    assert rc == 0, err
+    heading = out.splitlines()[0]
+    assert heading.endswith(f"law file {tmp_path / 'law.toml'}; light turbulence (seed 3), sensor noise (seed 0), "
+                            "10 ms delay"), heading
+
+
 def test_console_entry_point_reports_without_traceback(tmp_path):
     p = tmp_path / "p.toml"
     p.write_text("[flight_condition]\nname = 'x'\n")
