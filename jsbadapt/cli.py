@@ -421,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"jsbadapt {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("jsbadapt: interrupted", file=sys.stderr)
+        print(f"jsbadapt {args.command}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:     # the reader went away (jsbadapt list | head): stop quietly, as SIGPIPE would
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -429,8 +429,8 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:   # a bug, not bad input: one line, the traceback on request
         if os.environ.get("JSBADAPT_DEBUG"):
             raise
-        print(f"jsbadapt: internal error: {type(exc).__name__}: {exc} (set JSBADAPT_DEBUG=1 for the traceback)",
-              file=sys.stderr)
+        print(f"jsbadapt {args.command}: internal error: {type(exc).__name__}: {exc} (set JSBADAPT_DEBUG=1 for "
+              "the traceback)", file=sys.stderr)
         return 3
 
 
