@@ -392,6 +392,10 @@ def prepare(case: Case) -> Prepared:
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
              "adaptation": cfg.adaptation,
              "gains": {n: np.asarray(getattr(cfg, n)).tolist() for n in ("c11", "c22", "K0", "L1", "L2", "L3")},
+             # the least-squares law's identification input (law._excited), none where its amplitudes are 0
+             "identification_input": {"hz": list(cfg.excitation_hz), "deg": np.asarray(cfg.excitation_deg).tolist(),
+                                      "s": cfg.excitation_s}
+             if cfg.adaptation == "ls" and np.any(np.asarray(cfg.excitation_deg) > 0) else None,
              "loop": "sampled" if case.sampled or case.surface_limits or case.plant == "jsbsim" else "continuous",
              "surface_limits": case.plant == "jsbsim" or case.surface_limits,
              "surface_limit_deg": np.degrees(ac.limits()).T.tolist(),

@@ -500,6 +500,19 @@ def test_the_default_law_carries_the_identification_input_where_the_rate_allows(
         assert law_.excitation_hz[0] == pytest.approx(min(9.0, rate / 11))
 
 
+def test_the_summary_names_the_identification_input_flown(cli, tmp_path):
+    (tmp_path / "law.toml").write_text("identification_input = true\n")
+    for rate, want in (("50", [50.0 / 11] * 3), ("100", [9.0] * 3)):
+        extra = ["--law", tmp_path / "law.toml"] if rate == "50" else ["--oracle"]
+        rc, out, err = cli("fly", "--rate", rate, "--duration", "0.2", "--no-plots", "--out", tmp_path / rate, *extra)
+        assert rc == 0, err
+        s = json.loads((tmp_path / rate / "summary.json").read_text())
+        if rate == "50":
+            assert s["identification_input"]["hz"] == pytest.approx(want)
+        else:                   # from the identified set the law has nothing to probe for
+            assert s["identification_input"] is None
+
+
 def test_an_identification_input_too_fast_for_the_loop_is_refused(cli, tmp_path):
     (tmp_path / "law.toml").write_text("identification_input = true\n")
     rc, out, err = cli("fly", "--rate", "40", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")

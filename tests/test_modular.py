@@ -109,6 +109,7 @@ def test_learns_the_f16_from_the_papers_ten_percent(cli, tmp_path, f16_sets, rat
     assert rc == 0, err
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["adaptation"] == "ls" and s["initial_wu_fraction"] == 0.1 and "least-squares" in out
+    assert s["identification_input"]["hz"] == [9.0] * 3 and s["identification_input"]["s"] == 3.0
     rows = (tmp_path / "timeseries.csv").read_text().splitlines()
     head = rows[0].split(",")
     at3 = next(r.split(",") for r in rows[1:] if float(r.split(",")[0]) >= 3.0 - 1e-9)
