@@ -407,7 +407,8 @@ def prepare(case: Case) -> Prepared:
 
 def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = (), plant: bool = True) -> str:
     """The folder name a command writes ``case`` into by default: ``[prefix-][aircraft-]maneuver
-    [-plant]-fc`` (the aircraft's name other than the F-16's), then, for any flight but the one of
+    [-plant]-fc`` (the aircraft's name other than the F-16's, where the maneuver's does not begin
+    with it), then, for any flight but the one of
     the package's own aircraft and maneuver under the defaults, tags of what it sets (``100Hz``,
     ``oracle``, ``light-s3``, the command's ``extra``) and a hash of all of it (a gain, a wind's
     direction, the aircraft's and the maneuver's files), so that another flight is another folder.
@@ -451,8 +452,10 @@ def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = 
     package = data_path.package_data_dir().resolve()
     files = (Path(p.aircraft.directory).resolve(),
              maneuvers.resolve(case.maneuver, p.aircraft.directory).resolve())
-    name = [*prefix, *([] if Path(case.aircraft).name == "f16" else [Path(case.aircraft).name]), p.maneuver.name,
-            *([case.plant] if plant else []), p.fc]
+    aircraft = Path(case.aircraft).name
+    # an onboarded aircraft's own maneuvers carry its name already (A4-fig3-FC2)
+    named = aircraft == "f16" or p.maneuver.name.startswith(f"{aircraft}-")
+    name = [*prefix, *([] if named else [aircraft]), p.maneuver.name, *([case.plant] if plant else []), p.fc]
     if not tags and all(f.is_relative_to(package) for f in files):
         return "-".join(name)
     key = repr({**_fields_exact(c), "law": law_set, "extra": list(extra), "files": [str(f) for f in files]})

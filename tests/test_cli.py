@@ -179,6 +179,13 @@ def test_a_default_folder_names_what_differs_and_nothing_that_does_not(tmp_path,
     c = case(rate=100.0)
     assert run_name(c, prepare(c), prefix=("compare",), extra=("open-loop",), plant=False).startswith(
         "compare-f16-fig1-FC1-100Hz-open-loop-")
+    # an aircraft's own maneuver named for it is not named twice
+    own = tmp_path / "ac" / "f16" / "maneuvers"
+    own.mkdir()
+    (own / "fig1-FC1.toml").write_text(mine.read_text().replace('name = "f16-fig1"', 'name = "f16x-fig1-FC1"'))
+    shutil.move(tmp_path / "ac" / "f16", tmp_path / "ac" / "f16x")
+    assert name(aircraft=str(tmp_path / "ac" / "f16x"), maneuver="fig1-FC1").startswith("f16x-fig1-FC1-jsbsim-FC1-")
+    assert name(aircraft=str(tmp_path / "ac" / "f16x")).startswith("f16x-f16-fig1-jsbsim-FC1-")
 
 
 def test_fly_s_heading_names_the_disturbances_and_the_law_file(cli, tmp_path):
