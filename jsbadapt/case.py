@@ -418,7 +418,7 @@ def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = 
     from .jsbsim_plant import fdm_rate_for
     c, p = case, prepared
     law, base_law = c.law if c.law is not None else default_law(c), default_law(c)
-    quiet = (c.sensor_noise_deg is None or not any(np.atleast_1d(c.sensor_noise_deg))) and not c.sensor_delay_s
+    quiet = not _noisy(c) and not c.sensor_delay_s
     # the flight's settings, those that change nothing at their defaults
     c = replace(c, flightgear=None, realtime=False, law=None,
                 turbulence_seed=c.turbulence_seed if c.turbulence is not None else Case.turbulence_seed,
@@ -478,7 +478,11 @@ def conditions(case: Case) -> str:
     parts = [f"{c.turbulence} turbulence (seed {c.turbulence_seed})"] if c.turbulence else []
     parts += [f"wind {', '.join(f'{v:g}' for v in c.wind_ned_fps)} ft/s NED"] if any(c.wind_ned_fps) else []
     parts += [f"gust {c.gust_fps:g} ft/s at {c.gust_start_s:g} s"] if c.gust_fps else []
-    noisy = c.sensor_noise_deg is not None and any(np.atleast_1d(c.sensor_noise_deg))
-    parts += [f"sensor noise (seed {c.sensor_seed})"] if noisy else []
+    parts += [f"sensor noise (seed {c.sensor_seed})"] if _noisy(c) else []
     parts += [f"{c.sensor_delay_s * 1000:g} ms delay"] if c.sensor_delay_s else []
     return ", ".join(parts)
+
+
+def _noisy(case: Case) -> bool:
+    """Whether the case's sensors add noise (a noise of zeros adds none)."""
+    return case.sensor_noise_deg is not None and bool(np.any(np.asarray(case.sensor_noise_deg, float)))

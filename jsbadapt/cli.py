@@ -85,12 +85,12 @@ def cmd_fly(args) -> int:
     start = ("the true parameters (--oracle)" if case.plant == "surrogate" else
              "the --params set (--oracle)" if case.params else "the identified set (--oracle)") if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
-    weather = conditions(case)
+    disturbed = conditions(case)
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{flight.result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
           + (", command filtered" if case.command_filter else "")
           + (", least-squares adaptation" if case.law.adaptation == "ls" else "")
-          + (f", law file {args.law}" if args.law else "") + (f"; {weather}" if weather else ""))
+          + (f", law file {args.law}" if args.law else "") + (f"; {disturbed}" if disturbed else ""))
     print(flight.table())
     figures = [] if args.no_plots else FIGURE_NAMES
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else "")
