@@ -9,6 +9,7 @@ reference (``docs/file-formats.md``) from these same models, so the two cannot d
 
 from __future__ import annotations
 
+import difflib
 import math
 import types
 import typing
@@ -622,7 +623,9 @@ def _message(model, err: dict) -> str:
     noun = getattr(owner, "noun", "key")
     if kind == "extra_forbidden":
         table = f" in [{_where(loc[:-1])}]" if loc[:-1] else ""
-        known = f" (known: {', '.join(owner.model_fields)})" if owner is not None else ""
+        names = list(owner.model_fields) if owner is not None else []
+        near = difflib.get_close_matches(str(loc[-1]), names, n=1)
+        known = f" ({f'did you mean {near[0]!r}? ' if near else ''}known: {', '.join(names)})" if names else ""
         return f"unknown {noun} {loc[-1]!r}{table}{known}"
     if kind == "missing":
         table = f" in [{_where(loc[:-1])}]" if loc[:-1] else ""

@@ -57,7 +57,7 @@ def test_bad_maneuvers_name_the_key(path, value, message):
     (("flight_condition", "V_fps"), 0.0, "flight_condition.V_fps: input should be greater than 0"),
     (("wu", "l_delta_a"), "21", "wu.l_delta_a must be a number, got '21'"),
     (("wu", "l_delta_a"), True, "wu.l_delta_a must be a number, got True"),
-    (("trim", "da0"), 0.0, "unknown parameter 'da0' in [trim] (known: da0_deg, dr0_deg, de0_deg, throttle)"),
+    (("trim", "da0"), 0.0, "unknown parameter 'da0' in [trim] (did you mean 'da0_deg'? known: da0_deg, dr0_deg, de0_deg, throttle)"),
 ])
 def test_bad_parameter_sets_name_the_key(path, value, message):
     with pytest.raises(InputError) as exc:
@@ -73,7 +73,7 @@ def _aircraft(tmp_path: Path, text: str) -> Path:
 
 
 @pytest.mark.parametrize("edit,message", [
-    (lambda t: t.replace("remove_channels", "remove_chanels"), "unknown key 'remove_chanels' (known: name, description"),
+    (lambda t: t.replace("remove_channels", "remove_chanels"), "unknown key 'remove_chanels' (did you mean 'remove_channels'? known: name, description"),
     (lambda t: tomli_w.dumps({**tomllib.loads(t), "surface": tomllib.loads(t)["surface"][0]}),   # [surface]
      "surface must be a list, got {"),
     (lambda t: t.replace("rate_limit_deg_s = 80.0", "rate_limit_deg_s = 0.0"),
@@ -238,7 +238,9 @@ def test_fuzz_run_directories(run_dir, tmp_path, data):
     ("c111 = 5.0\n", "unknown key 'c111'"),
     ("c11 = 1e300\n", "c11 must be positive number up to 10000 or list of 3 positive number up to 10000, got 1e+300"),
     ("initial_estimates = 5\n", "[initial_estimates] must be a table, got 5"),
-    ("[initial_estimates]\nz_alfa = 1.0\n", "unknown parameter 'z_alfa' in [initial_estimates]"),
+    ("[initial_estimates]\nz_alfa = 1.0\n", "unknown parameter 'z_alfa' in [initial_estimates] (did you mean 'z_alpha'?"),
+    ("identification_inptu = true\n", "unknown key 'identification_inptu' (did you mean 'identification_input'? known:"),
+    ("qqq = 1\n", "unknown key 'qqq' (known: c11,"),
     ('adaptation = "lsq"\n', "adaptation: input should be 'lyapunov' or 'ls', got 'lsq'"),
     ("L2 = [1.0, 2.0]\n", "L2 must be positive number or list of 14 positive number"),
 ])
