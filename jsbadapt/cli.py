@@ -68,8 +68,17 @@ def _disturbances(args) -> dict:
             "sensor_delay": args.sensor_delay, "sensor_seed": args.sensor_seed}
 
 
+def _compiling_note(command: str) -> None:
+    """At a terminal, one line before the kernels compile: the first flight is silent for about 40 s."""
+    from . import kernel_cache
+    if sys.stderr.isatty() and not kernel_cache.compiled():
+        print(f"jsbadapt {command}: compiling the law first (after an install or an update, about 40 s)",
+              file=sys.stderr)
+
+
 def cmd_fly(args) -> int:
     from .plots import FIGURE_NAMES
+    _compiling_note("fly")
     flight = api.fly(plant=args.plant, aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                      rate=args.rate, initial_wu_fraction=args.initial_wu_fraction, duration=args.duration,
                      law=args.law, c11=args.c11, c22=args.c22, K0=args.K0, L1=args.L1, L2=args.L2, L3=args.L3,
@@ -143,6 +152,7 @@ def cmd_batch(args) -> int:
 
 
 def cmd_compare(args) -> int:
+    _compiling_note("compare")
     comparison = api.compare(aircraft=args.aircraft, fc=args.fc, maneuver=args.maneuver, params=args.params,
                              rate=args.rate, initial_wu_fraction=args.initial_wu_fraction, duration=args.duration,
                              autothrottle=not args.no_autothrottle, command_filter=args.command_filter,

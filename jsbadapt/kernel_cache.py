@@ -108,3 +108,10 @@ def ensure_consistent() -> None:
             os.replace(tmp, stamp)
         except OSError:          # a read-only install: numba then caches elsewhere or not at all
             pass
+
+
+def compiled() -> bool:
+    """Whether numba's cache holds any compiled kernel: none after a fresh install or an edit that
+    purged it (:func:`ensure_consistent`), when the first flight compiles them all first."""
+    d = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else PACKAGE / "__pycache__"
+    return any(d.rglob("*.nbi"))
