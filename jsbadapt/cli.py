@@ -71,7 +71,7 @@ def _disturbances(args) -> dict:
 def _compiling_note(command: str) -> None:
     """At a terminal, one line before the kernels compile: the first flight is silent for about 40 s."""
     from . import kernel_cache
-    if sys.stderr.isatty() and not kernel_cache.compiled():
+    if sys.stderr.isatty() and kernel_cache.compiled() is False:
         print(f"jsbadapt {command}: compiling the law first (after an install or an update, about 40 s)",
               file=sys.stderr)
 

@@ -110,8 +110,12 @@ def ensure_consistent() -> None:
             pass
 
 
-def compiled() -> bool:
+def compiled() -> bool | None:
     """Whether numba's cache holds any compiled kernel: none after a fresh install or an edit that
-    purged it (:func:`ensure_consistent`), when the first flight compiles them all first."""
-    d = Path(os.environ["NUMBA_CACHE_DIR"]) if os.environ.get("NUMBA_CACHE_DIR") else PACKAGE / "__pycache__"
-    return any(d.rglob("*.nbi"))
+    purged it (:func:`ensure_consistent`), when the first flight compiles them all first; None
+    where the package's folder is read-only and numba caches somewhere of its own."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return any(Path(os.environ["NUMBA_CACHE_DIR"]).rglob("*.nbi"))
+    if not os.access(PACKAGE, os.W_OK):
+        return None
+    return any((PACKAGE / "__pycache__").rglob("*.nbi"))

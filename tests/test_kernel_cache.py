@@ -75,12 +75,12 @@ def test_a_cache_without_kernels_is_told_at_a_terminal(tmp_path, monkeypatch, ca
     from jsbadapt.cli import _compiling_note
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    assert not kernel_cache.compiled()
+    assert kernel_cache.compiled() is False
     _compiling_note("fly")
     assert capsys.readouterr().err == "jsbadapt fly: compiling the law first (after an install or an update, about 40 s)\n"
     (tmp_path / "x" / "law.law_into-2.py311.nbi").parent.mkdir()
     (tmp_path / "x" / "law.law_into-2.py311.nbi").write_text("compiled")
-    assert kernel_cache.compiled()
+    assert kernel_cache.compiled() is True
     _compiling_note("fly")
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty"))
