@@ -624,7 +624,8 @@ def _message(model, err: dict) -> str:
     if kind == "extra_forbidden":
         table = f" in [{_where(loc[:-1])}]" if loc[:-1] else ""
         names = list(owner.model_fields) if owner is not None else []
-        near = difflib.get_close_matches(str(loc[-1]), names, n=1)
+        lower = {n.lower(): n for n in names}        # K0 for k0: case is no clue to a misspelling
+        near = [lower[m] for m in difflib.get_close_matches(str(loc[-1]).lower(), list(lower), n=1)]
         known = f" ({f'did you mean {near[0]!r}? ' if near else ''}known: {', '.join(names)})" if names else ""
         return f"unknown {noun} {loc[-1]!r}{table}{known}"
     if kind == "missing":

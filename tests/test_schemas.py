@@ -241,6 +241,7 @@ def test_fuzz_run_directories(run_dir, tmp_path, data):
     ("[initial_estimates]\nz_alfa = 1.0\n", "unknown parameter 'z_alfa' in [initial_estimates] (did you mean 'z_alpha'?"),
     ("identification_inptu = true\n", "unknown key 'identification_inptu' (did you mean 'identification_input'? known:"),
     ("qqq = 1\n", "unknown key 'qqq' (known: c11,"),
+    ("k0 = 1.0\n", "unknown key 'k0' (did you mean 'K0'? known:"),
     ('adaptation = "lsq"\n', "adaptation: input should be 'lyapunov' or 'ls', got 'lsq'"),
     ("L2 = [1.0, 2.0]\n", "L2 must be positive number or list of 14 positive number"),
 ])
