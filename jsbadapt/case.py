@@ -411,7 +411,8 @@ def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = 
     with it), then, for any flight but the one of
     the package's own aircraft and maneuver under the defaults, tags of what it sets (``100Hz``,
     ``oracle``, ``light-s3``, the command's ``extra``) and a hash of all of it (a gain, a wind's
-    direction, the aircraft's and the maneuver's files), so that another flight is another folder.
+    direction, the aircraft's folder, the maneuver's file and what it holds), so that another
+    flight is another folder.
     An option that changes nothing (a turbulence seed without turbulence, the default fraction or
     FDM rate) changes no name; the hash keys on the options, not the law's numbers they make, so a
     later version's default law writes the same folder."""
@@ -458,7 +459,9 @@ def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = 
     name = [*prefix, *([] if named else [aircraft]), p.maneuver.name, *([case.plant] if plant else []), p.fc]
     if not tags and all(f.is_relative_to(package) for f in files):
         return "-".join(name)
-    key = repr({**_fields_exact(c), "law": law_set, "extra": list(extra), "files": [str(f) for f in files]})
+    # the maneuver as flown (an edited file is another flight), the aircraft by its folder
+    key = repr({**_fields_exact(c), "law": law_set, "extra": list(extra), "files": [str(f) for f in files],
+                "maneuver": _fields_exact(p.maneuver)})
     return "-".join(name + tags + [hashlib.sha256(key.encode()).hexdigest()[:8]])
 
 

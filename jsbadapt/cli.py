@@ -95,11 +95,13 @@ def cmd_fly(args) -> int:
              "the --params set (--oracle)" if case.params else "the identified set (--oracle)") if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
     disturbed = conditions(case)
+    given = [f"--{g}" for g in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma") if getattr(args, g) is not None]
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{flight.result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")
           + (", command filtered" if case.command_filter else "")
           + (", least-squares adaptation" if case.law.adaptation == "ls" else "")
-          + (f", law file {args.law}" if args.law else "") + (f"; {disturbed}" if disturbed else ""))
+          + (f", law file {args.law}" if args.law else "")
+          + (f", gains {', '.join(given)} given" if given else "") + (f"; {disturbed}" if disturbed else ""))
     print(flight.table())
     figures = [] if args.no_plots else FIGURE_NAMES
     print(f"wrote {out}/summary.json, {out}/timeseries.csv" + (f" and {len(figures)} figures" if figures else "")
@@ -160,8 +162,8 @@ def cmd_compare(args) -> int:
                              open_loop=args.open_loop, plots=not args.no_plots, acmi=args.acmi,
                              out=args.out or True, **_disturbances(args))
     print(comparison.headline())
-    print(f"wrote {comparison.dir}/compare.json and the two runs, {comparison.dir}/jsbsim/ and "
-          f"{comparison.dir}/surrogate/")
+    written = sorted(f"{e.name}/" if e.is_dir() else e.name for e in comparison.dir.iterdir() if e.name != "compare.json")
+    print(f"wrote {comparison.dir}/compare.json and, beside it, {', '.join(written)}")
     if comparison.diverged:
         print("jsbadapt: " + "; ".join(comparison.diverged), file=sys.stderr)
         return 1
@@ -274,10 +276,12 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--no-plots", action="store_true", help="write no figures")
     fly.add_argument("--law", help="TOML file of gains and initial estimates (keys: " + ", ".join(sorted(LAW_KEYS)) + ")")
     fly.add_argument("--c11", type=_gain_list,
-                     help="the paper's c11, the output loop's gain on s: one value (default 12.726), or three "
-                          "(phi, alpha|theta, beta)")
+                     help="the paper's c11, the output loop's gain on s: one value or three (phi, alpha|theta, "
+                          "beta); default: the least-squares law's rule from the control power and the rate "
+                          "(summary.json's gains), 12.726 for the paper's law")
     fly.add_argument("--c22", type=_gain_list,
-                     help="the paper's c22, the rate loop's gain on omega_t: one value (default 5), or three (p, q, r)")
+                     help="the paper's c22, the rate loop's gain on omega_t: one value or three (p, q, r); default: "
+                          "the least-squares law's rule, 5 for the paper's law")
     for g in ("K0", "L1", "L2", "L3"):
         fly.add_argument(f"--{g}", type=_gain_list, help=f"{g} diagonal: one value or a comma list")
     fly.add_argument("--no-adapt", action="store_true", help="freeze the estimates at their initial values")

@@ -176,6 +176,8 @@ def test_a_default_folder_names_what_differs_and_nothing_that_does_not(tmp_path,
     assert "-estimates-" in names[2] and "-no-adapt-" in names[3] and "-law-" in names[4]
     assert names[7].startswith("f16-fig1-jsbsim-FC1-100Hz-oracle-") and "-light-s2-" in names[9]
     assert name(rate=100.0) == names[6]                 # the same options, the same folder
+    mine.write_text(mine.read_text().replace("target_deg = [180.0", "target_deg = [90.0"))
+    assert name(maneuver=str(mine)) != names[1]         # the same file edited: another flight
     c = case(rate=100.0)
     assert run_name(c, prepare(c), prefix=("compare",), extra=("open-loop",), plant=False).startswith(
         "compare-f16-fig1-FC1-100Hz-open-loop-")
@@ -199,6 +201,9 @@ def test_fly_s_heading_names_the_disturbances_and_the_law_file(cli, tmp_path):
     heading = out.splitlines()[0]
     assert heading.endswith(f"law file {tmp_path / 'law.toml'}; light turbulence (seed 3), sensor noise (seed 0), "
                             "10 ms delay"), heading
+    rc, out, err = cli("fly", "--plant", "surrogate", "--maneuver", "paper-fig3", "--duration", "0.1", "--c11", "3",
+                       "--K0", "9", "--no-plots", "--out", tmp_path / "gains")
+    assert rc == 0 and out.splitlines()[0].endswith(", gains --c11, --K0 given"), out
 
 
 def test_console_entry_point_reports_without_traceback(tmp_path):

@@ -105,6 +105,7 @@ def test_compare_exits_1_naming_the_plants_that_diverged(cli, tmp_path):
     assert rc == 1 and err.count("\n") == 1 and err.startswith("jsbadapt: ")
     assert c["surrogate"]["diverged"] and "surrogate diverged at t = " in err and "departure: |beta|" in err
     assert "(closed-loop, 1000 Hz, wuh(0) = " in out and ", the paper's adaptation)" in out.splitlines()[0]
+    assert out.splitlines()[-1] == f"wrote {tmp_path / 'c'}/compare.json and, beside it, jsbsim/, surrogate/"
     for plant in ("jsbsim", "surrogate"):
         named = f"{plant} diverged at t = {c[plant]['diverged_at_s']:.3f} s" in err if c[plant]["diverged"] \
             else f"{plant} diverged" not in err
