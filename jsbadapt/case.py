@@ -418,7 +418,8 @@ def run_name(case: Case, prepared: Prepared, prefix: tuple = (), extra: tuple = 
     later version's default law writes the same folder."""
     from .jsbsim_plant import fdm_rate_for
     c, p = case, prepared
-    law, base_law = c.law if c.law is not None else default_law(c), default_law(c)
+    base_law = default_law(c)
+    law = c.law if c.law is not None else base_law
     quiet = not _noisy(c) and not c.sensor_delay_s
     # the flight's settings, those that change nothing at their defaults
     c = replace(c, flightgear=None, realtime=False, law=None,
