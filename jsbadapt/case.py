@@ -363,13 +363,15 @@ def prepare(case: Case) -> Prepared:
             # initial estimates outside the set start on its boundary (a few passes: the rows interact)
             for _ in range(10):
                 project_estimates(xi0, cfg.gains)
+    if case.command_filter or cfg.adaptation == "ls":
+        # the actuators' models and the identifier's hold of z_alpha step at the loop rate
+        cfg = replace(cfg, actuator_wn=cfg.actuator_wn or float(case.rate_hz))
     if case.command_filter or (cfg.adaptation == "ls" and (case.plant == "jsbsim" or case.surface_limits)):
         # the actuators' limits about the trim deflections of the set at this condition
         trim_u = np.radians(at_fc().trim_u_deg)
         lower, upper = ac.limits()
         cfg = replace(cfg, command_filter=case.command_filter, u_lower=lower - trim_u, u_upper=upper - trim_u,
-                      u_rate=ac.rate_limits().min(axis=0),
-                      actuator_wn=cfg.actuator_wn or float(case.rate_hz))
+                      u_rate=ac.rate_limits().min(axis=0))
         if cfg.adaptation == "ls":
             # the identifier's model of the actuators: N FDM steps a law step (1 on the surrogate)
             from .jsbsim_plant import fdm_rate_for
@@ -379,8 +381,7 @@ def prepare(case: Case) -> Prepared:
         # the flight computer knows its sensors' latency: the controller acts on the state now, the
         # identifier pairs each measurement with the deflections that made it
         delay = float(case.sensor_delay_s)
-        cfg = replace(cfg, predict_s=cfg.predict_s or delay, actuator_wn=cfg.actuator_wn or float(case.rate_hz),
-                      ls_latency_s=delay if cfg.ls_latency_s is None else cfg.ls_latency_s)
+        cfg = replace(cfg, predict_s=cfg.predict_s or delay, ls_latency_s=delay if cfg.ls_latency_s is None else cfg.ls_latency_s)
 
     if cfg.sigma > 0 and cfg.sigma_reference is None:
         cfg = replace(cfg, sigma_reference=xi0[3:26].copy())

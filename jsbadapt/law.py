@@ -935,7 +935,12 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     0.5 to 2 times the reference condition's z_alpha) keeps it physical: in f16-fig1's moderate
     turbulence (seed 8, 100 Hz) a vertical gust drove the unbounded estimate to +8 (an unstable lift
     slope) in the first half second and the pitch loop departed at 6.3 s; with 0.05 to 5 times, one
-    of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s)."""
+    of the 20 flights with every disturbance together (seed 15) still diverged (Dh singular at 7.9 s).
+    An estimate past a bound (the paper's start, 0, is above the range) moves only towards it, and
+    no update carries it further in a law step (``1 / actuator_wn``, the loop rate) than onto a
+    bound: held by its sign alone, a forward-Euler step of a fast identifier had crossed it (from
+    10 %, paper-fig3 at 100 Hz in light turbulence, seed 5: -3.41 at 0.34 s against the range's
+    -1.99; f16-fig1 in moderate turbulence, seed 8: -2.17 at 0.71 s)."""
     lam, kap, mu, beta_f, pmax = g.ls_filter, g.w1_kappa, g.w1_highpass, g.ls_forgetting, g.ls_pmax
     h, pf, P = xi[LS_W1H], xi[LS_W1PHI], xi[LS_W1P]
     out[r, xd + LS_W1H] = -lam * h + lam * x[3] + f0[0]
@@ -949,9 +954,9 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     out[r, xd + LS_W1P] = beta_f * (1.0 - P / pmax) * P - P * P * pg * pg / m2
     rate = P * pg * eps / m2
     lo, hi = g.z_alpha_range[0], g.z_alpha_range[1]
-    if (xi[W1H.start] >= hi and rate > 0.0) or (xi[W1H.start] <= lo and rate < 0.0):
-        return 0.0              # held within z_alpha_range (its known sign): a gust read as lift cannot flip it
-    return rate
+    z = xi[W1H.start]
+    rate = min(rate, max(hi - z, 0.0) * g.actuator_wn)
+    return max(rate, min(lo - z, 0.0) * g.actuator_wn)    # a gust read as lift cannot flip its sign
 
 
 @njit(cache=True, error_model="numpy")

@@ -353,7 +353,8 @@ def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
     z_alpha's estimate to +8 (an unstable lift slope) in the first half second (the pitch loop
     departed at 6.3 s while Remark 1's projection stopped only wuh's updates; with the identifier's
     own projection it flies, alpha e_max 1.76 deg against 0.77 bounded); held within z_alpha_range
-    (the rule's) it keeps its sign and flies."""
+    (the rule's) it keeps its sign and flies, and no law step carries it past the range's lower
+    bound (held by its sign alone, a step had taken it to -2.17 at 0.71 s against -1.99)."""
     import math
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.runner import fly
@@ -361,8 +362,10 @@ def test_z_alpha_held_to_its_sign_flies_moderate_turbulence(bounded):
     case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=7.0, turbulence="moderate", turbulence_seed=8,
                 law=law_for("f16", False, values, rate_hz=100.0))
     res, s = fly(case, prepare(case))
-    assert (res.columns()["z_alpha_hat"].max() > 0.0) != bounded
+    z = res.columns()["z_alpha_hat"]
+    assert (z.max() > 0.0) != bounded
     assert not (bounded and s["diverged"]), (s["diverged_at_s"], s["reason"])
+    assert z.min() >= case.law.z_alpha_range[0], z.min()
 
 
 # l_delta_a, l_delta_r, m_delta_e, n_delta_a, n_delta_r: the control derivatives the maneuvers and

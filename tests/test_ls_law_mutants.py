@@ -208,6 +208,29 @@ def test_z_alpha_is_held_against_any_outward_update_at_or_past_its_bounds(f16_se
             assert _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0) == 0.0, (z, push)
 
 
+def test_no_law_step_carries_z_alpha_past_a_bound(f16_sets, rng):
+    # _ls_w1_into: an update that would carry the estimate past a bound in a law step
+    # (1 / actuator_wn) lands it on the bound; from above the range (the paper's start, 0) it may
+    # fall into the range but not past its lower bound; a smaller update is the least squares' own
+    ps = f16_sets["FC1"]
+    lo, hi, hz = -2.0, -0.5, 100.0
+    cfg = LawConfig(adaptation="ls", ls_w1=True, z_alpha_range=(lo, hi), actuator_wn=hz)
+    for z, push, lands in ((hi - 1e-3, 5.0, hi), (lo + 1e-3, -5.0, lo), (0.0, -5.0, lo), (-1.0, 5.0, hi),
+                           (-1.0, -5.0, lo), (-1.0, 1e-3, None), (0.0, -1e-3, None)):
+        x = model.trim_state(ps) + rng.normal(0, 0.03, 7)
+        xi = initial_state(ps.wu, 0.3, ls_p0=cfg.ls_p0)
+        xi[LS_W1PHI], xi[LS_W1G], xi[LS_W1GPHI], xi[W1H.start] = 1.0, 0.0, 0.0, z
+        xi[LS_W1H] = x[3] - (z + push)                                # eps = push
+        xi[LS_W1P] = P = 1e4
+        f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
+        out = np.zeros((1, len(xi)))
+        got = _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0)
+        own = P * push / (1.0 + cfg.ls_kappa * P)
+        want = own if lands is None else (lands - z) * hz
+        assert got == pytest.approx(want, rel=1e-12), (z, push)
+        assert lo - 1e-12 <= z + got / hz <= max(hi, z) + 1e-12, (z, push)
+
+
 def test_the_residual_takes_its_own_filters_at_any_positive_bandwidth(f16_sets, rng):
     # ls_residual_wn > 0 selects the residual's own filters, a slow 0.5 rad/s as well as the rule's
     from test_law_helpers import test_the_residual_cancelled_is_each_axis_own as cancelled
