@@ -122,13 +122,18 @@ def _fly_case(plant, aircraft, fc, maneuver, params, rate, initial_wu_fraction, 
     if adaptation is not None:
         values["adaptation"] = adaptation
     fraction = initial_wu_fraction if initial_wu_fraction is not None else law_data.get("initial_wu_fraction")
+    try:
+        cfg = law_for(aircraft, command_filter, values, adapt=adapt, rate_hz=rate, plant=plant,
+                      initial_estimates=law_data.get("initial_estimates"), oracle=oracle)
+    except InputError as e:
+        if not law:
+            raise
+        raise InputError(f"{e}, with the law file {law}") from None
     return Case(plant=plant, aircraft=aircraft, fc=fc, maneuver=maneuver, params=params, rate_hz=rate,
                 duration_s=None if duration is None else options.positive(duration),
                 initial_wu_fraction=None if fraction is None else options.positive(fraction),
                 initial_estimates=dict(law_data.get("initial_estimates", {})),
-                law=law_for(aircraft, command_filter, values, adapt=adapt, rate_hz=rate, plant=plant,
-                            initial_estimates=law_data.get("initial_estimates"), oracle=oracle),
-                autothrottle=autothrottle, oracle=oracle, sampled=sampled, projection=projection,
+                law=cfg, autothrottle=autothrottle, oracle=oracle, sampled=sampled, projection=projection,
                 command_filter=command_filter, surface_limits=surface_limits,
                 flightgear=None if flightgear is None else options.host_port(flightgear), realtime=realtime,
                 **disturbances)

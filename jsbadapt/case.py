@@ -478,12 +478,18 @@ def _listed(value):
 
 def conditions(case: Case) -> str:
     """The disturbances ``case`` flies in, as a heading says them (empty in calm air, no sensor model):
-    ``light turbulence (seed 5), gust 30 ft/s at 1 s, sensor noise (seed 0), 10 ms delay``."""
+    ``light turbulence (seed 5), gust 30 ft/s at 1 s, sensor noise 0.1 deg/s, 0.05 deg (seed 0), 10 ms
+    delay`` (the noise's standard deviations on the rates p, q, r and on alpha, beta, phi, theta,
+    one number where a group's are equal)."""
     c = case
     parts = [f"{c.turbulence} turbulence (seed {c.turbulence_seed})"] if c.turbulence else []
     parts += [f"wind {', '.join(f'{v:g}' for v in c.wind_ned_fps)} ft/s NED"] if any(c.wind_ned_fps) else []
     parts += [f"gust {c.gust_fps:g} ft/s at {c.gust_start_s:g} s"] if c.gust_fps else []
-    parts += [f"sensor noise (seed {c.sensor_seed})"] if _noisy(c) else []
+    if _noisy(c):
+        sigma = np.broadcast_to(np.asarray(c.sensor_noise_deg, float), (7,))
+        size = ", ".join(f"{', '.join(f'{v:g}' for v in (group[:1] if np.all(group == group[0]) else group))} {unit}"
+                         for group, unit in ((sigma[:3], "deg/s"), (sigma[3:], "deg")))
+        parts.append(f"sensor noise {size} (seed {c.sensor_seed})")
     parts += [f"{c.sensor_delay_s * 1000:g} ms delay"] if c.sensor_delay_s else []
     return ", ".join(parts)
 

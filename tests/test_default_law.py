@@ -519,7 +519,8 @@ def test_the_summary_names_the_identification_input_flown(cli, tmp_path):
 def test_an_identification_input_too_fast_for_the_loop_is_refused(cli, tmp_path):
     (tmp_path / "law.toml").write_text("identification_input = true\n")
     rc, out, err = cli("fly", "--rate", "40", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")
-    assert rc == 2 and err.count("\n") == 1 and "a 40 Hz loop is too slow for it (at least 50 Hz)" in err, err
+    assert rc == 2 and err.count("\n") == 1 and err.rstrip().endswith(
+        f"a 40 Hz loop is too slow for it (at least 50 Hz), with the law file {tmp_path / 'law.toml'}"), err
 
 
 def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path):
