@@ -60,20 +60,24 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # (``ls_w1``): its filtered measurement, regressor, covariance and their high-pass states; the
 # output residual estimator's model of dalpha and beta (``ls_output_residual``); the hedge's
 # compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``); the
-# regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``).
+# regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``);
+# the last three measured outputs, newest first, and each output's noise variance estimated from
+# them (rad^2: ``s_knee_noise_sigmas``).
 LS_SIZES = (9, 4, 8)
 LS_LATENCY_STEPS = 101         # predict_s's 0.1 s at a 1 kHz law, and the tap past it to interpolate
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
                              ("P_yaw", F8, 64), ("ua", F8, 3), ("t", F8), ("hp_h", F8, 3), ("hp_phif", F8, 21),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
                              ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2),
-                             ("chi1", F8, 3), ("chi2", F8, 3), ("ur_past", F8, 3 * LS_LATENCY_STEPS)])
+                             ("chi1", F8, 3), ("chi2", F8, 3), ("ur_past", F8, 3 * LS_LATENCY_STEPS),
+                             ("y_past", F8, 9), ("noise_var", F8, 3)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_ORES, LS_CHI1, LS_CHI2, LS_URP = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past"))
+LS_ORES, LS_CHI1, LS_CHI2, LS_URP, LS_YP, LS_NVAR = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past",
+                                                                                 "y_past", "noise_var"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # (axis, place in the axis's parameters, LS_THETA's order) of the derivatives with a prior of their
 # own: l_alpha_delta_a and n_alpha_delta_a (``ls_alpha_p0``; the pitch axis has none); l_beta,
@@ -111,7 +115,7 @@ GAINS = np.dtype([
     ("excitation_s", F8), ("excitation_rad", F8, 3), ("excitation_hz", F8, 3), ("predict_s", F8),
     ("ls_residual", F8), ("ls_residual_wn", F8), ("ls_w1", np.bool_), ("w1_kappa", F8), ("w1_highpass", F8),
     ("z_alpha_range", F8, 2),
-    ("c11_large", F8, 3), ("s_knee", F8, 3),
+    ("c11_large", F8, 3), ("s_knee", F8, 3), ("knee_noise_sigmas", F8),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
     ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8), ("damping_bound", np.bool_),
 ], align=True)
@@ -146,6 +150,10 @@ SIDESLIP_RATE_LOOP = 15.0
 # c22^2 / b there): the rate loop is at most sqrt(SIDESLIP_GEARING b) (modular_gains)
 SIDESLIP_GEARING = 55.0
 SIDESLIP_KNEE_DEG = 0.1
+# the knee gives up this many of the measured output's noise standard deviations (the rule's
+# s_knee_noise_sigmas), the noise variance estimated over this time constant (s; _noise_into)
+KNEE_NOISE_SIGMAS = 2.0
+NOISE_TAU_S = 0.5
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
 # the output residual estimator's bandwidth (rad/s, at most 0.1 x the sample rate) and the bounds
@@ -222,6 +230,9 @@ class LawConfig:
     ``s_knee_deg`` (1 or 3, deg; 0: the paper's linear loop) makes the output loop's gain on ``s``
     fall from ``c11`` at small errors to ``c11_large`` beyond the knee (:func:`_sigma`): high gain
     where the tracking is fine, bounded demands where a disturbance makes a large error.
+    ``s_knee_noise_sigmas`` (least squares; 0: off) narrows each knee by that many standard
+    deviations of its output's measurement noise, estimated as the law flies (:func:`_noise_into`):
+    an error the size of the noise is not one the high gain can correct, only chase.
 
     ``ls_output_residual`` (1 or 2 values in [0, 1]: alpha's, beta's equation) cancels that share
     of what the design model misses of ``alpha_dot`` and ``beta_dot`` in the virtual control
@@ -295,6 +306,7 @@ class LawConfig:
     z_alpha_range: tuple = (-np.inf, np.inf)
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
+    s_knee_noise_sigmas: float = 0.0
     ls_output_residual: float | np.ndarray = 0.0
     ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
@@ -402,6 +414,10 @@ class LawConfig:
                 and np.all(np.isfinite(knee)) and np.all(knee >= 0)):
             raise InputError("the output loop's large-error gain: 0 < c11_large <= c11, s_knee_deg >= 0 (1 or 3 "
                              "values each)")
+        if not (math.isfinite(self.s_knee_noise_sigmas) and self.s_knee_noise_sigmas >= 0):
+            raise InputError(f"s_knee_noise_sigmas must be a non-negative number, got {self.s_knee_noise_sigmas!r}")
+        if self.s_knee_noise_sigmas > 0 and self.adaptation != "ls":
+            raise InputError("the knee's noise estimate (s_knee_noise_sigmas) is the least-squares law's")
         ores = np.broadcast_to(np.asarray(self.ls_output_residual, float), (2,)).copy()
         if not (np.all(np.isfinite(ores)) and np.all((ores >= 0) & (ores <= 1))
                 and math.isfinite(self.ls_output_residual_wn) and self.ls_output_residual_wn > 0):
@@ -457,7 +473,8 @@ class LawConfig:
                             ("w1_kappa", kappa[1] if self.ls_w1_kappa is None else self.ls_w1_kappa),
                             ("w1_highpass", self.ls_highpass if self.ls_w1_highpass is None else self.ls_w1_highpass),
                             ("z_alpha_range", (za_lo, za_hi)), ("c11_large", large),
-                            ("s_knee", np.radians(knee)), ("ls_output_residual", ores),
+                            ("s_knee", np.radians(knee)), ("knee_noise_sigmas", self.s_knee_noise_sigmas),
+                            ("ls_output_residual", ores),
                             ("ls_output_residual_wn", self.ls_output_residual_wn),
                             ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
                             ("hedge_rate", np.broadcast_to(rate_hedged.ravel(), (3,)).astype(float)),
@@ -628,8 +645,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     chi1 = (xi[LS_CHI1], xi[LS_CHI1 + 1], xi[LS_CHI1 + 2]) if hedged else (0.0, 0.0, 0.0)
     ec = (e[0] - chi1[0], e[1] - chi1[1], e[2] - chi1[2])      # the error less what the limits made
     s = (ec[0] + K0[0] * xi[0], ec[1] + K0[1] * xi[1], ec[2] + K0[2] * xi[2])
-    k1 = (_sigma(s[0], c1[0], g.c11_large[0], g.s_knee[0]), _sigma(s[1], c1[1], g.c11_large[1], g.s_knee[1]),
-          _sigma(s[2], c1[2], g.c11_large[2], g.s_knee[2]))
+    k1 = (_output_loop(0, s[0], xi, g), _output_loop(1, s[1], xi, g), _output_loop(2, s[2], xi, g))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
         rows[row, OUT_E + i] = e[i]
@@ -751,6 +767,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
             _project_ls_rate(rows, row, xd, xi, g)
         else:
             _project_rate(rows, row, xd + WUH.start, xi, g)
+    if g.least_squares:
+        _noise_into(y_t(output_set, xm), xi, g, rows, row, xd)
     if hedged:
         _hedge_into(xi, u, Dh, chi1d, c2, g, rows, row, xd)
     return 0, 1.0
@@ -811,6 +829,42 @@ def _sigma(s, c11, c11_large, knee):
         return c11 * s, c11
     th = math.tanh(s / knee)
     return c11_large * s + (c11 - c11_large) * knee * th, c11_large + (c11 - c11_large) * (1.0 - th * th)
+
+
+@njit(cache=True, error_model="numpy")
+def _output_loop(i, s, xi, g):
+    """Channel ``i``'s output loop on ``s``, its feedback and slope (:func:`_sigma`), at its knee
+    ``s_knee`` less ``knee_noise_sigmas`` standard deviations of its output's measurement noise
+    (:func:`_noise_into`); a knee the noise takes whole leaves the linear loop at ``c11_large``. The
+    knee's own rate enters omega_d's derivative as zero: the estimate moves over ``NOISE_TAU_S``."""
+    knee = g.s_knee[i]
+    if knee > 0.0 and g.least_squares and g.knee_noise_sigmas > 0.0:
+        knee -= g.knee_noise_sigmas * math.sqrt(max(xi[LS_NVAR + i], 0.0))
+        if not knee > 0.0:
+            return g.c11_large[i] * s, g.c11_large[i]
+    return _sigma(s, g.c11[i], g.c11_large[i], knee)
+
+
+@njit(cache=True, error_model="numpy")
+def _noise_into(y, xi, g, out, r, xd):
+    """The rates of the measurement noise's estimate (``knee_noise_sigmas``; else zeros) into row ``r``
+    of ``out`` (from column ``xd``): for each measured output ``y`` (3, rad) with a knee, the third
+    difference of its last four samples, ``d = y - 3 y1 + 3 y2 - y3`` (``y_past``, shifted by one law
+    step, ``1 / actuator_wn``, as :func:`_late` shifts its taps), whose mean square is 20 sigma^2 for
+    white noise of standard deviation sigma, while a smooth signal's is its third derivative times
+    dt^3: at 100 Hz a 3 Hz motion's third difference is 0.7 % of its amplitude, a 9 Hz one's 18 %.
+    The variance ``noise_var`` (rad^2) follows ``d^2 / 20`` with the time constant ``NOISE_TAU_S``,
+    from the fourth sample on (the first three fill the taps)."""
+    wa = g.actuator_wn
+    filled = xi[LS_T] * wa > 2.5
+    for i in range(3):
+        on = g.knee_noise_sigmas > 0.0 and g.s_knee[i] > 0.0
+        y1, y2, y3 = xi[LS_YP + 3 * i], xi[LS_YP + 3 * i + 1], xi[LS_YP + 3 * i + 2]
+        out[r, xd + LS_YP + 3 * i] = wa * (y[i] - y1) if on else 0.0
+        out[r, xd + LS_YP + 3 * i + 1] = wa * (y1 - y2) if on else 0.0
+        out[r, xd + LS_YP + 3 * i + 2] = wa * (y2 - y3) if on else 0.0
+        d = y[i] - 3.0 * y1 + 3.0 * y2 - y3
+        out[r, xd + LS_NVAR + i] = (d * d / 20.0 - xi[LS_NVAR + i]) / NOISE_TAU_S if on and filled else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -1380,6 +1434,24 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     0.77), on their maneuvers onboarded again, which the calmer sideslip loop slowed (the T-38's
     four, to 0.48-0.64 of the paper's poles, and the F-80C's fig3 at FC2) so that they fly within
     e_m.
+    The knee narrows by ``s_knee_noise_sigmas`` (:data:`KNEE_NOISE_SIGMAS`, 2) standard deviations
+    of the sideslip's measurement noise as the law reads it (:func:`_noise_into`): under the issue's
+    0.05 deg the knee is gone and the loop is linear at its large-error gain, in calm air it stays
+    (the noise read under 0.001 deg). Below the noise the high gain cannot tell an error from the
+    noise; it only chased it, and the rudder's chatter rolled the aircraft. Measured on JSBSim
+    (``scripts/law_comparison.toml``'s 418 least-squares flights, p95 e_max in deg, knee kept ->
+    narrowed): f16-fig1's roll with the issue's noise and delay 0.20 -> 0.12, in light turbulence
+    with them 0.23 -> 0.13, in moderate turbulence 0.24 -> 0.17, with every disturbance 0.35 -> 0.31;
+    paper-fig3's roll in light turbulence with noise 0.78 -> 0.66 and alpha 0.13 -> 0.093, in light
+    turbulence 0.57 -> 0.41; the rudder at its rate limit (median share of the steps) 79 -> 62 %
+    and 73 -> 57 % in light turbulence with noise, 55 -> 31 % in f16-fig1's moderate turbulence (the
+    turbulence's own fast sideslip reads as noise: at sea level 0.03-0.12 deg, at 20,000 ft 0.015-0.02).
+    What it costs is f16-fig1's sideslip in turbulence: light 0.37 -> 0.42, with noise 0.40 -> 0.48
+    (the issue's 0.5), moderate 0.90 -> 1.0; and a crosswind's onset, a step of sideslip, reads as
+    noise for a moment (f16-fig1's roll 0.14 -> 0.16). At 1 standard deviation (the same flights in
+    turbulence) f16-fig1's sideslip with noise was 0.45 and its roll 0.16, the rudder at its rate
+    limit 72 %; at 1.5, 0.49, 0.13 and 66 %. Calm air flies as before (every calm figure to the
+    digits shown).
     Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
     noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
     roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
@@ -1468,7 +1540,8 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         large = c11.copy()
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
-                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
+                "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "s_knee_noise_sigmas": KNEE_NOISE_SIGMAS,
+                "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),
                 "ls_hedge_wn": (HEDGE_SHARE * c22).tolist(), "ls_hedge_rate": list(HEDGE_RATE_SURFACES)}

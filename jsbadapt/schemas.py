@@ -206,6 +206,9 @@ class LawFile(Table):
     c11_large: _per(LoopGain, 3) | None = Field(None, description="output loop gain beyond s_knee_deg (c11)")
     s_knee_deg: _per(NonNegative, 3) | None = Field(None, description="where the output loop's gain falls from "
                                                                       "c11 to c11_large, deg (0: linear)")
+    s_knee_noise_sigmas: NonNegative | None = Field(None, description="least squares: each knee narrowed by this "
+                                                    "many standard deviations of its output's measured noise "
+                                                    "(the rule's 2; 0: off)")
     K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
     L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
     L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")

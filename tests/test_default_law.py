@@ -546,3 +546,95 @@ def test_the_oracle_on_jsbsim_says_where_its_estimates_start(cli, tmp_path):
     rc, out, err = cli("report", out_dir, "--out", tmp_path / "report")
     assert rc == 0, err
     assert "identified set (oracle)" in out and "truth" not in out
+
+
+def _noise_estimate(y_deg, knee_deg=(0.0, 0.0, 0.1), rate_hz=100.0):
+    """law._noise_into stepped by forward Euler over the rows of ``y_deg`` (n, 3: the measured outputs,
+    deg), as the sampled loop steps the law: the estimated noise standard deviations (deg) after each."""
+    from jsbadapt.law import LS_NVAR, LS_T, XI_LS_SIZE, _noise_into
+    g = LawConfig(adaptation="ls", s_knee_deg=list(knee_deg), s_knee_noise_sigmas=2.0, actuator_wn=rate_hz).gains[0]
+    xi, out, dt, sigma = np.zeros(XI_LS_SIZE), np.zeros((1, XI_LS_SIZE)), 1.0 / rate_hz, []
+    for y in np.radians(y_deg):
+        out[:] = 0.0
+        _noise_into(y, xi, g, out, 0, 0)
+        out[0, LS_T] = 1.0              # the law's clock (the identifier's rate of it)
+        xi += dt * out[0]
+        sigma.append(np.degrees(np.sqrt(xi[LS_NVAR:LS_NVAR + 3])))
+    return np.array(sigma)
+
+
+def test_the_noise_estimate_reads_the_measured_noise_and_not_the_motion(rng):
+    """law._noise_into: the mean square of the third difference over 20, followed over NOISE_TAU_S
+    (0.5 s): white noise of 0.05 deg on the sideslip is read within 15 % (the mean of the last 2 s of
+    4 s at 100 Hz, and at 1 kHz), on a 3 Hz swing of 1 deg (a gust's sideslip) too; the swing
+    alone reads under 0.002 deg, a 9 Hz one of 0.002 deg (the identification input's sideslip
+    bound) under 1e-4; a channel without a knee reads nothing, and the first three samples fill
+    the taps (a step from 0 to trim alpha is not noise)."""
+    for rate in (100.0, 1000.0):
+        t = np.arange(0.0, 4.0, 1.0 / rate)
+        swing = np.sin(2 * np.pi * 3.0 * t)
+        white = rng.normal(0.0, 0.05, t.size)
+        for beta, want in ((white, 0.05), (white + swing, 0.05)):
+            got = _noise_estimate(np.column_stack([0.3 + swing, 2.0 + white, beta]), rate_hz=rate)
+            assert np.mean(got[t >= 2.0, 2]) == pytest.approx(want, rel=0.15), rate
+            assert np.all(got[:, :2] == 0.0)
+        assert _noise_estimate(np.column_stack([0 * t, 0 * t, swing]), rate_hz=rate)[:, 2].max() < 0.002
+        small = 0.002 * np.cos(2 * np.pi * 9.0 * t)
+        assert _noise_estimate(np.column_stack([0 * t, 0 * t, small]), rate_hz=rate)[:, 2].max() < 1e-4
+    trim = _noise_estimate(np.column_stack([0 * t, 0 * t, 0.31 + 0 * t]))
+    assert np.all(trim == 0.0)
+
+
+def test_a_knee_narrowed_by_the_noise_keeps_the_output_loops_sector(rng):
+    """law._output_loop: the knee less s_knee_noise_sigmas standard deviations of the estimated
+    noise, _sigma's feedback there; a knee the noise takes whole leaves the linear loop at
+    c11_large; without the estimate (s_knee_noise_sigmas 0) the knee as given. Each keeps the ISS
+    balance's sector, s sigma(s) >= min(c11, c11_large) s^2."""
+    from jsbadapt.law import LS_NVAR, XI_LS_SIZE, _output_loop
+    c11, large, knee = [3.0, 4.0, 12.9], [3.0, 4.0, 0.37], 0.1
+    for sigmas in (2.0, 0.0):
+        g = LawConfig(adaptation="ls", c11=c11, c11_large=large, s_knee_deg=[0.0, 0.0, knee],
+                      s_knee_noise_sigmas=sigmas).gains[0]
+        for sigma_deg in (0.0, 0.01, 0.03, 0.049, 0.05, 0.2):
+            xi = np.zeros(XI_LS_SIZE)
+            xi[LS_NVAR:LS_NVAR + 3] = math.radians(sigma_deg) ** 2
+            narrowed = knee - sigmas * sigma_deg
+            for s in rng.normal(0.0, math.radians(0.3), 20):
+                got = _output_loop(2, s, xi, g)
+                want = _sigma(s, c11[2], large[2], math.radians(narrowed)) if narrowed > 0 else (large[2] * s, large[2])
+                np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
+                assert s * got[0] >= min(c11[2], large[2]) * s * s * (1 - 1e-12)
+                assert _output_loop(0, s, xi, g) == (c11[0] * s, c11[0])        # no knee: the paper's loop
+
+
+@pytest.mark.parametrize("noisy", [True, False])
+def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy):
+    """f16-fig1 at 100 Hz, 10 ms of delay, with and without the issue's noise (0.05 deg on the
+    angles, 0.1 deg/s on the rates; sensor seed 1). Under the noise the law reads the sideslip's
+    after 2 s within 10 % on average and 30 % at any step (measured: 0.038-0.060 deg), the knee (0.1 deg, less 2 sigma) is gone, and against the knee kept
+    (s_knee_noise_sigmas 0) the rudder sits at its rate limit in 66 % of the steps against 83 % and
+    roll e_max is 0.099 deg against 0.21 (measured); in calm air it reads under 0.001 deg and the
+    flight is the knee kept's to 1e-3 deg."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.law import LS_NVAR
+    from jsbadapt.runner import fly, start
+    noise = {"sensor_noise_deg": (0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), "sensor_seed": 1} if noisy else {}
+    cases = {sigmas: Case(maneuver="f16-fig1", rate_hz=100.0, sensor_delay_s=0.01, **noise,
+                          law=law_for("f16", False, {} if sigmas is None else {"s_knee_noise_sigmas": sigmas},
+                                      rate_hz=100.0)) for sigmas in (None, 0.0)}
+    flights = {sigmas: fly(case, prepare(case))[1] for sigmas, case in cases.items()}
+    flight, _ = start(cases[None])
+    read = []
+    while flight.step():
+        read.append(math.degrees(math.sqrt(flight.xi[LS_NVAR + 2])))
+    read = np.array(read)
+    rule, kept = flights[None], flights[0.0]
+    assert not rule["diverged"] and not kept["diverged"]
+    if noisy:
+        assert abs(read[200:].mean() / 0.05 - 1.0) < 0.1 and np.all(np.abs(read[200:] / 0.05 - 1.0) < 0.3), (
+            read[200:].min(), read[200:].mean(), read[200:].max())
+        assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.1, (rule["saturation"], kept["saturation"])
+        assert rule["e_max_deg"][0] < 0.7 * kept["e_max_deg"][0], (rule["e_max_deg"], kept["e_max_deg"])
+    else:
+        assert read.max() < 0.001, read.max()
+        np.testing.assert_allclose(rule["e_max_deg"], kept["e_max_deg"], atol=1e-3)

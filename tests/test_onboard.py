@@ -203,20 +203,23 @@ def test_t38_fig3_at_fc2_tracks_under_the_default_law_as_its_estimates_meet_thei
 def test_t38_s_weak_rudder_geared_within_the_cap_flies_turbulence_without_rolling(t38_both, monkeypatch):
     # the T-38's rudder (0.51 per unit, normalised) under the sideslip loop's fixed 15 rad/s was
     # geared at about 440 rad per rad below the knee: turbulence held it at its rate limit and its roll
-    # coupling rolled the aircraft (measured, seeds 1-6: roll 0.58-0.99 deg without the cap, 0.06-0.17 with)
+    # coupling rolled the aircraft (measured with the knee kept, seeds 1-6: roll 0.58-0.99 deg without
+    # the cap, 0.06-0.17 with). The knee the noise narrows (the rule's) takes the noise off that
+    # gearing too: uncapped, roll 0.083 deg (measured)
     import jsbadapt
     from jsbadapt import law
 
-    def roll(cap):
+    def roll(cap, sigmas=0.0):
         monkeypatch.setattr(law, "SIDESLIP_GEARING", cap)
+        monkeypatch.setattr(law, "KNEE_NOISE_SIGMAS", sigmas)
         f = jsbadapt.fly(aircraft=str(t38_both.directory), maneuver="fig1-FC1", rate=100.0, plots=False,
                          turbulence="light", turbulence_seed=1, sensor_noise=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05),
                          sensor_delay=0.01)
         assert not f.diverged and f.case.law.c22[2] == pytest.approx(min(15.0, math.sqrt(cap * 0.51)), rel=0.05)
         return f.summary["e_max_deg"][0]
 
-    capped, uncapped = roll(law.SIDESLIP_GEARING), roll(math.inf)
-    assert capped < 0.25 and uncapped > 0.5, (capped, uncapped)
+    rule, capped, uncapped = law.KNEE_NOISE_SIGMAS, roll(law.SIDESLIP_GEARING), roll(math.inf)
+    assert capped < 0.25 and uncapped > 0.5 and roll(math.inf, rule) < 0.25, (capped, uncapped)
 
 
 def test_a_rad_aircraft_is_drawn_in_degrees(cli, tmp_path):
