@@ -152,7 +152,7 @@ SIDESLIP_GEARING = 55.0
 SIDESLIP_KNEE_DEG = 0.1
 # the knee gives up this many of the measured output's noise standard deviations (the rule's
 # s_knee_noise_sigmas), the noise variance estimated over this time constant (s; _noise_into)
-KNEE_NOISE_SIGMAS = 2.0
+KNEE_NOISE_SIGMAS = 1.0
 NOISE_TAU_S = 0.5
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
@@ -1434,24 +1434,25 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     0.77), on their maneuvers onboarded again, which the calmer sideslip loop slowed (the T-38's
     four, to 0.48-0.64 of the paper's poles, and the F-80C's fig3 at FC2) so that they fly within
     e_m.
-    The knee narrows by ``s_knee_noise_sigmas`` (:data:`KNEE_NOISE_SIGMAS`, 2) standard deviations
+    The knee narrows by ``s_knee_noise_sigmas`` (:data:`KNEE_NOISE_SIGMAS`, 1) standard deviations
     of the sideslip's measurement noise as the law reads it (:func:`_noise_into`): under the issue's
-    0.05 deg the knee is gone and the loop is linear at its large-error gain, in calm air it stays
-    (the noise read under 0.001 deg). Below the noise the high gain cannot tell an error from the
-    noise; it only chased it, and the rudder's chatter rolled the aircraft. Measured on JSBSim
-    (``scripts/law_comparison.toml``'s 418 least-squares flights, p95 e_max in deg, knee kept ->
-    narrowed): f16-fig1's roll with the issue's noise and delay 0.20 -> 0.12, in light turbulence
-    with them 0.23 -> 0.13, in moderate turbulence 0.24 -> 0.17, with every disturbance 0.35 -> 0.31;
-    paper-fig3's roll in light turbulence with noise 0.78 -> 0.66 and alpha 0.13 -> 0.093, in light
-    turbulence 0.57 -> 0.41; the rudder at its rate limit (median share of the steps) 79 -> 62 %
-    and 73 -> 57 % in light turbulence with noise, 55 -> 31 % in f16-fig1's moderate turbulence (the
-    turbulence's own fast sideslip reads as noise: at sea level 0.03-0.12 deg, at 20,000 ft 0.015-0.02).
-    What it costs is f16-fig1's sideslip in turbulence: light 0.37 -> 0.42, with noise 0.40 -> 0.48
-    (the issue's 0.5), moderate 0.90 -> 1.0; and a crosswind's onset, a step of sideslip, reads as
-    noise for a moment (f16-fig1's roll 0.14 -> 0.16). At 1 standard deviation (the same flights in
-    turbulence) f16-fig1's sideslip with noise was 0.45 and its roll 0.16, the rudder at its rate
-    limit 72 %; at 1.5, 0.49, 0.13 and 66 %. Calm air flies as before (every calm figure to the
-    digits shown).
+    0.05 deg it halves, in calm air it stays (the noise read under 0.001 deg). Within the noise the
+    high gain cannot tell an error from the noise; it only chased it, and the rudder's chatter
+    rolled the aircraft. Measured on JSBSim (``scripts/law_comparison.toml``'s 418 least-squares
+    flights, p95 e_max in deg, knee kept -> narrowed): f16-fig1's roll with the issue's noise and
+    delay 0.20 -> 0.15 (sideslip 0.097 -> 0.082), in light turbulence with them 0.23 -> 0.16, in
+    moderate turbulence 0.24 -> 0.16, with every disturbance 0.35 -> 0.31; paper-fig3's roll in
+    light turbulence with noise 0.78 -> 0.66 and alpha 0.13 -> 0.10, in light turbulence 0.57 ->
+    0.44, in moderate 1.5 -> 1.3; the rudder at its rate limit (median share of the steps) 79 -> 72
+    % and 73 -> 63 % in light turbulence with noise, 55 -> 44 % in f16-fig1's moderate turbulence
+    (the turbulence's own fast sideslip reads as noise: 0.015-0.02 deg at 20,000 ft, 0.03-0.12 at
+    sea level). What it costs is f16-fig1's sideslip in turbulence: light 0.37 -> 0.39, with noise
+    0.40 -> 0.45 (the issue's 0.5), moderate 0.90 -> 1.0; and a crosswind's onset, a step of
+    sideslip, reads as noise for a moment (f16-fig1's roll 0.14 -> 0.16). At two standard
+    deviations (the knee gone under the issue's noise) the rudder's shares fell further, to 62 and
+    57 %, f16-fig1's roll with noise to 0.13, but its sideslip rose to 0.48 (2 of the 80 flights
+    past 0.5) and on the onboarded fleet's fig1 at 20,000 ft by up to 33 % (the F-15's 0.49 ->
+    0.65; at one, 0.54). Calm air flies as before at 1 kHz and 100 Hz.
     Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
     noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
     roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).

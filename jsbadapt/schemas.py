@@ -208,7 +208,7 @@ class LawFile(Table):
                                                                       "c11 to c11_large, deg (0: linear)")
     s_knee_noise_sigmas: NonNegative | None = Field(None, description="least squares: each knee narrowed by this "
                                                     "many standard deviations of its output's measured noise "
-                                                    "(the rule's 2; 0: off)")
+                                                    "(the rule's 1; 0: off)")
     K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
     L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
     L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")

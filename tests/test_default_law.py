@@ -611,9 +611,10 @@ def test_a_knee_narrowed_by_the_noise_keeps_the_output_loops_sector(rng):
 def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy):
     """f16-fig1 at 100 Hz, 10 ms of delay, with and without the issue's noise (0.05 deg on the
     angles, 0.1 deg/s on the rates; sensor seed 1). Under the noise the law reads the sideslip's
-    after 2 s within 10 % on average and 30 % at any step (measured: 0.038-0.060 deg), the knee (0.1 deg, less 2 sigma) is gone, and against the knee kept
-    (s_knee_noise_sigmas 0) the rudder sits at its rate limit in 66 % of the steps against 83 % and
-    roll e_max is 0.099 deg against 0.21 (measured); in calm air it reads under 0.001 deg and the
+    after 2 s within 10 % on average and 30 % at any step (measured: 0.038-0.060 deg), the knee
+    (0.1 deg, less one sigma) is halved, and against the knee kept (s_knee_noise_sigmas 0) the
+    rudder sits at its rate limit in 80 % of the steps against 83 %, roll e_max is 0.12 deg against
+    0.21 and sideslip 0.058 against 0.084 (measured); in calm air it reads under 0.001 deg and the
     flight is the knee kept's to 1e-3 deg."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.law import LS_NVAR
@@ -633,8 +634,9 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
     if noisy:
         assert abs(read[200:].mean() / 0.05 - 1.0) < 0.1 and np.all(np.abs(read[200:] / 0.05 - 1.0) < 0.3), (
             read[200:].min(), read[200:].mean(), read[200:].max())
-        assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.1, (rule["saturation"], kept["saturation"])
-        assert rule["e_max_deg"][0] < 0.7 * kept["e_max_deg"][0], (rule["e_max_deg"], kept["e_max_deg"])
+        assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.02, (rule["saturation"], kept["saturation"])
+        assert np.all(np.array(rule["e_max_deg"])[[0, 2]] < 0.8 * np.array(kept["e_max_deg"])[[0, 2]]), (
+            rule["e_max_deg"], kept["e_max_deg"])
     else:
         assert read.max() < 0.001, read.max()
         np.testing.assert_allclose(rule["e_max_deg"], kept["e_max_deg"], atol=1e-3)

@@ -83,7 +83,7 @@ def test_the_ailerons_rate_hedge_stops_the_rate_limited_roll_oscillation(tmp_pat
     """paper-fig3 at FC2 at 100 Hz from 10 %, moderate turbulence, seed 16, 5 s: hedging the travel
     alone, the roll loop asks the aileron for more than its 80 deg/s, the surface moves as a
     triangle behind the command and roll swings by 1.9 deg; with the aileron's rate limit counted
-    (the rule's ``ls_hedge_rate``, the default) 0.80 deg (measured; with the sideslip knee kept,
+    (the rule's ``ls_hedge_rate``, the default) 0.79 deg (measured; with the sideslip knee kept,
     ``s_knee_noise_sigmas = 0``, whose high gain read the turbulence's fast sideslip, 4.6 and 0.76)."""
     import jsbadapt
     case = dict(maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate", turbulence_seed=16, duration=5.0,
