@@ -128,7 +128,10 @@ def _fly_case(plant, aircraft, fc, maneuver, params, rate, initial_wu_fraction, 
     except InputError as e:
         if not law:
             raise
-        raise InputError(f"{e}, with the law file {law}") from None
+        given = [k for k, v in gains.items() if v is not None] + (["adaptation"] if adaptation is not None else [])
+        if given:       # the file's values, the command line's, or the two together
+            raise InputError(f"{e} (the law file {law} with the command line's {', '.join(given)})") from None
+        raise InputError(f"{law}: {e}") from None
     return Case(plant=plant, aircraft=aircraft, fc=fc, maneuver=maneuver, params=params, rate_hz=rate,
                 duration_s=None if duration is None else options.positive(duration),
                 initial_wu_fraction=None if fraction is None else options.positive(fraction),

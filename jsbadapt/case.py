@@ -363,8 +363,11 @@ def prepare(case: Case) -> Prepared:
             # initial estimates outside the set start on its boundary (a few passes: the rows interact)
             for _ in range(10):
                 project_estimates(xi0, cfg.gains)
+    if cfg.adaptation == "ls" and cfg.actuator_wn not in (None, float(case.rate_hz)):
+        raise InputError(f"actuator_wn: the least-squares law steps at the loop rate ({case.rate_hz:g} Hz: its "
+                         f"actuators' model, z_alpha's hold and the noise estimate), got {cfg.actuator_wn:g}")
     if case.command_filter or cfg.adaptation == "ls":
-        # the actuators' models and the identifier's hold of z_alpha step at the loop rate
+        # the actuators' models, z_alpha's hold and the noise estimate's taps step at the loop rate
         cfg = replace(cfg, actuator_wn=cfg.actuator_wn or float(case.rate_hz))
     if case.command_filter or (cfg.adaptation == "ls" and (case.plant == "jsbsim" or case.surface_limits)):
         # the actuators' limits about the trim deflections of the set at this condition
@@ -392,7 +395,9 @@ def prepare(case: Case) -> Prepared:
              "oracle": case.oracle, "adapt": cfg.adapt, "reference": maneuver.reference,
              "projection": cfg.constraints is not None, "sigma": cfg.sigma, "command_filter": cfg.command_filter,
              "adaptation": cfg.adaptation,
-             "gains": {n: np.asarray(getattr(cfg, n)).tolist() for n in ("c11", "c22", "K0", "L1", "L2", "L3")},
+             "gains": {n: np.asarray(getattr(cfg, n)).tolist() for n in ("c11", "c22", "K0", "L1", "L2", "L3",
+                                                                         "c11_large", "s_knee_deg",
+                                                                         "s_knee_noise_sigmas")},
              # the least-squares law's identification input (law._excited), none where its amplitudes are 0
              "identification_input": {"hz": list(cfg.excitation_hz), "deg": np.asarray(cfg.excitation_deg).tolist(),
                                       "s": cfg.excitation_s}

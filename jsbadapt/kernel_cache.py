@@ -5,7 +5,7 @@ numba keys each cached function by its own file's timestamp, not by its callees'
 old machine code after only ``law.py`` changed. At import the package hashes the sources of the
 modules that can end up in a kernel (:func:`kernel_modules`); where the digest differs from the
 one recorded beside the cache, it deletes the package's cache files first, so that every kernel
-compiles afresh (about ten seconds, once after each change). An edit to a module no kernel
+compiles afresh (about forty seconds here, once after each change). An edit to a module no kernel
 reads (a plant, a campaign, the command line) keeps the cache.
 """
 

@@ -61,8 +61,9 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # output residual estimator's model of dalpha and beta (``ls_output_residual``); the hedge's
 # compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``); the
 # regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``);
-# the last three measured outputs, newest first, and each output's noise variance estimated from
-# them (rad^2: ``s_knee_noise_sigmas``).
+# the last three measured outputs (tap j of output i at 3 j + i, newest first), the noise
+# estimate's clock (s) and each output's noise variance estimated from them (rad^2:
+# ``s_knee_noise_sigmas``).
 LS_SIZES = (9, 4, 8)
 LS_LATENCY_STEPS = 101         # predict_s's 0.1 s at a 1 kHz law, and the tap past it to interpolate
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
@@ -70,14 +71,14 @@ XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
                              ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2),
                              ("chi1", F8, 3), ("chi2", F8, 3), ("ur_past", F8, 3 * LS_LATENCY_STEPS),
-                             ("y_past", F8, 9), ("noise_var", F8, 3)])
+                             ("y_past", F8, 9), ("noise_t", F8), ("noise_var", F8, 3)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_ORES, LS_CHI1, LS_CHI2, LS_URP, LS_YP, LS_NVAR = (_field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past",
-                                                                                 "y_past", "noise_var"))
+LS_ORES, LS_CHI1, LS_CHI2, LS_URP, LS_YP, LS_NT, LS_NVAR = (
+    _field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past", "y_past", "noise_t", "noise_var"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # (axis, place in the axis's parameters, LS_THETA's order) of the derivatives with a prior of their
 # own: l_alpha_delta_a and n_alpha_delta_a (``ls_alpha_p0``; the pitch axis has none); l_beta,
@@ -696,6 +697,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         if sigma > 0.0:
             w1d0 -= sigma * (xi[3] - g.sigma_reference[0])
             w1d1 -= sigma * (xi[4] - g.sigma_reference[1])
+        if g.least_squares and g.ls_w1:     # the range holds the leak too: it pulls towards the start, 0
+            w1d0 = _z_alpha_held(w1d0, xi, g)
     f0 = model.F0_t(x, known, trig)
     f0 = (f0[0] + dya, f0[1] + dyb, f0[2], f0[3])     # x1's rate as the law models it, its residual too
     Pwd = Phi_w_t(output_set, x, (w1d0, w1d1), known)
@@ -849,21 +852,26 @@ def _output_loop(i, s, xi, g):
 def _noise_into(y, xi, g, out, r, xd):
     """The rates of the measurement noise's estimate (``knee_noise_sigmas``; else zeros) into row ``r``
     of ``out`` (from column ``xd``): for each measured output ``y`` (3, rad) with a knee, the third
-    difference of its last four samples, ``d = y - 3 y1 + 3 y2 - y3`` (``y_past``, shifted by one law
-    step, ``1 / actuator_wn``, as :func:`_late` shifts its taps), whose mean square is 20 sigma^2 for
-    white noise of standard deviation sigma, while a smooth signal's is its third derivative times
-    dt^3: at 100 Hz a 3 Hz motion's third difference is 0.7 % of its amplitude, a 9 Hz one's 18 %.
-    The variance ``noise_var`` (rad^2) follows ``d^2 / 20`` with the time constant ``NOISE_TAU_S``,
-    from the fourth sample on (the first three fill the taps)."""
+    difference of its last four samples, ``d = y - 3 y1 + 3 y2 - y3`` (``y_past``, a register
+    :func:`_shift_taps` shifts by one law step, ``1 / actuator_wn``), whose mean square is 20
+    sigma^2 for white noise of standard deviation sigma, while a smooth signal's is its third
+    derivative times dt^3: at 100 Hz a 3 Hz motion's third difference is 0.7 % of its amplitude, a 9
+    Hz one's 18 %. The variance ``noise_var`` (rad^2) follows ``d^2 / 20`` with the time constant
+    ``NOISE_TAU_S`` from the fourth sample on (the first three fill the taps; the estimate keeps its
+    own clock, ``noise_t``, so it runs with the adaptation off too). The sampled loop's estimate: on
+    the continuous path (RK4, no sensor noise) the taps lag rather than shift."""
     wa = g.actuator_wn
-    filled = xi[LS_T] * wa > 2.5
+    running = g.knee_noise_sigmas > 0.0
+    out[r, xd + LS_NT] = 1.0 if running else 0.0
+    filled = xi[LS_NT] * wa > 2.5
     for i in range(3):
-        on = g.knee_noise_sigmas > 0.0 and g.s_knee[i] > 0.0
-        y1, y2, y3 = xi[LS_YP + 3 * i], xi[LS_YP + 3 * i + 1], xi[LS_YP + 3 * i + 2]
-        out[r, xd + LS_YP + 3 * i] = wa * (y[i] - y1) if on else 0.0
-        out[r, xd + LS_YP + 3 * i + 1] = wa * (y1 - y2) if on else 0.0
-        out[r, xd + LS_YP + 3 * i + 2] = wa * (y2 - y3) if on else 0.0
-        d = y[i] - 3.0 * y1 + 3.0 * y2 - y3
+        on = running and g.s_knee[i] > 0.0
+        if on:
+            _shift_taps(y[i], i, LS_YP, 2, xi, wa, out, r, xd)
+        else:
+            for j in range(3):
+                out[r, xd + LS_YP + 3 * j + i] = 0.0
+        d = y[i] - 3.0 * xi[LS_YP + i] + 3.0 * xi[LS_YP + 3 + i] - xi[LS_YP + 6 + i]
         out[r, xd + LS_NVAR + i] = (d * d / 20.0 - xi[LS_NVAR + i]) / NOISE_TAU_S if on and filled else 0.0
 
 
@@ -981,7 +989,7 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     identification input's rule keeps them at the law's defaults: its fast settings on z_alpha
     read vertical gusts as lift, f16-fig1 in light turbulence with noise at 100 Hz, alpha e_max
     0.57-0.60 deg against 0.47 and 0.30, seeds 14 and 5). Writes its states' rates into row ``r`` of ``out`` (from column ``xd``) and returns
-    ``z_alpha_hat_dot``. Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
+    ``z_alpha_hat_dot`` (the caller holds it within the range: :func:`_z_alpha_held`). Eq. 21 moves w1h only as far as the tracking error pushes it, which lags
     a long alpha ramp by a steady error (f16-fig1 at 100 Hz: 0.28 deg at 2.9 s, z_alpha_hat still
     near 0; 0.051 deg with this). y_beta stays Eq. 21's: its regressor, beta, is kept near zero, and
     a gust's sideslip rate read as y_beta pulled the estimate about (measured: light turbulence
@@ -1006,11 +1014,18 @@ def _ls_w1_into(x, xi, f0, dal, g, out, r, xd):
     eps = yf - mu * xi[LS_W1G] - pg * xi[W1H.start]
     m2 = 1.0 + kap * P * pg * pg
     out[r, xd + LS_W1P] = beta_f * (1.0 - P / pmax) * P - P * P * pg * pg / m2
-    rate = P * pg * eps / m2
+    return P * pg * eps / m2
+
+
+@njit(cache=True, error_model="numpy")
+def _z_alpha_held(rate, xi, g):
+    """z_alpha_hat's rate ``rate`` (1/s^2: the identifier's, less any leak) held by ``z_alpha_range``
+    (:func:`_ls_w1_into`): an estimate past a bound moves only towards it, and no law step (``1 /
+    actuator_wn``) carries it further than onto a bound, so a gust read as lift cannot flip its sign."""
     lo, hi = g.z_alpha_range[0], g.z_alpha_range[1]
     z = xi[W1H.start]
     rate = min(rate, max(hi - z, 0.0) * g.actuator_wn)
-    return max(rate, min(lo - z, 0.0) * g.actuator_wn)    # a gust read as lift cannot flip its sign
+    return max(rate, min(lo - z, 0.0) * g.actuator_wn)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1118,17 +1133,26 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
 
 
 @njit(cache=True, error_model="numpy")
+def _shift_taps(newest, i, base, n, xi, wa, out, r, xd):
+    """Write into row ``r`` of ``out`` (from ``xd``) the rates that shift channel ``i``'s taps 0 to
+    ``n`` of the register at ``base`` (tap j at ``base + 3 j + i``, newest first) by one law step
+    (``1 / wa``): tap 0 takes ``newest``, tap j tap j - 1's value (exact under forward Euler; on the
+    continuous path's RK4 a lag, not a shift)."""
+    newer = newest
+    for j in range(n + 1):
+        older = xi[base + 3 * j + i]
+        out[r, xd + base + 3 * j + i] = wa * (newer - older)
+        newer = older
+
+
+@njit(cache=True, error_model="numpy")
 def _late(ui, i, lat, xi, wa, out, r, xd):
     """Surface ``i``'s regressor deflection ``lat`` law steps ago: this step's ``ui`` and the
     register's taps (``ur_past``, newest first) interpolated; writes the rates that shift the taps
     it reads, 0 to int(lat), by one law step (1 / ``wa``) into row ``r`` of ``out`` (from ``xd``)."""
     n = int(lat)
     f = lat - n
-    newer = ui
-    for j in range(n + 1):
-        older = xi[LS_URP + 3 * j + i]
-        out[r, xd + LS_URP + 3 * j + i] = wa * (newer - older)
-        newer = older
+    _shift_taps(ui, i, LS_URP, n, xi, wa, out, r, xd)
     at_n = ui if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
     return at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
 
@@ -1445,7 +1469,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     light turbulence with noise 0.78 -> 0.66 and alpha 0.13 -> 0.10, in light turbulence 0.57 ->
     0.44, in moderate 1.5 -> 1.3; the rudder at its rate limit (median share of the steps) 79 -> 72
     % and 73 -> 63 % in light turbulence with noise, 55 -> 44 % in f16-fig1's moderate turbulence
-    (the turbulence's own fast sideslip reads as noise: 0.015-0.02 deg at 20,000 ft, 0.03-0.12 at
+    (the turbulence's own fast sideslip reads as noise: 0.013-0.025 deg at 20,000 ft, 0.02-0.12 at
     sea level). What it costs is f16-fig1's sideslip in turbulence: light 0.37 -> 0.39, with noise
     0.40 -> 0.45 (the issue's 0.5), moderate 0.90 -> 1.0; and a crosswind's onset, a step of
     sideslip, reads as noise for a moment (f16-fig1's roll 0.14 -> 0.16). At two standard

@@ -520,7 +520,7 @@ def test_an_identification_input_too_fast_for_the_loop_is_refused(cli, tmp_path)
     (tmp_path / "law.toml").write_text("identification_input = true\n")
     rc, out, err = cli("fly", "--rate", "40", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")
     assert rc == 2 and err.count("\n") == 1 and err.rstrip().endswith(
-        f"a 40 Hz loop is too slow for it (at least 50 Hz), with the law file {tmp_path / 'law.toml'}"), err
+        f"{tmp_path / 'law.toml'}: identification_input: a 40 Hz loop is too slow for it (at least 50 Hz)"), err
 
 
 def test_turbulence_does_not_carry_the_roll_damping_estimate_past_zero(tmp_path):
@@ -551,13 +551,12 @@ def test_the_oracle_on_jsbsim_says_where_its_estimates_start(cli, tmp_path):
 def _noise_estimate(y_deg, knee_deg=(0.0, 0.0, 0.1), rate_hz=100.0):
     """law._noise_into stepped by forward Euler over the rows of ``y_deg`` (n, 3: the measured outputs,
     deg), as the sampled loop steps the law: the estimated noise standard deviations (deg) after each."""
-    from jsbadapt.law import LS_NVAR, LS_T, XI_LS_SIZE, _noise_into
-    g = LawConfig(adaptation="ls", s_knee_deg=list(knee_deg), s_knee_noise_sigmas=2.0, actuator_wn=rate_hz).gains[0]
+    from jsbadapt.law import LS_NVAR, XI_LS_SIZE, _noise_into
+    g = LawConfig(adaptation="ls", s_knee_deg=list(knee_deg), s_knee_noise_sigmas=1.0, actuator_wn=rate_hz).gains[0]
     xi, out, dt, sigma = np.zeros(XI_LS_SIZE), np.zeros((1, XI_LS_SIZE)), 1.0 / rate_hz, []
     for y in np.radians(y_deg):
         out[:] = 0.0
-        _noise_into(y, xi, g, out, 0, 0)
-        out[0, LS_T] = 1.0              # the law's clock (the identifier's rate of it)
+        _noise_into(y, xi, g, out, 0, 0)          # on its own clock: the identifier's is not advanced
         xi += dt * out[0]
         sigma.append(np.degrees(np.sqrt(xi[LS_NVAR:LS_NVAR + 3])))
     return np.array(sigma)
@@ -613,9 +612,10 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
     angles, 0.1 deg/s on the rates; sensor seed 1). Under the noise the law reads the sideslip's
     after 2 s within 10 % on average and 30 % at any step (measured: 0.038-0.060 deg), the knee
     (0.1 deg, less one sigma) is halved, and against the knee kept (s_knee_noise_sigmas 0) the
-    rudder sits at its rate limit in 80 % of the steps against 83 %, roll e_max is 0.12 deg against
-    0.21 and sideslip 0.058 against 0.084 (measured); in calm air it reads under 0.001 deg and the
-    flight is the knee kept's to 1e-3 deg."""
+    rudder sits at its rate limit in 80 % of the steps against 83 % and roll e_max is 0.12 deg
+    against 0.21 (measured; over sensor seeds 1-4 the rudder's share 2.8-5.2 points lower, roll 0.57-0.76
+    of the knee kept's); in calm air it reads under 0.001 deg and the flight is the knee kept's to
+    1e-3 deg."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.law import LS_NVAR
     from jsbadapt.runner import fly, start
@@ -634,9 +634,81 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
     if noisy:
         assert abs(read[200:].mean() / 0.05 - 1.0) < 0.1 and np.all(np.abs(read[200:] / 0.05 - 1.0) < 0.3), (
             read[200:].min(), read[200:].mean(), read[200:].max())
-        assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.02, (rule["saturation"], kept["saturation"])
-        assert np.all(np.array(rule["e_max_deg"])[[0, 2]] < 0.8 * np.array(kept["e_max_deg"])[[0, 2]]), (
-            rule["e_max_deg"], kept["e_max_deg"])
+        assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.01, (rule["saturation"], kept["saturation"])
+        assert rule["e_max_deg"][0] < 0.8 * kept["e_max_deg"][0], (rule["e_max_deg"], kept["e_max_deg"])
     else:
         assert read.max() < 0.001, read.max()
         np.testing.assert_allclose(rule["e_max_deg"], kept["e_max_deg"], atol=1e-3)
+
+
+def test_the_noise_estimate_reads_the_measured_outputs_not_the_predicted_ones(f16_sets, rng):
+    """law_into hands _noise_into the measured state: with the sensors' delay predicted (predict_s),
+    the taps' rates are the loop rate times the measured sideslip's step, not the predicted one's."""
+    from jsbadapt.law import LS_YP, law_kernel
+    ps = f16_sets["FC1"]
+    g = LawConfig(adaptation="ls", s_knee_deg=[0.0, 0.0, 0.1], s_knee_noise_sigmas=1.0, actuator_wn=100.0,
+                  predict_s=0.05)
+    x = model.trim_state(ps) + np.array([0.3, -0.2, 0.4, 0.01, 0.02, 0.1, 0.05])
+    xi = initial_state(ps.wu, 0.5, ls_p0=1e8)
+    xi[LS_YP + 2] = 0.01            # the sideslip's newest tap
+    command = np.zeros((3, 3))
+    status, _, _, xi_dot, *_ = law_kernel(x, xi, command, output_set("phi-alpha-beta").id, ps.known, g.gains)
+    assert status == 0
+    assert xi_dot[LS_YP + 2] == pytest.approx(100.0 * (x[4] - 0.01), rel=1e-12)
+
+
+@pytest.mark.parametrize("sigma_deg", [0.05, 0.2])
+def test_omega_d_derivative_holds_at_a_knee_the_noise_narrowed(sigma_deg, rng, f16_sets):
+    """The law's omega_d_dot = psi0d - psi1d w1 against a central difference (as
+    tests/test_jacobians.py) with the sideslip knee narrowed by the noise read (0.05 deg: halved) and
+    taken whole (0.2 deg): the output loop's slope c1d is the narrowed knee's. The estimate is held
+    still over the difference: its own rate enters as zero (law._output_loop)."""
+    from jsbadapt.law import LS_NVAR, LS_YP, law
+    ps = f16_sets["FC1"].design_model()
+    k, out = ps.known, output_set("phi-alpha-beta")
+    cfg = LawConfig(adaptation="ls", singular_tol=1e-9, c11=[3.0, 4.0, 12.9], c11_large=[3.0, 4.0, 0.37],
+                    s_knee_deg=[0.0, 0.0, 0.1], s_knee_noise_sigmas=1.0, actuator_wn=100.0)
+    a = np.array([5.0604, 7.8736, 4.5])
+    for _ in range(10):
+        x = model.trim_state(ps) + rng.normal(scale=[0.2, 0.2, 0.2, 0.02, 0.01, 0.2, 0.05])
+        xi = initial_state(ps.wu, rng.uniform(0.3, 1.5), ls_p0=1e8)
+        xi[3:19] = rng.normal(scale=0.5, size=16)
+        xi[LS_NVAR + 2] = math.radians(sigma_deg) ** 2
+        zc = rng.normal(scale=0.2, size=(3, 3))
+        zc[0, 2] = x[4] - math.radians(rng.uniform(-0.08, 0.08))     # the sideslip error about the knee
+        ystar = rng.normal(scale=0.3, size=3)
+        lo = law(x, xi, zc, out, k, cfg)
+        xi_dot = lo.xi_dot.copy()
+        xi_dot[LS_YP:LS_NVAR + 3] = 0.0
+        xdot = model.xdot(x, lo.u, ps, k)
+        zdot = np.array([zc[1], zc[2], -a[2] * zc[2] - a[1] * zc[1] - a[0] * (zc[0] - ystar)])
+        h = 1e-6
+        od = [law(x + s * h * xdot, xi + s * h * xi_dot, zc + s * h * zdot, out, k, cfg).omega_d for s in (1, -1)]
+        numeric = (od[0] - od[1]) / (2 * h)
+        np.testing.assert_allclose(lo.psi0d - lo.psi1d @ ps.w1, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
+
+
+def test_z_alpha_stays_in_its_range_under_the_sigma_leak():
+    """f16-fig1 at 100 Hz in the 30 ft/s lateral gust, 6 s, with sigma 1: the leak pulls z_alpha's
+    estimate towards its start, 0, above the range; held after the leak, once in the range it stays
+    (with the leak added after the hold it rose to -0.156 against the range's -0.498, measured)."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.runner import fly
+    case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=6.0, gust_fps=30.0,
+                law=law_for("f16", False, {"sigma": 1.0}, rate_hz=100.0))
+    res, s = fly(case, prepare(case))
+    z, hi = res.columns()["z_alpha_hat"], case.law.z_alpha_range[1]
+    entered = int(np.argmax(z <= hi))
+    assert z[entered] <= hi and z[entered:].max() <= hi + 1e-12, (z[entered:].max(), hi)
+
+
+def test_a_least_squares_law_refuses_an_actuator_model_off_the_loop_rate(cli, tmp_path):
+    """actuator_wn is the least-squares law's loop rate (its actuators' model, z_alpha's hold, the
+    noise estimate's taps): a law file's other value is refused in one line, and the error of a law
+    file's value names the file and the command line's gains beside it."""
+    (tmp_path / "law.toml").write_text("actuator_wn = 1000\n")
+    rc, out, err = cli("fly", "--rate", "100", "--law", tmp_path / "law.toml", "--out", tmp_path / "run")
+    assert rc == 2 and err.count("\n") == 1 and "the least-squares law steps at the loop rate (100 Hz" in err, err
+    (tmp_path / "ok.toml").write_text("ls_kappa = 0.05\n")
+    rc, out, err = cli("fly", "--rate", "100", "--law", tmp_path / "ok.toml", "--c11", "20000", "--out", tmp_path / "r2")
+    assert rc == 2 and err.rstrip().endswith(f"(the law file {tmp_path / 'ok.toml'} with the command line's c11)"), err

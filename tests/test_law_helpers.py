@@ -412,7 +412,7 @@ def test_the_identifiers_state_layout_and_start():
     # the output residual's model (2), the hedge's chi1 and chi2 (3 + 3), the regressor's past deflections
     # (3 x LS_LATENCY_STEPS), the last three measured outputs (3 x 3) and their noise variances (3)
     from jsbadapt.law import LS_LATENCY_STEPS, LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3 + 3 * LS_LATENCY_STEPS + 9 + 3
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3 + 3 * LS_LATENCY_STEPS + 9 + 1 + 3
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)

@@ -14,7 +14,7 @@ from jsbadapt import model
 from jsbadapt.law import (IDENTIFICATION_HZ, IDENTIFICATION_RATE_SHARE, IDENTIFICATION_RESPONSE_DEG, LS_ORES,
                           LS_P_OFF, LS_SIZES, LS_T, LS_THETA, LS_W1G, LS_W1GPHI, LS_W1H, LS_W1P, LS_W1PHI,
                           OUTPUT_RESIDUAL_RAMP_S, W1H, LawConfig, _held_share, _ls_into, _ls_w1_into, _output_residual,
-                          identification_input, initial_state, modular_gains)
+                          _z_alpha_held, identification_input, initial_state, modular_gains)
 from jsbadapt.names import W1_NAMES, W2_NAMES, WU_NAMES
 
 
@@ -62,7 +62,7 @@ def test_the_output_residual_takes_each_equations_share_within_its_own_bound(f16
 
 
 def test_z_alpha_moves_inwards_from_its_bounds(f16_sets, rng):
-    # _ls_w1_into holds the estimate only against an update out of z_alpha_range: at either bound,
+    # _z_alpha_held holds the estimate only against an update out of z_alpha_range: at either bound,
     # or past it, an update back into the range, small or large, is the least squares' own P pg eps / m2
     ps = f16_sets["FC1"]
     lo, hi = -2.0, -0.5
@@ -78,7 +78,7 @@ def test_z_alpha_moves_inwards_from_its_bounds(f16_sets, rng):
         xi[LS_W1P] = P = rng.uniform(10.0, 100.0)
         f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
         out = np.zeros((1, len(xi)))
-        got = _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0)
+        got = _z_alpha_held(_ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0), xi, cfg.gains[0])
         assert got == pytest.approx(P * push / (1.0 + kap * P), rel=1e-12), (z, push)
 
 
@@ -205,11 +205,12 @@ def test_z_alpha_is_held_against_any_outward_update_at_or_past_its_bounds(f16_se
             xi[LS_W1P] = rng.uniform(10.0, 100.0)
             f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
             out = np.zeros((1, len(xi)))
-            assert _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0) == 0.0, (z, push)
+            held = _z_alpha_held(_ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0), xi, cfg.gains[0])
+            assert held == 0.0, (z, push)
 
 
 def test_no_law_step_carries_z_alpha_past_a_bound(f16_sets, rng):
-    # _ls_w1_into: an update that would carry the estimate past a bound in a law step
+    # _z_alpha_held: an update that would carry the estimate past a bound in a law step
     # (1 / actuator_wn) lands it on the bound; from above the range (the paper's start, 0) it may
     # fall into the range but not past its lower bound; a smaller update is the least squares' own
     ps = f16_sets["FC1"]
@@ -224,7 +225,7 @@ def test_no_law_step_carries_z_alpha_past_a_bound(f16_sets, rng):
         xi[LS_W1P] = P = 1e4
         f0 = model.F0_t(x, ps.known, model.trig_t(x, ps.known))
         out = np.zeros((1, len(xi)))
-        got = _ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0)
+        got = _z_alpha_held(_ls_w1_into(x, xi, f0, x[3] - ps.known.alpha0, cfg.gains[0], out, 0, 0), xi, cfg.gains[0])
         own = P * push / (1.0 + cfg.ls_kappa * P)
         want = own if lands is None else (lands - z) * hz
         assert got == pytest.approx(want, rel=1e-12), (z, push)

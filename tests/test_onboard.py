@@ -218,8 +218,11 @@ def test_t38_s_weak_rudder_geared_within_the_cap_flies_turbulence_without_rollin
         assert not f.diverged and f.case.law.c22[2] == pytest.approx(min(15.0, math.sqrt(cap * 0.51)), rel=0.05)
         return f.summary["e_max_deg"][0]
 
-    rule, capped, uncapped = law.KNEE_NOISE_SIGMAS, roll(law.SIDESLIP_GEARING), roll(math.inf)
-    assert capped < 0.25 and uncapped > 0.5 and roll(math.inf, rule) < 0.5 * uncapped, (capped, uncapped)
+    rule, gearing = law.KNEE_NOISE_SIGMAS, law.SIDESLIP_GEARING
+    flown = {"capped": roll(gearing), "uncapped": roll(math.inf), "the rule's": roll(gearing, rule),
+             "uncapped, the rule's knee": roll(math.inf, rule)}
+    assert flown["capped"] < 0.25 and flown["uncapped"] > 0.5 and flown["the rule's"] < 0.25, flown
+    assert flown["uncapped, the rule's knee"] < 0.5 * flown["uncapped"], flown
 
 
 def test_a_rad_aircraft_is_drawn_in_degrees(cli, tmp_path):

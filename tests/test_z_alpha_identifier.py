@@ -6,7 +6,8 @@ z_alpha_range."""
 import numpy as np
 
 from jsbadapt import model
-from jsbadapt.law import LS_W1G, LS_W1GPHI, LS_W1H, LS_W1P, LS_W1PHI, W1H, LawConfig, _ls_w1_into, initial_state
+from jsbadapt.law import (LS_W1G, LS_W1GPHI, LS_W1H, LS_W1P, LS_W1PHI, W1H, LawConfig, _ls_w1_into, _z_alpha_held,
+                          initial_state)
 
 RANGE = (-2.0, -0.5)
 
@@ -51,4 +52,4 @@ def test_the_z_alpha_estimate_is_held_at_a_bound_against_an_outward_update(f16_s
         xi[LS_W1PHI], xi[LS_W1G], xi[LS_W1GPHI], xi[W1H.start] = 1.0, 0.0, 0.0, bound
         xi[LS_W1H] = x[3] - (bound + push)
         out = np.zeros((1, len(xi)))
-        assert _ls_w1_into(x, xi, f0, dal, cfg.gains[0], out, 0, 0) == 0.0
+        assert _z_alpha_held(_ls_w1_into(x, xi, f0, dal, cfg.gains[0], out, 0, 0), xi, cfg.gains[0]) == 0.0
