@@ -771,7 +771,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         else:
             _project_rate(rows, row, xd + WUH.start, xi, g)
     if g.least_squares:
-        _noise_into(y_t(output_set, xm), xi, g, rows, row, xd)
+        _noise_into(y_t(output_set, xm) if predicting else y, xi, g, rows, row, xd)
     if hedged:
         _hedge_into(xi, u, Dh, chi1d, c2, g, rows, row, xd)
     return 0, 1.0
