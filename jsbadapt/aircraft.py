@@ -65,7 +65,8 @@ def _surface(s) -> Surface:
 
 
 # the stock runway sits at sea level: a condition trimmed lower than this above it flies over
-# terrain lowered to this far below the trim
+# terrain lowered to this far below the trim (flown as its air raised that far over terrain at sea
+# level: jsbadapt.passthrough.air_raised)
 TERRAIN_CLEARANCE_FT = 2000.0
 
 
@@ -77,12 +78,23 @@ def terrain_below_ft(altitude_ft: float) -> float:
 
 @dataclass(frozen=True)
 class FlightConditionSpec:
-    """Where to trim: Mach and altitude, and the terrain below (ft)."""
+    """Where to trim: Mach and altitude, and the terrain below (ft); the height above the ground
+    whose MIL-F-8785C turbulence the aircraft meets (ft, ``None``: its own, the altitude less the
+    terrain's elevation; :func:`jsbadapt.passthrough.air_raised`)."""
 
     name: str
     mach: float
     altitude_ft: float
     terrain_elevation_ft: float = 0.0
+    turbulence_height_ft: float | None = None
+
+    @property
+    def air_raised_ft(self) -> float:
+        """How far JSBSim's aircraft and air are raised (ft) above the condition's altitude so that
+        its altitude above sea level, where JSBSim computes the turbulence, is the turbulence's height."""
+        height = self.altitude_ft - self.terrain_elevation_ft if self.turbulence_height_ft is None \
+            else self.turbulence_height_ft
+        return height - self.altitude_ft
 
 
 @dataclass(frozen=True)
@@ -191,7 +203,8 @@ def load_aircraft(name: str) -> Aircraft:
         derived_properties={k: v if isinstance(v, float) else (v, 1.0) if isinstance(v, str) else (v.source, v.gain)
                             for k, v in f.derived_properties.items()},
         initial_properties=dict(f.initial_properties),
-        flight_conditions={key: FlightConditionSpec(key, v.mach, v.altitude_ft, v.terrain_elevation_ft)
+        flight_conditions={key: FlightConditionSpec(key, v.mach, v.altitude_ft, v.terrain_elevation_ft,
+                                                v.turbulence_height_ft)
                            for key, v in f.flight_condition.items()},
         control_signs=f.control_signs.model_dump() if f.control_signs else None,
         command_filtered_law=f.command_filtered_law.values(),

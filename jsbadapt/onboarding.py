@@ -482,7 +482,7 @@ def aircraft_text(r: ModelReading, name: str, conditions: dict, command: str,
             lines.append(f"# {notes[fc]}")
         lines += [f"mach = {mach!r}", f"altitude_ft = {alt!r}"]
         if terrain_below_ft(alt) < 0.0:
-            lines += ["# the stock runway sits at sea level: lower the terrain so sea-level air can be flown",
+            lines += ["# the stock runway sits at sea level: lower the terrain so sea-level air can be flown (the air is raised over it)",
                       f"terrain_elevation_ft = {terrain_below_ft(alt)!r}"]
     if control_signs:
         lines += ["", "# The paper's Remark 1: the signs of the control derivatives, as every identified set here has "

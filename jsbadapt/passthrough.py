@@ -246,14 +246,59 @@ def new_fdm(ac: Aircraft, dt_s: float, rate_limited: bool = True,
     return fdm
 
 
+def _initialise(fdm: jsbsim.FGFDMExec, ac: Aircraft, fc: FlightConditionSpec) -> None:
+    """JSBSim's run_ic, its failures as the aircraft's errors."""
+    try:
+        initialised = fdm.run_ic()
+    except Exception as exc:      # JSBSim's own errors: the model itself is broken, wherever it flies
+        raise InputError(f"aircraft {ac.name!r}: JSBSim fails to initialise the model: {' '.join(str(exc).split())}") \
+            from None
+    if not initialised:
+        raise TrimError(f"JSBSim could not initialise {ac.name} at {fc.name} (M {fc.mach}, {fc.altitude_ft:g} ft)")
+
+
+def air_raised(fdm: jsbsim.FGFDMExec, raise_ft: float, mach: float, initialise) -> None:
+    """Move the aircraft, initialised at its condition's altitude, up by ``raise_ft`` (ft) and the
+    atmosphere with it: JSBSim's delta-T and sea-level pressure are set so
+    that the air there has the temperature and pressure (so the density and speed of sound) it had
+    below, each to 1e-6 of itself, and the aircraft its ``mach`` in it (``initialise``, the caller's
+    run_ic, applies them).
+
+    A condition over lowered terrain (``terrain_elevation_ft`` < 0, sea-level air flown clear of
+    the stock runway) is flown so, over terrain at sea level: JSBSim computes MIL-F-8785C
+    turbulence at the altitude above sea level (``FGWinds::Turbulence(AltitudeASL)``, clipped at 10
+    ft), not above the ground, so sea-level air over lowered terrain met the turbulence of 10 ft
+    above the ground (scale lengths 10 and 75 ft: 3.6 times the 10 ms jumps of the same air 2000
+    ft up) while the aircraft flew 2000 ft above it. Raised, the turbulence is that of the height
+    the aircraft flies above the ground."""
+    T0, P0 = fdm["atmosphere/T-R"], fdm["atmosphere/P-psf"]
+    fdm["ic/h-sl-ft"] = fdm["ic/h-sl-ft"] + raise_ft
+    initialise()
+    for _ in range(4):      # the geopotential altitude and the pressure's lapse: a few fixed-point steps
+        T, P = fdm["atmosphere/T-R"], fdm["atmosphere/P-psf"]
+        if abs(T - T0) <= 1e-6 * T0 and abs(P - P0) <= 1e-6 * P0:
+            return
+        fdm["atmosphere/delta-T"] = fdm["atmosphere/delta-T"] + T0 - T
+        fdm["atmosphere/P-sl-psf"] = fdm["atmosphere/P-sl-psf"] * P0 / P
+        fdm["ic/mach"] = mach       # the airspeed of that Mach in the air as it is now
+        initialise()
+    raise TrimError(f"cannot raise the air by {raise_ft:g} ft: its temperature {T:.4f} R against {T0:.4f}, "
+                    f"its pressure {P:.4f} psf against {P0:.4f}")
+
+
 def trim_level(fdm: jsbsim.FGFDMExec, ac: Aircraft, fc: FlightConditionSpec) -> dict:
     """Trim in straight and level flight at ``fc``; move the trim deflections to the law's commands.
+    The aircraft and its air are raised (:func:`air_raised`) by ``fc.air_raised_ft`` and the
+    terrain with them: JSBSim's altitude above sea level, at which it computes the turbulence, is
+    then the turbulence's height (the aircraft's above the ground, unless ``turbulence_height_ft``
+    says another), in the air of the condition's altitude, as high above the ground as the
+    condition puts it (``position/h-sl-ft`` reads the altitude raised).
 
     Returns the trim: ``V_fps``, ``alpha_rad``, ``theta_rad``, ``throttle`` (engine 0's: JSBSim's
     trim moves every engine's throttle together) and ``u0_rad`` (the roll, yaw and pitch surfaces'
     positions at trim, in their units: rad, or normalised).
     """
-    fdm["ic/terrain-elevation-ft"] = fc.terrain_elevation_ft
+    fdm["ic/terrain-elevation-ft"] = fc.terrain_elevation_ft + fc.air_raised_ft
     fdm["ic/h-sl-ft"] = fc.altitude_ft
     fdm["ic/mach"] = fc.mach
     fdm["ic/gamma-deg"] = 0.0
@@ -262,13 +307,9 @@ def trim_level(fdm: jsbsim.FGFDMExec, ac: Aircraft, fc: FlightConditionSpec) -> 
     fdm["ic/beta-deg"] = 0.0
     for s in ac.surfaces:
         fdm[s.command_property] = 0.0
-    try:
-        initialised = fdm.run_ic()
-    except Exception as exc:      # JSBSim's own errors: the model itself is broken, wherever it flies
-        raise InputError(f"aircraft {ac.name!r}: JSBSim fails to initialise the model: {' '.join(str(exc).split())}") \
-            from None
-    if not initialised:
-        raise TrimError(f"JSBSim could not initialise {ac.name} at {fc.name} (M {fc.mach}, {fc.altitude_ft:g} ft)")
+    _initialise(fdm, ac, fc)
+    if fc.air_raised_ft != 0.0:
+        air_raised(fdm, fc.air_raised_ft, fc.mach, lambda: _initialise(fdm, ac, fc))
     fdm["propulsion/set-running"] = -1
     with captured_stdout() as report:
         try:

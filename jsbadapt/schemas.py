@@ -474,7 +474,9 @@ class AircraftFlightCondition(Table):
 
     mach: Positive
     altitude_ft: Finite
-    terrain_elevation_ft: Finite = Field(0.0, description="the terrain below (lower it to fly sea-level air)")
+    terrain_elevation_ft: Finite = Field(0.0, description="the terrain below the condition's air (lower it to fly sea-level air clear of the runway: flown as the air raised over terrain at sea level, so that the turbulence is that of the height above the ground)")
+    turbulence_height_ft: NonNegative | None = Field(
+        None, description="the height above the ground whose turbulence the aircraft meets (default its own; JSBSim's floor is 10 ft): a low-level turbulence without the ground near")
 
 
 class ControlSigns(Table):

@@ -12,3 +12,17 @@ def untrimmable(f16, where: Path) -> Path:
     with open(d / "aircraft.toml", "a") as f:
         f.write("\n[flight_condition.M25]\nmach = 2.5\naltitude_ft = 0.0\nterrain_elevation_ft = -2000.0\n")
     return d
+
+
+def low_level_turbulence(f16, where: Path) -> Path:
+    """The F-16 whose FC2 (sea-level air 2000 ft above the ground) meets the turbulence of the
+    ground, without the ground near: JSBSim's at the altitude above sea level, 0 ft and what the
+    maneuver climbs or sinks, clipped at 10 ft. It is the low-level turbulence JSBSim gave FC2
+    before its air was raised, which the law's hedge and the identifier's priors were measured in."""
+    d = where / "f16-low-level"
+    shutil.copytree(f16.directory, d)
+    text = (d / "aircraft.toml").read_text()
+    fc2 = "[flight_condition.FC2]\n"
+    assert fc2 in text
+    (d / "aircraft.toml").write_text(text.replace(fc2, fc2 + "turbulence_height_ft = 0.0\n"))
+    return d

@@ -20,6 +20,13 @@ def f16_sets(f16):
     return {fc: params.load(f16.params_path(fc)) for fc in ("FC1", "FC2")}
 
 
+@pytest.fixture(scope="session")
+def f16_low_level(f16, tmp_path_factory):
+    """The path of an F-16 whose FC2 meets the turbulence of the ground (:func:`aircraft_copies.low_level_turbulence`)."""
+    import aircraft_copies
+    return str(aircraft_copies.low_level_turbulence(f16, tmp_path_factory.mktemp("low-level")))
+
+
 README = Path(__file__).resolve().parent.parent / "README.md"
 ONBOARD_CALL = "jsbadapt.onboard("
 

@@ -231,7 +231,8 @@ def test_a_known_model_is_not_torn_down_by_the_first_gusts(f16_sets, tmp_path):
     issue's noise and 10 ms delay: the identifier's covariances start at KNOWN_MODEL_P0, and the
     aileron's estimate stays within 10 % of the identified value over the first 3 s. At the 10 %
     start's 1e8 the first samples, where the gust's moment and the aileron answering it are
-    correlated, took it to 0.34 of it (measured: 0.98 at least at 1e5)."""
+    correlated, take it to 0.74 of it (measured: 0.97 at the known model's; 0.34 at 1e8 in the
+    turbulence of the ground, which JSBSim flew here before the air was raised)."""
     import jsbadapt
     from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
     ps = f16_sets["FC2"]
@@ -246,7 +247,7 @@ def test_a_known_model_is_not_torn_down_by_the_first_gusts(f16_sets, tmp_path):
         law.write_text(("" if p0 is None else f"ls_p0 = {p0!r}\n") + table)
         f = jsbadapt.fly(law=str(law), **disturbed)
         lowest[p0] = f.columns["l_delta_a_hat"].min() / ps.wu[WU_NAMES.index("l_delta_a")]
-    assert lowest[None] > 0.9 and lowest[1e8] < 0.5, lowest
+    assert lowest[None] > 0.9 and lowest[1e8] < 0.8, lowest
 
 
 def test_the_identifier_learns_through_the_sensors_delay_as_without_it(tmp_path):
@@ -413,9 +414,11 @@ def test_the_alpha_scaled_aileron_derivatives_prior_keeps_n_delta_a_learnt(f16_s
 
 
 @pytest.mark.parametrize("own_prior", [True, False])
-def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_the_rudders_roll(f16_sets, own_prior):
-    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 5) with the issue's noise (sensor
-    seed 1) and 10 ms of delay (the campaign's case): with l_beta, l_delta_r and n_beta at the
+def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_the_rudders_roll(f16_sets, own_prior,
+                                                                                                f16_low_level):
+    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 5) of the ground (the
+    turbulence the campaign's FC2 met before its air was raised) with the issue's noise (sensor
+    seed 1) and 10 ms of delay: with l_beta, l_delta_r and n_beta at the
     rule's 1e9, l_delta_r's estimate in the first 0.5 s is at most 11.8 (identified 7.7); at the
     others' 1e10 the first samples split the gust's rolling moment between sideslip and rudder at
     random and it reaches 26.5, near Remark 1's ceiling (measured). Since the yaw control
@@ -426,9 +429,9 @@ def test_the_sideslip_derivatives_prior_keeps_the_first_samples_from_deciding_th
     from jsbadapt.names import WU_NAMES
     from jsbadapt.runner import fly
     values = {} if own_prior else {"ls_beta_p0": IDENTIFICATION_P0}
-    case = Case(maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=5,
+    case = Case(aircraft=f16_low_level, maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=5,
                 sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=1,
-                law=law_for("f16", False, values, rate_hz=100.0))
+                law=law_for(f16_low_level, False, values, rate_hz=100.0))
     res, s = fly(case, prepare(case))
     c = res.columns()
     early = np.abs(c["l_delta_r_hat"][c["t"] < 0.5]).max()
@@ -456,17 +459,17 @@ def test_the_yaw_control_derivatives_prior_keeps_a_crosswinds_first_samples_from
 
 
 @pytest.mark.parametrize("own_kappa", [True, False])
-def test_the_roll_axis_slower_normalisation_keeps_turbulence_from_deciding_its_first_estimates(own_kappa):
-    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 1) with the issue's noise (sensor seed
-    1) and 10 ms of delay: with the rule's normalisation (0.04 s in roll) roll e_max 0.26 deg; at
+def test_the_roll_axis_slower_normalisation_keeps_turbulence_from_deciding_its_first_estimates(own_kappa, f16_low_level):
+    """paper-fig3 at sea level, 100 Hz, light turbulence (seed 1) of the ground with the
+    issue's noise (sensor seed 1) and 10 ms of delay: with the rule's normalisation (0.04 s in roll) roll e_max 0.26 deg; at
     0.02 s in every axis the first samples fit the turbulence's moment and roll reaches 0.85
     (measured)."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.runner import fly
     values = {} if own_kappa else {"ls_kappa": 0.02}
-    case = Case(maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=1,
+    case = Case(aircraft=f16_low_level, maneuver="paper-fig3", rate_hz=100.0, turbulence="light", turbulence_seed=1,
                 sensor_noise_deg=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay_s=0.01, sensor_seed=1,
-                law=law_for("f16", False, values, rate_hz=100.0))
+                law=law_for(f16_low_level, False, values, rate_hz=100.0))
     s = fly(case, prepare(case))[1]
     assert not s["diverged"] and (s["e_max_deg"][0] < 0.5) == own_kappa, s["e_max_deg"]
 

@@ -61,8 +61,9 @@ def test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_su
 
 
 @pytest.mark.parametrize("hedged", [True, False])
-def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tmp_path, hedged):
-    """paper-fig3 at FC2 (sea level) at 100 Hz from 10 %, moderate turbulence, seed 16: the
+def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tmp_path, hedged, f16_low_level):
+    """paper-fig3 at FC2 (sea level) at 100 Hz from 10 %, moderate turbulence of the ground
+    ground (the turbulence FC2 met before its air was raised), seed 16: the
     unhedged law asks the 21.5 deg aileron for -48 then +78 deg, the rate-limited surface falls
     behind and the roll oscillation grows until B is singular (2.3 s); hedged it flies the 10 s
     (roll e_max 0.76 deg measured with the aileron's rate limit hedged, the rule's; 4.6 with the
@@ -72,22 +73,23 @@ def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tm
     if not hedged:
         (tmp_path / "law.toml").write_text("ls_hedge_wn = 0.0\n")
         options["law"] = str(tmp_path / "law.toml")
-    f = jsbadapt.fly(maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate", turbulence_seed=16,
-                     plots=False, **options)
+    f = jsbadapt.fly(aircraft=f16_low_level, maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate",
+                     turbulence_seed=16, plots=False, **options)
     assert f.diverged != hedged
     if hedged:
         assert max(f.summary["e_max_deg"]) < 6.0
 
 
-def test_the_ailerons_rate_hedge_stops_the_rate_limited_roll_oscillation(tmp_path):
-    """paper-fig3 at FC2 at 100 Hz from 10 %, moderate turbulence, seed 16, 5 s: hedging the travel
+def test_the_ailerons_rate_hedge_stops_the_rate_limited_roll_oscillation(tmp_path, f16_low_level):
+    """paper-fig3 at FC2 at 100 Hz from 10 %, moderate turbulence of the ground, seed
+    16, 5 s: hedging the travel
     alone, the roll loop asks the aileron for more than its 80 deg/s, the surface moves as a
     triangle behind the command and roll swings by 1.9 deg; with the aileron's rate limit counted
     (the rule's ``ls_hedge_rate``, the default) 0.79 deg (measured; with the sideslip knee kept,
     ``s_knee_noise_sigmas = 0``, whose high gain read the turbulence's fast sideslip, 4.6 and 0.76)."""
     import jsbadapt
-    case = dict(maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate", turbulence_seed=16, duration=5.0,
-                plots=False)
+    case = dict(aircraft=f16_low_level, maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate",
+                turbulence_seed=16, duration=5.0, plots=False)
     (tmp_path / "law.toml").write_text("ls_hedge_rate = false\n")
     travel_only = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).summary["e_max_deg"][0]
     default = jsbadapt.fly(**case).summary["e_max_deg"][0]

@@ -166,3 +166,44 @@ def test_a_jsbsim_flight_records_every_reading_s_flight_channels(f16):
     assert len(readings) == len(result.t) == 51
     assert list(result.flight) == [name for name, _ in FLIGHT_CHANNELS]
     assert np.array_equal(np.column_stack(list(result.flight.values())), np.array(readings)[:, READ_WIDTH:])
+
+
+def _turbulence_jumps(plant):
+    """The turbulence's east velocity's 10 ms differences over its own spread, 4 s at trim's commands."""
+    plant.apply(np.zeros(3))
+    east = []
+    for _ in range(4000):
+        plant.advance(0.001)
+        east.append(plant.fdm["atmosphere/turb-east-fps"])
+    east = np.array(east)
+    return np.std(east[10:] - east[:-10]) / np.std(east)
+
+
+def test_sea_level_air_over_lowered_terrain_meets_the_turbulence_of_its_height_above_the_ground(f16):
+    """FC2 is sea-level air 2000 ft above the ground. JSBSim computes its MIL-F-8785C turbulence at
+    the altitude above sea level (clipped at 10 ft), so the air is raised with the aircraft: the same
+    air, and the turbulence's scale length that of 2000 ft (1750 ft), not of 10 ft (75 ft)."""
+    plant = JSBSimPlant(f16, "FC2", 1000.0, turbulence="light", turbulence_seed=3)
+    plant.reset()
+    fdm = plant.fdm
+    assert fdm["position/h-agl-ft"] == pytest.approx(2000.0)
+    assert fdm["position/h-sl-ft"] == pytest.approx(2000.0)
+    # the air raised is sea level's (ISA: 518.67 R, 2116.22 psf), the speed Mach 0.7 in it
+    assert fdm["atmosphere/T-R"] == pytest.approx(518.67, rel=1e-6)
+    assert fdm["atmosphere/P-psf"] == pytest.approx(2116.22, rel=1e-5)
+    assert plant.trim["V_fps"] == pytest.approx(0.7 * fdm["atmosphere/a-fps"], rel=1e-9)
+    # the lateral turbulence relaxes over about L_u / (2 V): its 10 ms differences are a small share
+    # of it (0.13 for 1750 ft at 780 ft/s; 0.65 for the 75 ft of 10 ft above the ground)
+    assert _turbulence_jumps(plant) < 0.3
+
+
+def test_a_conditions_turbulence_height_puts_the_turbulence_of_that_height_in_its_air(f16_low_level):
+    """``turbulence_height_ft = 0``: FC2's air and height above the ground as before, its turbulence
+    the ground's (JSBSim's floor of 10 ft)."""
+    from jsbadapt.aircraft import load_aircraft
+    plant = JSBSimPlant(load_aircraft(f16_low_level), "FC2", 1000.0, turbulence="light", turbulence_seed=3)
+    plant.reset()
+    fdm = plant.fdm
+    assert fdm["position/h-sl-ft"] == pytest.approx(0.0) and fdm["position/h-agl-ft"] == pytest.approx(2000.0)
+    assert fdm["atmosphere/T-R"] == pytest.approx(518.67, rel=1e-6)
+    assert _turbulence_jumps(plant) > 0.5

@@ -283,13 +283,14 @@ def test_moderate_turbulence_is_twice_as_strong_as_light(f16):
     assert np.all(moderate / light > 1.5) and np.all(moderate / light < 3.0)
 
 
-def test_sea_level_turbulence_follows_the_wind_at_20_ft(f16):
-    # below 1,000 ft (JSBSim reads the altitude above sea level, the F-16's FC2 at 0 ft with the
-    # terrain 2,000 ft below) MIL-F-8785C's intensities scale with the wind at 20 ft: 25.3 ft/s for
-    # light, 50.6 for moderate (a misspelt property left it 0, and sea-level air calm)
+def test_sea_level_turbulence_is_that_of_its_height_above_the_ground(f16):
+    # the F-16's FC2 is sea-level air 2,000 ft above the ground: MIL-F-8785C's intensities there come
+    # from its probability-of-exceedance table (JSBSim's FGWinds), light (1e-2) 6.96 ft/s and moderate
+    # (1e-3) 9.73 at 2,000 ft, a ratio of 1.40; 10 ft above the ground, where JSBSim met it before the
+    # air was raised, they scale with the wind at 20 ft (25.3 and 50.6 ft/s), a ratio of 2
     light, moderate = _turbulence_rms(f16, "FC2", "light"), _turbulence_rms(f16, "FC2", "moderate")
     assert np.all(light > 1.0)
-    np.testing.assert_allclose(moderate / light, 2.0, rtol=0.05)
+    np.testing.assert_allclose(moderate / light, 9.725 / 6.9625, rtol=0.03)
 
 
 def test_a_property_jsbsim_does_not_have_is_not_written(jsbsim_f16):
