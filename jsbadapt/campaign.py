@@ -47,7 +47,9 @@ pooled in a group as the turbulence's seeds are) and ``adaptation`` (the law's u
 Every case has a stable id (its name and a hash of its settings); its draws come from the seed
 and that id alone, so results do not depend on the number of workers or the order cases run.
 Each finished case's summary is written atomically to ``DIR/cases/<id>/summary.json``; a
-campaign started again with the same command flies only the cases without one. ``results.csv``
+campaign started again with the same command flies only the cases without one, or whose summary
+was flown by other code or data (:func:`flown_by`: a resume after the law's defaults changed
+would otherwise mix two laws in one table). ``results.csv``
 (and ``results.parquet``) then hold one row a case in the columns of :mod:`jsbadapt.results_table`,
 whose types the settings must have. The file's schema is :class:`jsbadapt.schemas.CampaignFile` (its
 reference in `docs/file-formats.md`): a setting of another type, or out of its range, is bad input.
@@ -55,6 +57,7 @@ reference in `docs/file-formats.md`): a setting of another type, or out of its r
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -224,6 +227,7 @@ def _finish_case(spec: CaseSpec, out_dir: str, summary: dict, wall_s: float) -> 
     summary.pop("wall_time_s", None)
     summary.pop("loop_wall_s", None)
     summary["case_id"] = spec.id
+    summary["flown_by"] = flown_by(spec.settings)
     summary["settings"] = spec.settings
     summary["bounds"] = spec.bounds
     broken = judge(summary, spec.bounds)
@@ -275,19 +279,60 @@ def run_surrogate_chunk(specs: list, out_dir: str, timeseries: bool = False, rec
     return [_finish_case(s, out_dir, summary, wall) for s, summary in zip(specs, summaries)]
 
 
-def done_ids(out_dir: Path) -> set[str]:
-    """The cases flown to an end; a case that raised is not done, and a resume flies it again."""
-    cases = out_dir / "cases"
-    if not cases.is_dir():
-        return set()
-    done = set()
-    for path in cases.glob("*/summary.json"):
+def _digest(h, root: Path) -> None:
+    for path in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+
+
+@functools.cache
+def _package_digest() -> str:
+    import jsbsim
+    h = hashlib.sha256(jsbsim.__version__.encode())
+    _digest(h, Path(__file__).resolve().parent)
+    return h.hexdigest()
+
+
+@functools.cache
+def _data_digest(aircraft: str, maneuver: str) -> str:
+    from . import data_path
+    from .aircraft import find_aircraft_dir
+    h = hashlib.sha256()
+    try:
+        _digest(h, find_aircraft_dir(aircraft))
+    except InputError:          # a case that cannot load fails as itself, when it flies
+        h.update(b"no aircraft")
+    found = Path(maneuver) if Path(maneuver).is_file() else data_path.find("maneuvers", maneuver)
+    if found is not None:
+        h.update(found.read_bytes())
+    return h.hexdigest()
+
+
+def flown_by(settings: dict) -> str:
+    """What a case's result depends on beside its settings: this package's code and data and
+    JSBSim's version, the case's aircraft folder and its maneuver file (a digest, 16 hex digits)."""
+    from .case import Case
+    data = _data_digest(str(settings.get("aircraft") or Case.aircraft), str(settings.get("maneuver") or Case.maneuver))
+    return hashlib.sha256((_package_digest() + data).encode()).hexdigest()[:16]
+
+
+def done_ids(out_dir: Path, cases: list[CaseSpec]) -> tuple[set[str], int]:
+    """The ``cases`` flown to an end by this code on this data, and how many others were flown by
+    other code or data (they fly again); a case that raised is not done, and a resume flies it again."""
+    folder = out_dir / "cases"
+    done, stale = set(), 0
+    for spec in cases:
         try:
-            if "error" not in json.loads(path.read_text()):
-                done.add(path.parent.name)
-        except (OSError, ValueError):     # damaged: not done
-            pass
-    return done
+            summary = json.loads((folder / spec.id / "summary.json").read_text())
+        except (OSError, ValueError):     # not flown, or damaged: not done
+            continue
+        if "error" in summary:
+            continue
+        if summary.get("flown_by") == flown_by(spec.settings):
+            done.add(spec.id)
+        else:
+            stale += 1
+    return done, stale
 
 
 def check_cases(cases: list[CaseSpec], where: str) -> None:
@@ -321,7 +366,9 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     _atomic_write(out / "campaign.json", json_text({"campaign": str(campaign), **meta}))
-    done = done_ids(out)
+    done, stale = done_ids(out, cases)
+    if stale:
+        print(f"{stale} of the cases in {out} were flown by other code or data: they fly again", file=sys.stderr)
     todo = [c for c in cases if c.id not in done]
     failed = 0
     bar = _progress(len(cases), len(cases) - len(todo)) if progress else None

@@ -67,21 +67,44 @@ def test_a_resume_flies_the_cases_without_a_summary_and_only_them(flown, tmp_pat
     assert again == set(flown_ok[:2]) | raised
 
 
+def cases_of(path):
+    return load_campaign(path)[1]
+
+
 def test_the_cases_done_are_those_with_a_summary_of_a_flight(flown):
-    _, out, raised = flown
-    assert done_ids(out) == set(case_summaries(out)) - raised
+    path, out, raised = flown
+    assert done_ids(out, cases_of(path)) == (set(case_summaries(out)) - raised, 0)
+
+
+def test_a_case_flown_by_other_code_or_data_flies_again(flown, tmp_path, capsys):
+    """A resume after the code, the aircraft data or JSBSim changed does not mix two laws in one
+    table: a summary flown by other code (its ``flown_by`` another) is flown again, and said so."""
+    path, out, raised = copy_of(flown, tmp_path)
+    summaries = case_summaries(out)
+    old = sorted(set(summaries) - raised)[0]
+    s = json.loads(summaries[old].read_text())
+    assert re.fullmatch("[0-9a-f]{16}", s["flown_by"])
+    s["flown_by"] = "0" * 16
+    summaries[old].write_text(json.dumps(s))
+    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {old}, 1)
+    before = {c: p.stat().st_mtime_ns for c, p in summaries.items()}
+    run_campaign(path, out, workers=1, progress=False)
+    again = {c for c, p in case_summaries(out).items() if before.get(c) != p.stat().st_mtime_ns}
+    assert again == {old} | raised
+    assert f"1 of the cases in {out} were flown by other code or data: they fly again" in capsys.readouterr().err
+    assert json.loads(summaries[old].read_text())["flown_by"] != "0" * 16
 
 
 def test_a_damaged_summary_is_not_done(flown, tmp_path):
-    _, out, raised = copy_of(flown, tmp_path)
+    path, out, raised = copy_of(flown, tmp_path)
     summaries = case_summaries(out)
     damaged = sorted(set(summaries) - raised)[0]
     summaries[damaged].write_text(summaries[damaged].read_text()[:40])      # a write cut short
-    assert done_ids(out) == set(summaries) - raised - {damaged}
+    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {damaged}, 0)
 
 
-def test_a_campaign_not_started_has_nothing_done(tmp_path):
-    assert done_ids(tmp_path / "never") == set()
+def test_a_campaign_not_started_has_nothing_done(flown, tmp_path):
+    assert done_ids(tmp_path / "never", cases_of(flown[0])) == (set(), 0)
 
 
 def test_the_campaign_summary_counts_its_cases_summaries(flown):
