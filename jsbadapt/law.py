@@ -8,6 +8,12 @@ One pure function, :func:`law`, serves both plants and both output sets:
 integral of the tracking error and the parameter estimates; ``command`` is the command
 generator's ``(yc, ycdot, ycddot)``, shape (3, 3), rad. The equations are those of
 ``controller.md``; the comments name them.
+
+The docstrings' measurements on JSBSim at sea level (FC2) in turbulence were made in the
+turbulence of the ground (JSBSim's at 10 ft), which FC2 met before the plant raised its air
+(:func:`jsbadapt.passthrough.air_raised`); a condition's ``turbulence_height_ft = 0`` flies it still.
+At its height above the ground, 2000 ft, the turbulence is slower and its rolling moment a
+quarter (``scripts/turbulence_bound.py``).
 """
 
 from __future__ import annotations
