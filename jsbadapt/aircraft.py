@@ -89,12 +89,16 @@ class FlightConditionSpec:
     turbulence_height_ft: float | None = None
 
     @property
+    def turbulence_at_ft(self) -> float:
+        """The height above the ground whose turbulence the aircraft meets (ft)."""
+        return self.altitude_ft - self.terrain_elevation_ft if self.turbulence_height_ft is None \
+            else self.turbulence_height_ft
+
+    @property
     def air_raised_ft(self) -> float:
         """How far JSBSim's aircraft and air are raised (ft) above the condition's altitude so that
         its altitude above sea level, where JSBSim computes the turbulence, is the turbulence's height."""
-        height = self.altitude_ft - self.terrain_elevation_ft if self.turbulence_height_ft is None \
-            else self.turbulence_height_ft
-        return height - self.altitude_ft
+        return self.turbulence_at_ft - self.altitude_ft
 
 
 @dataclass(frozen=True)

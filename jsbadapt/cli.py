@@ -94,7 +94,7 @@ def cmd_fly(args) -> int:
     start = ("the true parameters (--oracle)" if case.plant == "surrogate" else
              "the --params set (--oracle)" if case.params else "the identified set (--oracle)") if case.oracle else \
         f"wuh(0) = {summary['initial_wu_fraction']:g} x {summary['initial_wu_reference']} wu{default_note}"
-    disturbed = conditions(case)
+    disturbed = conditions(case, summary.get("turbulence_height_ft"))
     given = [f"--{g}" for g in ("c11", "c22", "K0", "L1", "L2", "L3", "sigma") if getattr(args, g) is not None]
     print(f"{summary['maneuver']} on {case.plant} {summary['aircraft']} at {summary['fc']}, "
           f"{flight.result.outputs.name}, {case.rate_hz:g} Hz, {start}" + ("" if case.law.adapt else ", adaptation off")

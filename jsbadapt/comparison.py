@@ -93,7 +93,7 @@ def compare(case: Case, out_dir: str | Path, open_loop: bool = False, plots: boo
     report = {"aircraft": js_summary["aircraft"], "fc": js_summary["fc"], "maneuver": js_summary["maneuver"],
               "rate_hz": case.rate_hz, "initial_wu_fraction": js_summary["initial_wu_fraction"],
               "mode": "open-loop" if open_loop else "closed-loop", "adaptation": case.law.adaptation,
-              "conditions": conditions(case),
+              "conditions": conditions(case, js_summary.get("turbulence_height_ft")),
               "jsbsim": {k: js_summary.get(k) for k in PLANT_FIGURES}}
     if open_loop:
         truth = params_mod.load(case.params or ac.params_path(js_summary["fc"]))

@@ -38,6 +38,7 @@ def summary(case: Case, prepared: Prepared, flight: Flight) -> tuple[RunResult, 
         extra["autothrottle"] = case.autothrottle
         extra["turbulence"] = case.turbulence
         extra["turbulence_seed"] = case.turbulence_seed if case.turbulence else None
+        extra["turbulence_height_ft"] = plant.fc.turbulence_at_ft if case.turbulence else None
         extra["wind_ned_fps"] = list(case.wind_ned_fps)
         extra["fdm_rate_hz"] = plant.fdm_rate_hz
         extra["gust"] = None if plant.gust is None else {
