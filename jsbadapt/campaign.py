@@ -68,7 +68,7 @@ import sys
 import time
 import traceback
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +84,7 @@ class CaseSpec:
     id: str
     settings: dict     # grid values, run options and the draw's perturbations
     bounds: dict
+    flown_by: str = ""     # :func:`flown_by`, stamped by the campaign that flies it
 
 
 def load_campaign(path: str | Path) -> tuple[dict, list[CaseSpec]]:
@@ -227,7 +228,7 @@ def _finish_case(spec: CaseSpec, out_dir: str, summary: dict, wall_s: float) -> 
     summary.pop("wall_time_s", None)
     summary.pop("loop_wall_s", None)
     summary["case_id"] = spec.id
-    summary["flown_by"] = flown_by(spec.settings)
+    summary["flown_by"] = spec.flown_by or flown_by(spec.settings)
     summary["settings"] = spec.settings
     summary["bounds"] = spec.bounds
     broken = judge(summary, spec.bounds)
@@ -285,7 +286,6 @@ def _digest(h, root: Path) -> None:
         h.update(path.read_bytes())
 
 
-@functools.cache
 def _package_digest() -> str:
     import jsbsim
     h = hashlib.sha256(jsbsim.__version__.encode())
@@ -293,7 +293,6 @@ def _package_digest() -> str:
     return h.hexdigest()
 
 
-@functools.cache
 def _data_digest(aircraft: str, maneuver: str) -> str:
     from . import data_path
     from .aircraft import find_aircraft_dir
@@ -308,27 +307,38 @@ def _data_digest(aircraft: str, maneuver: str) -> str:
     return h.hexdigest()
 
 
-def flown_by(settings: dict) -> str:
+def flown_by(settings: dict, package: str | None = None, data=None) -> str:
     """What a case's result depends on beside its settings: this package's code and data and
-    JSBSim's version, the case's aircraft folder and its maneuver file (a digest, 16 hex digits)."""
+    JSBSim's version, the case's aircraft folder and its maneuver file, read now (a digest, 16 hex
+    digits; ``package`` the package's digest and ``data`` a function (aircraft, maneuver) -> the
+    data's, where a caller digests many cases at once)."""
     from .case import Case
-    data = _data_digest(str(settings.get("aircraft") or Case.aircraft), str(settings.get("maneuver") or Case.maneuver))
-    return hashlib.sha256((_package_digest() + data).encode()).hexdigest()[:16]
+    key = (str(settings.get("aircraft") or Case.aircraft), str(settings.get("maneuver") or Case.maneuver))
+    digest = (data or _data_digest)(*key)
+    return hashlib.sha256(((package or _package_digest()) + digest).encode()).hexdigest()[:16]
+
+
+def stamped(cases: list[CaseSpec]) -> list[CaseSpec]:
+    """``cases`` with their :func:`flown_by`, the files read once for all of them."""
+    package = _package_digest()
+    data = functools.lru_cache(maxsize=None)(_data_digest)
+    return [replace(c, flown_by=flown_by(c.settings, package, data)) for c in cases]
 
 
 def done_ids(out_dir: Path, cases: list[CaseSpec]) -> tuple[set[str], int]:
-    """The ``cases`` flown to an end by this code on this data, and how many others were flown by
-    other code or data (they fly again); a case that raised is not done, and a resume flies it again."""
+    """The ``cases`` (:func:`stamped`) flown to an end by this code on this data, and how many others
+    were flown by other code or data, or before summaries said which (they fly again); a case that
+    raised is not done, and a resume flies it again."""
     folder = out_dir / "cases"
     done, stale = set(), 0
-    for spec in cases:
+    for spec in stamped(cases) if any(not c.flown_by for c in cases) else cases:
         try:
             summary = json.loads((folder / spec.id / "summary.json").read_text())
         except (OSError, ValueError):     # not flown, or damaged: not done
             continue
         if "error" in summary:
             continue
-        if summary.get("flown_by") == flown_by(spec.settings):
+        if summary.get("flown_by") == spec.flown_by:
             done.add(spec.id)
         else:
             stale += 1
@@ -366,9 +376,11 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     _atomic_write(out / "campaign.json", json_text({"campaign": str(campaign), **meta}))
+    cases = stamped(cases)
     done, stale = done_ids(out, cases)
     if stale:
-        print(f"{stale} of the cases in {out} were flown by other code or data: they fly again", file=sys.stderr)
+        print(f"{out}: {stale} of its {len(cases)} cases were flown by other code or data, or by a jsbadapt that "
+              "did not record which: they fly again", file=sys.stderr)
     todo = [c for c in cases if c.id not in done]
     failed = 0
     bar = _progress(len(cases), len(cases) - len(todo)) if progress else None

@@ -11,7 +11,8 @@ import pytest
 
 import numpy as np
 
-from jsbadapt.campaign import _group, _group_key, done_ids, judge, load_campaign, run_campaign, summarise
+from jsbadapt.campaign import (_group, _group_key, done_ids, flown_by, judge, load_campaign, run_campaign,
+                               summarise)
 
 CAMPAIGN = """name = "resume"
 [run]
@@ -91,8 +92,39 @@ def test_a_case_flown_by_other_code_or_data_flies_again(flown, tmp_path, capsys)
     run_campaign(path, out, workers=1, progress=False)
     again = {c for c, p in case_summaries(out).items() if before.get(c) != p.stat().st_mtime_ns}
     assert again == {old} | raised
-    assert f"1 of the cases in {out} were flown by other code or data: they fly again" in capsys.readouterr().err
+    assert f"{out}: 1 of its 6 cases were flown by other code or data" in capsys.readouterr().err
     assert json.loads(summaries[old].read_text())["flown_by"] != "0" * 16
+
+
+def test_a_cases_flown_by_reads_its_aircraft_folder_and_maneuver_file_as_they_are_now(f16, tmp_path):
+    """flown_by changes when the case's aircraft folder or maneuver file does (a comment is enough),
+    in the same process: a notebook that edits a maneuver and runs the campaign again re-flies it."""
+    from jsbadapt.data_path import find
+    aircraft, maneuver = tmp_path / "f16", tmp_path / "m.toml"
+    shutil.copytree(f16.directory, aircraft)
+    shutil.copy(find("maneuvers", "paper-fig3"), maneuver)
+    settings = {"aircraft": str(aircraft), "maneuver": str(maneuver)}
+    before = flown_by(settings)
+    assert flown_by(settings) == before and re.fullmatch("[0-9a-f]{16}", before)
+    with open(aircraft / "aircraft.toml", "a") as f:
+        f.write("# edited\n")
+    after_aircraft = flown_by(settings)
+    with open(maneuver, "a") as f:
+        f.write("# edited\n")
+    assert len({before, after_aircraft, flown_by(settings)}) == 3
+    assert flown_by({"aircraft": str(aircraft), "maneuver": "paper-fig3"}) != flown_by(settings)
+    campaign = tmp_path / "c.toml"
+    campaign.write_text(f'name = "edit"\n[run]\nduration_s = 0.2\n[[grid]]\nplant = ["surrogate"]\n'
+                        f'maneuver = ["{maneuver}"]\n')
+    run_campaign(campaign, tmp_path / "out", workers=1, progress=False)
+    (summary,) = case_summaries(tmp_path / "out").values()
+    first = summary.stat().st_mtime_ns
+    run_campaign(campaign, tmp_path / "out", workers=1, progress=False)
+    assert summary.stat().st_mtime_ns == first      # nothing changed: nothing flies
+    with open(maneuver, "a") as f:
+        f.write("# edited again\n")
+    run_campaign(campaign, tmp_path / "out", workers=1, progress=False)
+    assert summary.stat().st_mtime_ns != first
 
 
 def test_a_damaged_summary_is_not_done(flown, tmp_path):
