@@ -279,6 +279,7 @@ class ModelReading:
     derived: dict            # property: constant
     engines: int
     description: str
+    reads_altitude: tuple = ()    # passthrough.altitude_readers: an air raised would move them
 
 
 def _aero_properties(root: ET.Element) -> list[str]:
@@ -347,7 +348,9 @@ def read_model(model: str, rate_limits=None) -> ModelReading:
     engines = len(root.findall("propulsion/engine"))
     header = root.find("fileheader")
     description = (header.findtext("description") or "").strip() if header is not None else ""
-    reading = ModelReading(path, name, folder, surfaces, sorted(removed), derived, engines, description)
+    from .passthrough import altitude_readers
+    reading = ModelReading(path, name, folder, surfaces, sorted(removed), derived, engines, description,
+                           altitude_readers(path))
     reading.derived = _constants(reading)
     return reading
 
@@ -484,6 +487,9 @@ def aircraft_text(r: ModelReading, name: str, conditions: dict, command: str,
         if terrain_below_ft(alt) < 0.0:
             lines += ["# the stock runway sits at sea level: lower the terrain so sea-level air can be flown (the air is raised over it)",
                       f"terrain_elevation_ft = {terrain_below_ft(alt)!r}"]
+            if r.reads_altitude:
+                lines += [f"# its model {r.reads_altitude[0]}, which a raised air would move: the air stays, and the "
+                          "turbulence is JSBSim's at the altitude above sea level", f"turbulence_height_ft = {alt!r}"]
     if control_signs:
         lines += ["", "# The paper's Remark 1: the signs of the control derivatives, as every identified set here has "
                       "them."]
@@ -815,8 +821,10 @@ def onboard(model: str, out: Path, conditions=None, n_samples: int = 3000, seed:
             why = (f"at {alt:g} ft {' and '.join(landed)} met the ground before a pole speed flew it within "
                    "the paper's e_m (the maneuver's path: its pull held through a slow roll)")
             say(f"  {fc}: {why}: trimmed {CLIMB_FT:g} ft higher")
+            kept_air = ac.flight_conditions[fc].turbulence_height_ft is not None     # a model that reads altitude
             higher = replace(ac.flight_conditions[fc], mach=asked, altitude_ft=alt + CLIMB_FT,
-                             terrain_elevation_ft=terrain_below_ft(alt + CLIMB_FT))
+                             terrain_elevation_ft=terrain_below_ft(alt + CLIMB_FT),
+                             turbulence_height_ft=alt + CLIMB_FT if kept_air else None)
             try:
                 sets[fc], got, moved = _identified(replace(ac, flight_conditions={**ac.flight_conditions, fc: higher}),
                                                    fc, asked, out, name, command, n_samples, seed)

@@ -17,7 +17,9 @@ import contextlib
 import ctypes
 import hashlib
 import math
+import functools
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -52,6 +54,55 @@ def _source_model_file(ac: Aircraft) -> Path:
     if not path.is_file():
         raise InputError(f"aircraft {ac.name!r}: JSBSim model file {path} not found")
     return path
+
+
+# what raising the air (air_raised) moves besides the turbulence: the altitude above sea level, and
+# the atmosphere's sea-level values and the ratios to them
+RAISE_MOVES = ("position/h-sl-ft", "position/h-sl-meters", "atmosphere/delta", "atmosphere/sigma",
+               "atmosphere/theta", "atmosphere/P-sl-psf", "atmosphere/T-sl-R", "atmosphere/rho-sl-slugs_ft3",
+               "atmosphere/a-sl-fps")
+_RAISE_MOVES = re.compile(r"(?<![\w/-])(" + "|".join(map(re.escape, RAISE_MOVES)) + r")(?![\w/-])")
+# the highest altitude of the troposphere, whose lapse rate a raised air keeps (ft)
+TROPOPAUSE_FT = 36089.0
+
+
+def _model_files(model_file: Path) -> list[Path]:
+    """The model file and the engine and system files it names that exist (its own folder's, then
+    JSBSim's)."""
+    root = ET.parse(model_file).getroot()
+    here, stock = model_file.parent, stock_root()
+    found = [model_file]
+    for tag, places in (("engine", (here / "Engines", here / "engine", stock / "engine")),
+                        ("system", (here / "Systems", here, stock / "systems"))):
+        for el in root.iter(tag):
+            name = el.get("file")
+            if name:
+                found += [p for p in (d / f"{name}.xml" for d in places) if p.is_file()][:1]
+    return found
+
+
+@functools.lru_cache(maxsize=64)
+def _altitude_readers(model_file: str, mtime_ns: int) -> tuple[str, ...]:
+    readers = []
+    for path in _model_files(Path(model_file)):
+        try:
+            root = ET.parse(path).getroot()     # its comments dropped: a property named there is read by nothing
+        except ET.ParseError:
+            continue
+        read = [el for part in root if part.tag != "output" for el in part.iter()]     # outputs log, not read
+        props = sorted({m for el in read for text in (el.text or "", *el.attrib.values())
+                        for m in _RAISE_MOVES.findall(text)})
+        readers += [f"{path.name} reads {p}" for p in props]
+    return tuple(readers)
+
+
+def altitude_readers(model_file: Path) -> tuple[str, ...]:
+    """What of a JSBSim model (its file ``model_file``, its engines and systems; outputs and
+    comments aside) reads a property of :data:`RAISE_MOVES`, each as ``"<file> reads <property>"``:
+    such a model would meet other air or thrust, or another altitude, in an air raised for its
+    turbulence (none of the F-16, F-15, A-4, T-38, F-80C, Concorde, F-4N, Global 5000, A320 does;
+    the F-22's model reads ``position/h-sl-ft``)."""
+    return _altitude_readers(str(model_file), model_file.stat().st_mtime_ns)
 
 
 def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrib) -> ET.Element:
@@ -246,6 +297,25 @@ def new_fdm(ac: Aircraft, dt_s: float, rate_limited: bool = True,
     return fdm
 
 
+def _check_raise(ac: Aircraft, fc: FlightConditionSpec) -> None:
+    """An :class:`InputError` where raising ``fc``'s air would change more than its turbulence."""
+    where = f"aircraft {ac.name!r} at {fc.name}"
+    top = max(fc.altitude_ft, fc.altitude_ft + fc.air_raised_ft)
+    if top > TROPOPAUSE_FT:
+        raise InputError(f"{where}: its turbulence at {fc.turbulence_at_ft:g} ft above the ground needs its air "
+                         f"moved to {fc.altitude_ft + fc.air_raised_ft:g} ft, and the air moves only within the "
+                         f"troposphere (below {TROPOPAUSE_FT:g} ft); set turbulence_height_ft to at most "
+                         f"{TROPOPAUSE_FT:g} ft")
+    readers = altitude_readers(_source_model_file(ac))
+    if readers:
+        raise InputError(f"{where}: its model {readers[0]}"
+                         + (f" (and {len(readers) - 1} more)" if len(readers) > 1 else "")
+                         + f", which raising its air {fc.air_raised_ft:g} ft for the turbulence of its height above "
+                         f"the ground would move; set turbulence_height_ft = {fc.altitude_ft:g} in "
+                         f"[flight_condition.{fc.name}] (the turbulence of its altitude above sea level, as JSBSim "
+                         "computes it)")
+
+
 def _initialise(fdm: jsbsim.FGFDMExec, ac: Aircraft, fc: FlightConditionSpec) -> None:
     """JSBSim's run_ic, its failures as the aircraft's errors."""
     try:
@@ -309,6 +379,7 @@ def trim_level(fdm: jsbsim.FGFDMExec, ac: Aircraft, fc: FlightConditionSpec) -> 
         fdm[s.command_property] = 0.0
     _initialise(fdm, ac, fc)
     if fc.air_raised_ft != 0.0:
+        _check_raise(ac, fc)
         air_raised(fdm, fc.air_raised_ft, fc.mach, lambda: _initialise(fdm, ac, fc))
     fdm["propulsion/set-running"] = -1
     with captured_stdout() as report:

@@ -193,7 +193,7 @@ def test_sea_level_air_over_lowered_terrain_meets_the_turbulence_of_its_height_a
     assert fdm["atmosphere/P-psf"] == pytest.approx(2116.22, rel=1e-5)
     assert plant.trim["V_fps"] == pytest.approx(0.7 * fdm["atmosphere/a-fps"], rel=1e-9)
     # the lateral turbulence relaxes over about L_u / (2 V): its 10 ms differences are a small share
-    # of it (0.13 for 1750 ft at 780 ft/s; 0.65 for the 75 ft of 10 ft above the ground)
+    # of it (measured over these 4 s: 0.21 at 2000 ft, L_u 1750 ft; 0.70 at 10 ft, L_u 75 ft)
     assert _turbulence_jumps(plant) < 0.3
 
 
@@ -207,3 +207,52 @@ def test_a_conditions_turbulence_height_puts_the_turbulence_of_that_height_in_it
     assert fdm["position/h-sl-ft"] == pytest.approx(0.0) and fdm["position/h-agl-ft"] == pytest.approx(2000.0)
     assert fdm["atmosphere/T-R"] == pytest.approx(518.67, rel=1e-6)
     assert _turbulence_jumps(plant) > 0.5
+
+
+def test_a_condition_over_sea_level_terrain_is_flown_where_it_was(f16):
+    """FC1 (20,000 ft over terrain at sea level) is not raised: JSBSim's own air and altitude."""
+    assert f16.flight_condition("FC1").air_raised_ft == 0.0
+    plant = JSBSimPlant(f16, "FC1", 1000.0)
+    plant.reset()
+    assert plant.fdm["position/h-sl-ft"] == 20000.0 and plant.fdm["atmosphere/delta-T"] == 0.0
+    assert plant.fdm["atmosphere/P-sl-psf"] == pytest.approx(2116.22, rel=1e-5)
+
+
+def test_the_air_lowered_for_the_turbulence_of_the_ground_keeps_its_altitudes_air(f16, tmp_path):
+    """FC1 with ``turbulence_height_ft = 0``: the aircraft at 0 ft above sea level, 20,000 ft above
+    the terrain, in the air of 20,000 ft (ISA: 447.42 R, 973.3 psf)."""
+    import aircraft_copies
+    from jsbadapt.aircraft import load_aircraft
+    ac = load_aircraft(str(aircraft_copies.with_condition_key(f16, tmp_path, "FC1", "turbulence_height_ft = 0.0", "f16-low")))
+    plant = JSBSimPlant(ac, "FC1", 1000.0)
+    plant.reset()
+    fdm = plant.fdm
+    assert fdm["position/h-sl-ft"] == pytest.approx(0.0) and fdm["position/h-agl-ft"] == pytest.approx(20000.0)
+    assert fdm["atmosphere/T-R"] == pytest.approx(447.415, rel=1e-5)
+    assert fdm["atmosphere/P-psf"] == pytest.approx(973.28, rel=1e-4)
+
+
+@pytest.mark.parametrize("line,message", [
+    ("turbulence_height_ft = 40000.0", r"air moves only within the troposphere \(below 36089 ft\)"),
+    ("turbulence_height_ft = -5.0", "turbulence_height_ft"),
+])
+def test_a_turbulence_height_the_air_cannot_take_is_bad_input(f16, tmp_path, line, message):
+    import aircraft_copies
+    from jsbadapt.aircraft import load_aircraft
+    from jsbadapt.errors import InputError
+    folder = aircraft_copies.with_condition_key(f16, tmp_path, "FC1", line, "f16-bad")
+    with pytest.raises(InputError, match=message):
+        JSBSimPlant(load_aircraft(str(folder)), "FC1", 1000.0).reset()
+
+
+def test_a_model_that_reads_its_altitude_is_not_flown_in_a_raised_air(f16, tmp_path):
+    """A raised air would move what such a model reads (here position/h-sl-ft): refused, with the
+    key that keeps the air; FC1, not raised, flies."""
+    import aircraft_copies
+    from jsbadapt.aircraft import load_aircraft
+    from jsbadapt.errors import InputError
+    ac = load_aircraft(str(aircraft_copies.reading_altitude(f16, tmp_path)))
+    with pytest.raises(InputError, match=r"f16.xml reads position/h-sl-ft, which raising its air 2000 ft .* "
+                                         r"set turbulence_height_ft = 0 in \[flight_condition.FC2\]"):
+        JSBSimPlant(ac, "FC2", 1000.0).reset()
+    JSBSimPlant(ac, "FC1", 1000.0).reset()

@@ -500,3 +500,18 @@ def test_a_stock_name_is_the_stock_model_beside_a_folder_of_that_name_without_on
     monkeypatch.chdir(tmp_path)
     path, name, folder = model_file("T38")
     assert name == "T38" and folder is None and path.is_file() and path.parent.parent.name == "aircraft"
+
+
+def test_a_model_that_reads_its_altitude_keeps_its_sea_level_air_unraised(f16, tmp_path):
+    """A model that reads position/h-sl-ft (the F-16 copy of tests/aircraft_copies.py) is written a
+    sea-level condition whose air stays where it is (turbulence_height_ft = its altitude); the
+    stock F-16, which reads none, gets no such key."""
+    import aircraft_copies
+    folder = aircraft_copies.reading_altitude(f16, tmp_path)
+    r = read_model(str(folder / "f16"))
+    assert r.reads_altitude == ("f16.xml reads position/h-sl-ft",)
+    text = aircraft_text(r, "f16-altitude", {"FC1": (0.9, 20000.0), "FC2": (0.7, 0.0)}, "test")
+    fc2 = tomllib.loads(text)["flight_condition"]["FC2"]
+    assert fc2["terrain_elevation_ft"] == -2000.0 and fc2["turbulence_height_ft"] == 0.0
+    assert "turbulence_height_ft" not in tomllib.loads(text)["flight_condition"]["FC1"]
+    assert "turbulence_height_ft" not in aircraft_text(read_model("f16"), "f16", {"FC2": (0.7, 0.0)}, "test")
