@@ -103,9 +103,11 @@ def write(path: str | Path, result, summary: dict, limits, every: int = 1, h0_ft
 def write_run(path: str | Path, result, summary: dict, aircraft, fc: str, record_hz: float = 100.0) -> Path:
     """:func:`write` for a run of ``aircraft`` (a :class:`jsbadapt.aircraft.Aircraft`) at flight
     condition ``fc``: its surfaces' limits, a frame every ``record_hz`` sample of the record, the
-    surrogate's track from the flight condition's altitude."""
+    surrogate's track from the altitude JSBSim flies the condition at (its air raised for its
+    turbulence: :func:`jsbadapt.passthrough.air_raised`), so the two plants' tracks start together."""
+    spec = aircraft.flight_condition(fc)
     return write(path, result, summary, aircraft.limits(), max(1, int(round(1.0 / (result.dt_s * record_hz)))),
-                 aircraft.flight_condition(fc).altitude_ft)
+                 spec.altitude_ft + spec.air_raised_ft)
 
 
 def check_path(path: str | Path) -> Path:

@@ -483,12 +483,13 @@ def _listed(value):
 
 def conditions(case: Case, turbulence_height_ft: float | None = None) -> str:
     """The disturbances ``case`` flies in, as a heading says them (empty in calm air, no sensor model):
-    ``light turbulence (seed 5) of 2000 ft above the ground, gust 30 ft/s at 1 s, sensor noise 0.1
+    ``light turbulence (seed 5) at 2000 ft above the ground, gust 30 ft/s at 1 s, sensor noise 0.1
     deg/s, 0.05 deg (seed 0), 10 ms delay`` (the turbulence's height where given, as its summary's
     ``turbulence_height_ft``; the noise's standard deviations on the rates p, q, r and on alpha,
     beta, phi, theta, one number where a group's are equal)."""
     c = case
-    height = "" if turbulence_height_ft is None else f" of {turbulence_height_ft:g} ft above the ground"
+    height = "" if turbulence_height_ft is None else f" at {turbulence_height_ft:g} ft above the ground" + (
+        " (JSBSim's floor, 10 ft)" if turbulence_height_ft < 10.0 else "")
     parts = [f"{c.turbulence} turbulence (seed {c.turbulence_seed}){height}"] if c.turbulence else []
     parts += [f"wind {', '.join(f'{v:g}' for v in c.wind_ned_fps)} ft/s NED"] if any(c.wind_ned_fps) else []
     parts += [f"gust {c.gust_fps:g} ft/s at {c.gust_start_s:g} s"] if c.gust_fps else []

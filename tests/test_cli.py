@@ -199,7 +199,7 @@ def test_fly_s_heading_names_the_disturbances_and_the_law_file(cli, tmp_path):
                        "--no-plots", "--out", tmp_path / "run")
     assert rc == 0, err
     heading = out.splitlines()[0]
-    assert heading.endswith(f"law file {tmp_path / 'law.toml'}; light turbulence (seed 3) of 20000 ft above the "
+    assert heading.endswith(f"law file {tmp_path / 'law.toml'}; light turbulence (seed 3) at 20000 ft above the "
                             "ground, sensor noise 0.1 deg/s, 0.1 deg (seed 0), 10 ms delay"), heading
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["turbulence_height_ft"] == 20000.0
     assert conditions(Case(sensor_noise_deg=(0.1, 0.1, 0.2, 0.05, 0.05, 0.05, 0.05), sensor_seed=2)) == (

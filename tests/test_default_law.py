@@ -226,19 +226,20 @@ def test_a_law_that_starts_from_the_identified_model_probes_for_nothing_and_trac
     assert np.all(np.array(known) < np.array(start)), (known, start)
 
 
-def test_a_known_model_is_not_torn_down_by_the_first_gusts(f16_sets, tmp_path):
-    """From the identified set, paper-fig3 at FC2, 100 Hz, light turbulence (seed 5) with the
-    issue's noise and 10 ms delay: the identifier's covariances start at KNOWN_MODEL_P0, and the
-    aileron's estimate stays within 10 % of the identified value over the first 3 s. At the 10 %
-    start's 1e8 the first samples, where the gust's moment and the aileron answering it are
-    correlated, take it to 0.74 of it (measured: 0.97 at the known model's; 0.34 at 1e8 in the
-    turbulence of the ground, which JSBSim flew here before the air was raised)."""
+def test_a_known_model_is_not_torn_down_by_the_first_gusts(f16_sets, tmp_path, f16_low_level):
+    """From the identified set, paper-fig3 at FC2, 100 Hz, light turbulence of the ground (seed 5;
+    the turbulence FC2 met before its air was raised) with the issue's noise and 10 ms delay: the
+    identifier's covariances start at KNOWN_MODEL_P0, and the aileron's estimate stays within 10 %
+    of the identified value over the first 3 s. At the 10 % start's 1e8 the first samples, where
+    the gust's moment and the aileron answering it are correlated, took it to 0.34 of it (measured:
+    0.98 at least at 1e5; at FC2's own height, 2000 ft, 0.97 and 0.74)."""
     import jsbadapt
     from jsbadapt.params import W1_NAMES, W2_NAMES, WU_NAMES
     ps = f16_sets["FC2"]
     estimates = dict(zip(W1_NAMES + W2_NAMES + WU_NAMES, map(float, np.concatenate([ps.w1, ps.w2, ps.wu]))))
     table = "[initial_estimates]\n" + "".join(f"{k} = {v!r}\n" for k, v in estimates.items())
-    disturbed = dict(maneuver="paper-fig3", fc="FC2", rate=100.0, duration=3.0, plots=False, turbulence="light",
+    disturbed = dict(aircraft=f16_low_level, maneuver="paper-fig3", fc="FC2", rate=100.0, duration=3.0, plots=False,
+                     turbulence="light",
                      turbulence_seed=5, sensor_noise=(0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), sensor_delay=0.01,
                      sensor_seed=1)
     lowest = {}
@@ -247,7 +248,7 @@ def test_a_known_model_is_not_torn_down_by_the_first_gusts(f16_sets, tmp_path):
         law.write_text(("" if p0 is None else f"ls_p0 = {p0!r}\n") + table)
         f = jsbadapt.fly(law=str(law), **disturbed)
         lowest[p0] = f.columns["l_delta_a_hat"].min() / ps.wu[WU_NAMES.index("l_delta_a")]
-    assert lowest[None] > 0.9 and lowest[1e8] < 0.8, lowest
+    assert lowest[None] > 0.9 and lowest[1e8] < 0.5, lowest
 
 
 def test_the_identifier_learns_through_the_sensors_delay_as_without_it(tmp_path):

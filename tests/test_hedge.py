@@ -62,8 +62,8 @@ def test_the_hedged_laws_lyapunov_function_falls_by_its_dissipation_while_the_su
 
 @pytest.mark.parametrize("hedged", [True, False])
 def test_the_hedge_flies_sea_level_moderate_turbulence_the_unhedged_law_loses(tmp_path, hedged, f16_low_level):
-    """paper-fig3 at FC2 (sea level) at 100 Hz from 10 %, moderate turbulence of the ground
-    ground (the turbulence FC2 met before its air was raised), seed 16: the
+    """paper-fig3 at FC2 (sea level) at 100 Hz from 10 %, moderate turbulence of the ground (the
+    turbulence FC2 met before its air was raised), seed 16: the
     unhedged law asks the 21.5 deg aileron for -48 then +78 deg, the rate-limited surface falls
     behind and the roll oscillation grows until B is singular (2.3 s); hedged it flies the 10 s
     (roll e_max 0.76 deg measured with the aileron's rate limit hedged, the rule's; 4.6 with the

@@ -127,6 +127,16 @@ def test_compare_records_each_plant_in_its_run_folder(cli, tmp_path):
     assert "Mach" in read_acmi(tmp_path / "c" / "jsbsim" / "flight.acmi")[1][0][1]
 
 
+def test_compare_s_two_tracks_start_together_at_sea_level(cli, tmp_path):
+    """paper-fig3 at FC2: JSBSim flies its sea-level air raised to its 2000 ft above the ground, and
+    the surrogate's dead-reckoned track starts there too."""
+    rc, _, err = cli("compare", "--maneuver", "paper-fig3", "--duration", "0.2", "--no-plots", "--acmi",
+                     "--out", tmp_path / "c")
+    assert rc == 0, err
+    start = [read_acmi(tmp_path / "c" / plant / "flight.acmi")[1][0][1]["T"][2] for plant in ("jsbsim", "surrogate")]
+    assert start[0] == pytest.approx(2000.0 * FT_M, abs=0.01) and start[1] == pytest.approx(start[0], abs=0.01)
+
+
 def test_a_campaign_records_each_jsbsim_case_beside_its_summary(tmp_path):
     import jsbadapt
     campaign = tmp_path / "c.toml"
