@@ -325,12 +325,12 @@ def stamped(cases: list[CaseSpec]) -> list[CaseSpec]:
     return [replace(c, flown_by=flown_by(c.settings, package, data)) for c in cases]
 
 
-def done_ids(out_dir: Path, cases: list[CaseSpec]) -> tuple[set[str], int]:
-    """The ``cases`` (:func:`stamped`) flown to an end by this code on this data, and how many others
-    were flown by other code or data, or before summaries said which (they fly again); a case that
+def done_ids(out_dir: Path, cases: list[CaseSpec]) -> tuple[set[str], list[str]]:
+    """The ``cases`` (:func:`stamped`) flown to an end by this code on this data, and the ids of those
+    flown by other code or data, or before summaries said which (they fly again); a case that
     raised is not done, and a resume flies it again."""
     folder = out_dir / "cases"
-    done, stale = set(), 0
+    done, stale = set(), []
     for spec in stamped(cases) if any(not c.flown_by for c in cases) else cases:
         try:
             summary = json.loads((folder / spec.id / "summary.json").read_text())
@@ -341,7 +341,7 @@ def done_ids(out_dir: Path, cases: list[CaseSpec]) -> tuple[set[str], int]:
         if summary.get("flown_by") == spec.flown_by:
             done.add(spec.id)
         else:
-            stale += 1
+            stale.append(spec.id)
     return done, stale
 
 
@@ -379,8 +379,10 @@ def run_campaign(campaign: str | Path, out_dir: str | Path, workers: int | None 
     cases = stamped(cases)
     done, stale = done_ids(out, cases)
     if stale:
-        print(f"{out}: {stale} of its {len(cases)} cases were flown by other code or data, or by a jsbadapt that "
-              "did not record which: they fly again", file=sys.stderr)
+        one = len(stale) == 1
+        print(f"{out}: {len(stale)} of its {len(cases)} cases ({stale[0]}{'' if one else ', ...'}) "
+              f"{'was' if one else 'were'} flown by other code or data, or by a jsbadapt that did not record "
+              f"which: {'it flies' if one else 'they fly'} again", file=sys.stderr)
     todo = [c for c in cases if c.id not in done]
     failed = 0
     bar = _progress(len(cases), len(cases) - len(todo)) if progress else None

@@ -62,8 +62,9 @@ RAISE_MOVES = ("position/h-sl-ft", "position/h-sl-meters", "atmosphere/delta", "
                "atmosphere/theta", "atmosphere/P-sl-psf", "atmosphere/T-sl-R", "atmosphere/rho-sl-slugs_ft3",
                "atmosphere/a-sl-fps")
 _RAISE_MOVES = re.compile(r"(?<![\w/-])(" + "|".join(map(re.escape, RAISE_MOVES)) + r")(?![\w/-])")
-# the highest altitude of the troposphere, whose lapse rate a raised air keeps (ft)
-TROPOPAUSE_FT = 36089.0
+# the highest altitude the air is raised to (ft): the tropopause's 36,089 ft, whose lapse rate a
+# raised air keeps, less room for a maneuver's climb (paper-fig3 climbs 2,500 ft)
+AIR_RAISED_CEILING_FT = 30000.0
 
 
 def _model_files(model_file: Path) -> list[Path]:
@@ -301,11 +302,11 @@ def _check_raise(ac: Aircraft, fc: FlightConditionSpec) -> None:
     """An :class:`InputError` where raising ``fc``'s air would change more than its turbulence."""
     where = f"aircraft {ac.name!r} at {fc.name}"
     top = max(fc.altitude_ft, fc.altitude_ft + fc.air_raised_ft)
-    if top > TROPOPAUSE_FT:
+    if top > AIR_RAISED_CEILING_FT:
         raise InputError(f"{where}: its turbulence at {fc.turbulence_at_ft:g} ft above the ground needs its air "
                          f"moved to {fc.altitude_ft + fc.air_raised_ft:g} ft, and the air moves only within the "
-                         f"troposphere (below {TROPOPAUSE_FT:g} ft); set turbulence_height_ft to at most "
-                         f"{TROPOPAUSE_FT:g} ft")
+                         f"troposphere, with room for the maneuver's climb (to {AIR_RAISED_CEILING_FT:g} ft); set "
+                         f"turbulence_height_ft to at most {AIR_RAISED_CEILING_FT:g} ft")
     readers = altitude_readers(_source_model_file(ac))
     if readers:
         raise InputError(f"{where}: its model {readers[0]}"

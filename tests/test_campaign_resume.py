@@ -74,7 +74,7 @@ def cases_of(path):
 
 def test_the_cases_done_are_those_with_a_summary_of_a_flight(flown):
     path, out, raised = flown
-    assert done_ids(out, cases_of(path)) == (set(case_summaries(out)) - raised, 0)
+    assert done_ids(out, cases_of(path)) == (set(case_summaries(out)) - raised, [])
 
 
 def test_a_case_flown_by_other_code_or_data_flies_again(flown, tmp_path, capsys):
@@ -87,12 +87,12 @@ def test_a_case_flown_by_other_code_or_data_flies_again(flown, tmp_path, capsys)
     assert re.fullmatch("[0-9a-f]{16}", s["flown_by"])
     s["flown_by"] = "0" * 16
     summaries[old].write_text(json.dumps(s))
-    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {old}, 1)
+    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {old}, [old])
     before = {c: p.stat().st_mtime_ns for c, p in summaries.items()}
     run_campaign(path, out, workers=1, progress=False)
     again = {c for c, p in case_summaries(out).items() if before.get(c) != p.stat().st_mtime_ns}
     assert again == {old} | raised
-    assert f"{out}: 1 of its 6 cases were flown by other code or data" in capsys.readouterr().err
+    assert f"{out}: 1 of its 6 cases ({old}) was flown by other code or data" in capsys.readouterr().err
     assert json.loads(summaries[old].read_text())["flown_by"] != "0" * 16
 
 
@@ -132,11 +132,11 @@ def test_a_damaged_summary_is_not_done(flown, tmp_path):
     summaries = case_summaries(out)
     damaged = sorted(set(summaries) - raised)[0]
     summaries[damaged].write_text(summaries[damaged].read_text()[:40])      # a write cut short
-    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {damaged}, 0)
+    assert done_ids(out, cases_of(path)) == (set(summaries) - raised - {damaged}, [])
 
 
 def test_a_campaign_not_started_has_nothing_done(flown, tmp_path):
-    assert done_ids(tmp_path / "never", cases_of(flown[0])) == (set(), 0)
+    assert done_ids(tmp_path / "never", cases_of(flown[0])) == (set(), [])
 
 
 def test_the_campaign_summary_counts_its_cases_summaries(flown):

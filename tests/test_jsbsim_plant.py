@@ -233,7 +233,8 @@ def test_the_air_lowered_for_the_turbulence_of_the_ground_keeps_its_altitudes_ai
 
 
 @pytest.mark.parametrize("line,message", [
-    ("turbulence_height_ft = 40000.0", r"air moves only within the troposphere \(below 36089 ft\)"),
+    ("turbulence_height_ft = 36089.0", r"air moves only within the troposphere, with room for the maneuver's "
+                                        r"climb \(to 30000 ft\)"),
     ("turbulence_height_ft = -5.0", "turbulence_height_ft"),
 ])
 def test_a_turbulence_height_the_air_cannot_take_is_bad_input(f16, tmp_path, line, message):
