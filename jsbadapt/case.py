@@ -384,6 +384,8 @@ def prepare(case: Case) -> Prepared:
         # the flight computer knows its sensors' latency: the controller acts on the state now, the
         # identifier pairs each measurement with the deflections that made it
         delay = float(case.sensor_delay_s)
+        if not 0.0 <= delay <= 0.1:
+            raise InputError(f"the least-squares law predicts a sensor delay of 0 to 0.1 s, got --sensor-delay {delay:g}")
         cfg = replace(cfg, predict_s=cfg.predict_s or delay, ls_latency_s=delay if cfg.ls_latency_s is None else cfg.ls_latency_s)
 
     if cfg.sigma > 0 and cfg.sigma_reference is None:

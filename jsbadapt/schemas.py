@@ -315,7 +315,7 @@ SETTING_TYPES = {
     "oracle": (bool, "start every estimate at the truth: the surrogate's, on JSBSim the identified set at the case's condition (false)"),
     "fdm_rate_hz": (Positive, "JSBSim's rate, Hz (1000, or the next multiple of rate_hz above it)"),
     "gust_fps": (NonNegative, "JSBSim 1-cosine gust magnitude, ft/s (0: none)"),
-    "adaptation": (Literal["lyapunov", "ls"], "the estimates' update (lyapunov, the paper's)"),
+    "adaptation": (Literal["lyapunov", "ls"], "the estimates' update (on JSBSim ls, the least-squares law; on the surrogate lyapunov, the paper's)"),
     "wind_ned_fps": (Triple, "JSBSim steady wind, north, east, down, ft/s"),
     "sensor_noise_deg": (Union[NonNegative, Annotated[list[NonNegative], Field(min_length=1, max_length=1)],
                                Annotated[list[NonNegative], Field(min_length=7, max_length=7)]],

@@ -242,3 +242,9 @@ def test_sampled_law_at_1khz_matches_the_continuous_loop(cli, tmp_path):
     # loops set, may move by a few percent; 10 % is two and a half times that
     np.testing.assert_allclose(figures["sampled"]["e_max_deg"], figures["continuous"]["e_max_deg"], rtol=0.1)
     np.testing.assert_allclose(figures["sampled"]["u_max_deg"], figures["continuous"]["u_max_deg"], rtol=0.02)
+
+
+@pytest.mark.parametrize("delay", ["0.2", "-0.01"])
+def test_a_sensor_delay_the_least_squares_law_cannot_predict_is_named_as_given(cli, tmp_path, delay):
+    rc, out, err = cli("fly", "--rate", "100", "--sensor-delay", delay, "--no-plots", "--out", tmp_path / "run")
+    assert rc == 2 and one_line(err) and f"--sensor-delay {float(delay):g}" in err and "predict_s" not in err, err
