@@ -67,9 +67,10 @@ CF_WC, CF_WCD, CF_CHI1, CF_CHI2, CF_UC, CF_CHI1U = (_field(XI_CFB, n) for n in
 # output residual estimator's model of dalpha and beta (``ls_output_residual``); the hedge's
 # compensating signals chi1 (rad, by output) and chi2 (rad/s, by body rate: ``ls_hedge_wn``); the
 # regressor's deflections of the last LS_LATENCY_STEPS law steps, newest first (``ls_latency_s``);
-# the last three measured outputs (tap j of output i at 3 j + i, newest first), the noise
-# estimate's clock (s) and each output's noise variance estimated from them (rad^2:
-# ``s_knee_noise_sigmas``).
+# the last three measured states (tap j of state i at 7 j + i, newest first), the noise
+# estimate's clock (s) and each state's noise variance estimated from them (rad^2, (rad/s)^2:
+# ``s_knee_noise_sigmas``, ``ls_observer_k_min``); the state estimator's prior, the state it
+# expects at the next sample, and its innovations' variance (``ls_observer_k_min``).
 LS_SIZES = (9, 4, 8)
 LS_LATENCY_STEPS = 101         # predict_s's 0.1 s at a 1 kHz law, and the tap past it to interpolate
 XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81), ("P_pitch", F8, 16),
@@ -77,14 +78,16 @@ XI_LS = np.dtype(XI.descr + [("h", F8, 3), ("phif", F8, 21), ("P_roll", F8, 81),
                              ("res_h", F8, 3), ("res_phif", F8, 21), ("w1_h", F8), ("w1_phif", F8),
                              ("w1_P", F8), ("w1_hp_h", F8), ("w1_hp_phif", F8), ("ores_h", F8, 2),
                              ("chi1", F8, 3), ("chi2", F8, 3), ("ur_past", F8, 3 * LS_LATENCY_STEPS),
-                             ("y_past", F8, 9), ("noise_t", F8), ("noise_var", F8, 3)])
+                             ("x_past", F8, 21), ("noise_t", F8), ("noise_var", F8, 7), ("x_prior", F8, 7),
+                             ("innovation_var", F8, 7)])
 XI_LS_SIZE = XI_LS.itemsize // 8
 LS_H, LS_PHI, LS_UA, LS_T, LS_G, LS_GPHI, LS_RH, LS_RPHI = (
     _field(XI_LS, n) for n in ("h", "phif", "ua", "t", "hp_h", "hp_phif", "res_h", "res_phif"))
 LS_W1H, LS_W1PHI, LS_W1P, LS_W1G, LS_W1GPHI = (_field(XI_LS, n) for n in ("w1_h", "w1_phif", "w1_P", "w1_hp_h",
                                                                         "w1_hp_phif"))
-LS_ORES, LS_CHI1, LS_CHI2, LS_URP, LS_YP, LS_NT, LS_NVAR = (
-    _field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past", "y_past", "noise_t", "noise_var"))
+LS_ORES, LS_CHI1, LS_CHI2, LS_URP, LS_XP, LS_NT, LS_NVAR, LS_XPRIOR, LS_INNOV = (
+    _field(XI_LS, n) for n in ("ores_h", "chi1", "chi2", "ur_past", "x_past", "noise_t", "noise_var", "x_prior",
+                               "innovation_var"))
 LS_P_OFF = tuple(_field(XI_LS, n) for n in ("P_roll", "P_pitch", "P_yaw"))
 # (axis, place in the axis's parameters, LS_THETA's order) of the derivatives with a prior of their
 # own: l_alpha_delta_a and n_alpha_delta_a (``ls_alpha_p0``; the pitch axis has none); l_beta,
@@ -125,6 +128,7 @@ GAINS = np.dtype([
     ("c11_large", F8, 3), ("s_knee", F8, 3), ("knee_noise_sigmas", F8),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
     ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8), ("damping_bound", np.bool_),
+    ("observer_k_min", F8),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -161,6 +165,12 @@ SIDESLIP_KNEE_DEG = 0.1
 # s_knee_noise_sigmas), the noise variance estimated over this time constant (s; _noise_into)
 KNEE_NOISE_SIGMAS = 1.0
 NOISE_TAU_S = 0.5
+# the state estimator's least gain on a sample's innovation (the rule's ls_observer_k_min; _posterior),
+# and the noise it reads as none (deg and deg/s: a tenth of the issue's on the angles; below it the
+# third difference is the motion's own, and the gain stays 1)
+OBSERVER_K_MIN = 0.2
+OBSERVER_NOISE_FLOOR_DEG = 0.005
+_OBSERVER_FLOOR_VAR = math.radians(OBSERVER_NOISE_FLOOR_DEG) ** 2
 # the residual estimator's bandwidth (rad/s), at most 0.4 x the sample rate (modular_gains)
 RESIDUAL_WN = 50.0
 # the output residual estimator's bandwidth (rad/s, at most 0.1 x the sample rate) and the bounds
@@ -241,6 +251,16 @@ class LawConfig:
     deviations of its output's measurement noise, estimated as the law flies (:func:`_noise_into`):
     an error the size of the noise is not one the high gain can correct, only chase.
 
+    ``ls_observer_k_min`` (least squares; 0: off) puts a state estimator between the sensors and the
+    controller (:func:`_posterior`): the state it expects from the last estimate, the design model
+    at the current estimates and the modelled deflections, corrected by ``K`` of each sample's
+    innovation, ``K = max(ls_observer_k_min, 1 - R / S)`` per state, ``R`` the state's measurement
+    noise variance (:func:`_noise_into`) and ``S`` its innovations' (the steady gain of a Kalman
+    filter, ``1 - R / S``, read from the flight): 1, the measurement itself, where the sensors are
+    clean (a noise read under :data:`OBSERVER_NOISE_FLOOR_DEG` counts as none), less where the
+    noise is a large share of what the model does not foresee. The identifier, the noise estimate
+    and the residual estimator read the measured state.
+
     ``ls_output_residual`` (1 or 2 values in [0, 1]: alpha's, beta's equation) cancels that share
     of what the design model misses of ``alpha_dot`` and ``beta_dot`` in the virtual control
     (:func:`_output_residual`, bandwidth ``ls_output_residual_wn`` rad/s, bound
@@ -314,6 +334,7 @@ class LawConfig:
     c11_large: float | np.ndarray | None = None
     s_knee_deg: float | np.ndarray = 0.0
     s_knee_noise_sigmas: float = 0.0
+    ls_observer_k_min: float = 0.0
     ls_output_residual: float | np.ndarray = 0.0
     ls_output_residual_wn: float = OUTPUT_RESIDUAL_WN
     ls_output_residual_max_deg_s: float | np.ndarray = math.inf
@@ -425,6 +446,11 @@ class LawConfig:
             raise InputError(f"s_knee_noise_sigmas must be a non-negative number, got {self.s_knee_noise_sigmas!r}")
         if self.s_knee_noise_sigmas > 0 and self.adaptation != "ls":
             raise InputError("the knee's noise estimate (s_knee_noise_sigmas) is the least-squares law's")
+        if not (math.isfinite(self.ls_observer_k_min) and 0.0 <= self.ls_observer_k_min <= 1.0):
+            raise InputError(f"ls_observer_k_min must be between 0 (no state estimator) and 1, got "
+                             f"{self.ls_observer_k_min!r}")
+        if self.ls_observer_k_min > 0 and self.adaptation != "ls":
+            raise InputError("the state estimator (ls_observer_k_min) serves the least-squares law, whose model it runs")
         ores = np.broadcast_to(np.asarray(self.ls_output_residual, float), (2,)).copy()
         if not (np.all(np.isfinite(ores)) and np.all((ores >= 0) & (ores <= 1))
                 and math.isfinite(self.ls_output_residual_wn) and self.ls_output_residual_wn > 0):
@@ -486,6 +512,7 @@ class LawConfig:
                             ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
                             ("hedge_rate", np.broadcast_to(rate_hedged.ravel(), (3,)).astype(float)),
                             ("latency_steps", lat), ("damping_bound", self.ls_damping_bound),
+                            ("observer_k_min", self.ls_observer_k_min),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -640,6 +667,11 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     adapt, tol, sigma, Li = g.adapt, g.singular_tol, g.sigma, g.L_inv
     n = len(xi)
     xm, trig_m = x, trig        # the measured state: the identifier's
+    observing = g.least_squares and g.observer_k_min > 0.0
+    if observing:               # the controller acts on the state estimator's posterior
+        x = _posterior(xm, xi, g)
+        trig = model.trig_t(x, known)
+    xo, trig_o = x, trig
     predicting = g.least_squares and g.predict_s > 0.0
     if predicting:              # the controller acts on the state its command will meet
         x = _predicted(x, xi, known, g, trig)
@@ -652,7 +684,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     chi1 = (xi[LS_CHI1], xi[LS_CHI1 + 1], xi[LS_CHI1 + 2]) if hedged else (0.0, 0.0, 0.0)
     ec = (e[0] - chi1[0], e[1] - chi1[1], e[2] - chi1[2])      # the error less what the limits made
     s = (ec[0] + K0[0] * xi[0], ec[1] + K0[1] * xi[1], ec[2] + K0[2] * xi[2])
-    k1 = (_output_loop(0, s[0], xi, g), _output_loop(1, s[1], xi, g), _output_loop(2, s[2], xi, g))
+    k1 = (_output_loop(0, s[0], xi, g, 5), _output_loop(1, s[1], xi, g, 3 if output_set == PHI_ALPHA_BETA else 6),
+          _output_loop(2, s[2], xi, g, 4))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
         rows[row, OUT_E + i] = e[i]
@@ -733,9 +766,10 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         for i in range(3):
             rows[row, OUT_OT + i], rows[row, OUT_P0D + i] = ot[i], psi0d[i]
         return 2, math.sqrt(ratio2)
+    res = (0.0, 0.0, 0.0)
     if g.least_squares and adapt and g.ls_residual > 0.0:
-        d = _residual(xm, xi, g)    # what the identified model misses of omega_dot, cancelled
-        v = (v[0] - g.ls_residual * d[0], v[1] - g.ls_residual * d[1], v[2] - g.ls_residual * d[2])
+        res = _residual(xm, xi, g)      # what the identified model misses of omega_dot, cancelled
+        v = (v[0] - g.ls_residual * res[0], v[1] - g.ls_residual * res[1], v[2] - g.ls_residual * res[2])
     u = _mv3(_inv9(Dh), v)                                                         # Eq. 21
     if g.least_squares:
         u = _excited(u, xi[LS_T], g)
@@ -777,7 +811,12 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         else:
             _project_rate(rows, row, xd + WUH.start, xi, g)
     if g.least_squares:
-        _noise_into(y_t(output_set, xm) if predicting else y, xi, g, rows, row, xd)
+        _noise_into(xm, xi, g, rows, row, xd)
+    if observing:
+        _observer_into(xm, xo, trig_o, res, xi, known, g, rows, row, xd)
+    elif g.least_squares:
+        for i in range(7):
+            rows[row, xd + LS_XPRIOR + i], rows[row, xd + LS_INNOV + i] = 0.0, 0.0
     if hedged:
         _hedge_into(xi, u, Dh, chi1d, c2, g, rows, row, xd)
     return 0, 1.0
@@ -841,44 +880,101 @@ def _sigma(s, c11, c11_large, knee):
 
 
 @njit(cache=True, error_model="numpy")
-def _output_loop(i, s, xi, g):
+def _output_loop(i, s, xi, g, state):
     """Channel ``i``'s output loop on ``s``, its feedback and slope (:func:`_sigma`), at its knee
     ``s_knee`` less ``knee_noise_sigmas`` standard deviations of its output's measurement noise
-    (:func:`_noise_into`); a knee the noise takes whole leaves the linear loop at ``c11_large``. The
-    knee's own rate enters omega_d's derivative as zero: the estimate moves over ``NOISE_TAU_S``."""
+    (:func:`_noise_into`'s of the state ``state``, the output's place in x); a knee the noise takes
+    whole leaves the linear loop at ``c11_large``. The knee's own rate enters omega_d's derivative as
+    zero: the estimate moves over ``NOISE_TAU_S``."""
     knee = g.s_knee[i]
     if knee > 0.0 and g.least_squares and g.knee_noise_sigmas > 0.0:
-        knee -= g.knee_noise_sigmas * math.sqrt(max(xi[LS_NVAR + i], 0.0))
+        knee -= g.knee_noise_sigmas * math.sqrt(max(xi[LS_NVAR + state], 0.0))
         if not knee > 0.0:
             return g.c11_large[i] * s, g.c11_large[i]
     return _sigma(s, g.c11[i], g.c11_large[i], knee)
 
 
 @njit(cache=True, error_model="numpy")
-def _noise_into(y, xi, g, out, r, xd):
-    """The rates of the measurement noise's estimate (``knee_noise_sigmas``; else zeros) into row ``r``
-    of ``out`` (from column ``xd``): for each measured output ``y`` (3, rad) with a knee, the third
-    difference of its last four samples, ``d = y - 3 y1 + 3 y2 - y3`` (``y_past``, a register
-    :func:`_shift_taps` shifts by one law step, ``1 / actuator_wn``), whose mean square is 20
-    sigma^2 for white noise of standard deviation sigma, while a smooth signal's is its third
-    derivative times dt^3: at 100 Hz a 3 Hz motion's third difference is 0.7 % of its amplitude, a 9
-    Hz one's 18 %. The variance ``noise_var`` (rad^2) follows ``d^2 / 20`` with the time constant
-    ``NOISE_TAU_S`` from the fourth sample on (the first three fill the taps; the estimate keeps its
-    own clock, ``noise_t``, so it runs with the adaptation off too). The sampled loop's estimate: on
-    the continuous path (RK4, no sensor noise) the taps lag rather than shift."""
+def _noise_into(xm, xi, g, out, r, xd):
+    """The rates of the measurement noise's estimate (``knee_noise_sigmas`` or ``observer_k_min``;
+    else zeros) into row ``r`` of ``out`` (from column ``xd``): for each measured state ``xm`` (7,,
+    rad/s and rad) the third difference of its last four samples, ``d = x - 3 x1 + 3 x2 - x3``
+    (``x_past``, a register :func:`_shift_taps` shifts by one law step, ``1 / actuator_wn``), whose
+    mean square is 20 sigma^2 for white noise of standard deviation sigma, while a smooth signal's
+    is its third derivative times dt^3: at 100 Hz a 3 Hz motion's third difference is 0.7 % of its
+    amplitude, a 9 Hz one's 18 %. The variance ``noise_var`` follows ``d^2 / 20`` with the time
+    constant ``NOISE_TAU_S`` from the fourth sample on (the first three fill the taps; the estimate
+    keeps its own clock, ``noise_t``, so it runs with the adaptation off too). The sampled loop's
+    estimate: on the continuous path (RK4, no sensor noise) the taps lag rather than shift."""
     wa = g.actuator_wn
-    running = g.knee_noise_sigmas > 0.0
+    running = g.knee_noise_sigmas > 0.0 or g.observer_k_min > 0.0
     out[r, xd + LS_NT] = 1.0 if running else 0.0
     filled = xi[LS_NT] * wa > 2.5
-    for i in range(3):
-        on = running and g.s_knee[i] > 0.0
-        if on:
-            _shift_taps(y[i], i, LS_YP, 2, xi, wa, out, r, xd)
+    for i in range(7):
+        if running:
+            _shift_taps(xm[i], i, LS_XP, 7, 2, xi, wa, out, r, xd)
         else:
             for j in range(3):
-                out[r, xd + LS_YP + 3 * j + i] = 0.0
-        d = y[i] - 3.0 * xi[LS_YP + i] + 3.0 * xi[LS_YP + 3 + i] - xi[LS_YP + 6 + i]
-        out[r, xd + LS_NVAR + i] = (d * d / 20.0 - xi[LS_NVAR + i]) / NOISE_TAU_S if on and filled else 0.0
+                out[r, xd + LS_XP + 7 * j + i] = 0.0
+        d = xm[i] - 3.0 * xi[LS_XP + i] + 3.0 * xi[LS_XP + 7 + i] - xi[LS_XP + 14 + i]
+        out[r, xd + LS_NVAR + i] = (d * d / 20.0 - xi[LS_NVAR + i]) / NOISE_TAU_S if running and filled else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _observer_gain(i, xi, g):
+    """The state estimator's gain on state ``i``'s innovation: ``max(observer_k_min, 1 - R / S)``,
+    ``R`` the state's noise variance, ``S`` its innovations' (1 until the estimates have five samples,
+    and where the noise read is under :data:`OBSERVER_NOISE_FLOOR_DEG`)."""
+    S = xi[LS_INNOV + i]
+    if not (xi[LS_NT] * g.actuator_wn > 4.5 and S > 0.0 and xi[LS_NVAR + i] > _OBSERVER_FLOOR_VAR):
+        return 1.0
+    return min(1.0, max(g.observer_k_min, 1.0 - xi[LS_NVAR + i] / S))
+
+
+@njit(cache=True, error_model="numpy")
+def _posterior(xm, xi, g):
+    """The state the controller acts on (7,): the estimator's prior ``x_prior`` corrected by
+    :func:`_observer_gain` of the measured ``xm``'s innovation, each state's; ``xm`` itself at the
+    first sample, before there is a prior."""
+    x = np.empty(7)
+    first = not xi[LS_NT] * g.actuator_wn > 0.5
+    for i in range(7):
+        x[i] = xm[i] if first else xi[LS_XPRIOR + i] + _observer_gain(i, xi, g) * (xm[i] - xi[LS_XPRIOR + i])
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _observer_into(xm, x, trig, res, xi, k, g, out, r, xd):
+    """The state estimator's rates into row ``r`` of ``out`` (from ``xd``): the next prior, the
+    posterior ``x`` (7,; ``trig`` its :func:`jsbadapt.model.trig_t`) a law step on by the design
+    model under the modelled deflections (:func:`_model_rates`) and the share ``ls_residual`` of
+    ``res`` (3,), the residual estimate of what the model misses of ``omega_dot`` the law cancels
+    (zeros where it cancels none); and the innovations' variance, ``(xm - x_prior)^2`` followed
+    over ``NOISE_TAU_S``."""
+    wa = g.actuator_wn
+    f = _model_rates(x, xi, k, trig)
+    warm = xi[LS_NT] * wa > 2.5
+    for i in range(7):
+        rate = f[i] + (g.ls_residual * res[i] if i < 3 else 0.0)
+        out[r, xd + LS_XPRIOR + i] = rate + (x[i] - xi[LS_XPRIOR + i]) * wa
+        nu = xm[i] - xi[LS_XPRIOR + i]
+        out[r, xd + LS_INNOV + i] = (nu * nu - xi[LS_INNOV + i]) / NOISE_TAU_S if warm else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _model_rates(x, xi, k, trig):
+    """The design model's state derivative (7,) at ``x`` (7,), the current estimates and the
+    identifier's modelled deflections ``ua`` (``trig``: :func:`jsbadapt.model.trig_t` of ``x``)."""
+    d = np.zeros((1, 7))
+    w1h = np.array([xi[3], xi[4]])
+    w2h = np.empty(14)
+    for i in range(14):
+        w2h[i] = xi[5 + i]
+    wuh = np.empty(7)
+    for i in range(7):
+        wuh[i] = xi[19 + i]
+    model.xdot_into(x, (xi[LS_UA], xi[LS_UA + 1], xi[LS_UA + 2]), w1h, w2h, wuh, np.zeros(3), k, d, 0, 0, trig)
+    return d[0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -891,18 +987,10 @@ def _predicted(x, xi, k, g, trig):
     sensor delay flies at ``predict_s = 0.016`` (e_max 0.21, 0.19, 0.031 deg) and diverges at 0 or
     0.01, but at 0.006 in calm air f16-fig1 diverges at 10.8 s: the one-step prediction at the
     early, wrong estimates costs more than the delay it removes."""
-    d = np.zeros((1, 7))
-    w1h = np.array([xi[3], xi[4]])
-    w2h = np.empty(14)
-    for i in range(14):
-        w2h[i] = xi[5 + i]
-    wuh = np.empty(7)
-    for i in range(7):
-        wuh[i] = xi[19 + i]
-    model.xdot_into(x, (xi[LS_UA], xi[LS_UA + 1], xi[LS_UA + 2]), w1h, w2h, wuh, np.zeros(3), k, d, 0, 0, trig)
+    d = _model_rates(x, xi, k, trig)
     xp = np.empty(7)
     for i in range(7):
-        xp[i] = x[i] + g.predict_s * d[0, i]
+        xp[i] = x[i] + g.predict_s * d[i]
     return xp
 
 
@@ -1139,15 +1227,15 @@ def _ls_into(x, u, xi, p0, psi_rows, dal, g, out, r, xd):
 
 
 @njit(cache=True, error_model="numpy")
-def _shift_taps(newest, i, base, n, xi, wa, out, r, xd):
+def _shift_taps(newest, i, base, stride, n, xi, wa, out, r, xd):
     """Write into row ``r`` of ``out`` (from ``xd``) the rates that shift channel ``i``'s taps 0 to
-    ``n`` of the register at ``base`` (tap j at ``base + 3 j + i``, newest first) by one law step
+    ``n`` of the register at ``base`` (tap j at ``base + stride j + i``, newest first) by one law step
     (``1 / wa``): tap 0 takes ``newest``, tap j tap j - 1's value (exact under forward Euler; on the
     continuous path's RK4 a lag, not a shift)."""
     newer = newest
     for j in range(n + 1):
-        older = xi[base + 3 * j + i]
-        out[r, xd + base + 3 * j + i] = wa * (newer - older)
+        older = xi[base + stride * j + i]
+        out[r, xd + base + stride * j + i] = wa * (newer - older)
         newer = older
 
 
@@ -1158,7 +1246,7 @@ def _late(ui, i, lat, xi, wa, out, r, xd):
     it reads, 0 to int(lat), by one law step (1 / ``wa``) into row ``r`` of ``out`` (from ``xd``)."""
     n = int(lat)
     f = lat - n
-    _shift_taps(ui, i, LS_URP, n, xi, wa, out, r, xd)
+    _shift_taps(ui, i, LS_URP, 3, n, xi, wa, out, r, xd)
     at_n = ui if n == 0 else xi[LS_URP + 3 * (n - 1) + i]
     return at_n if f == 0.0 else (1.0 - f) * at_n + f * xi[LS_URP + 3 * n + i]
 
@@ -1483,6 +1571,18 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     57 %, f16-fig1's roll with noise to 0.13, but its sideslip rose to 0.48 (2 of the 80 flights
     past 0.5) and on the onboarded fleet's fig1 at 20,000 ft by up to 33 % (the F-15's 0.49 ->
     0.65; at one, 0.54). Calm air flies as before at 1 kHz and 100 Hz.
+    A state estimator stands between the sensors and the controller (``ls_observer_k_min``,
+    :data:`OBSERVER_K_MIN`, 0.2; :func:`_posterior`): each state the model's prediction corrected by
+    ``max(0.2, 1 - R / S)`` of the sample's innovation, 1 where the sensors are clean. Measured on
+    JSBSim at 100 Hz from 10 % (light turbulence with the issue's noise and delay, 10 seeds at one
+    noise draw, p95; the surfaces' median rate-limit shares): f16-fig1 roll 0.165 -> 0.127, alpha
+    0.424 -> 0.409, sideslip 0.468 -> 0.448, the aileron, rudder and elevator at their rate limits
+    55, 72, 64 -> 42, 65, 55 %; paper-fig3 roll 0.19 -> 0.153, alpha 0.111 -> 0.090, sideslip 1.006
+    -> 1.012, 57, 61, 54 -> 44, 53, 34 %; calm air, the crosswind and the gust as before (to the
+    third digit). A fixed gain of 0.3 took a little more noise off (the rudder 62 and 49 %) but
+    raised calm air's roll error by half on f16-fig1 (0.025 against 0.017 deg) and doubled it on
+    paper-fig3 (0.052 against 0.025): where the sensors are clean the early, wrong model's
+    prediction then weighs. The least gain at 0.1 or 0.05 moves nothing, 1 - R / S being above it.
     Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
     noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
     roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
@@ -1572,6 +1672,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "s_knee_noise_sigmas": KNEE_NOISE_SIGMAS,
+                "ls_observer_k_min": OBSERVER_K_MIN,
                 "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),

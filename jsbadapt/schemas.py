@@ -209,6 +209,9 @@ class LawFile(Table):
     s_knee_noise_sigmas: NonNegative | None = Field(None, description="least squares: each knee narrowed by this "
                                                     "many standard deviations of its output's measured noise "
                                                     "(the rule's 1; 0: off)")
+    ls_observer_k_min: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] | None = Field(
+        None, description="least squares: the state estimator's least gain on a sample's innovation (the rule's "
+                          "0.2; 0: no estimator, the controller reads the sensors)")
     K0: _per(LoopGain, 3) | None = Field(None, description="integral gain diagonal (81)")
     L1: _per(Positive, 2) | None = Field(None, description="w1 adaptation: the update divides by it (10)")
     L2: _per(Positive, 14) | None = Field(None, description="w2 adaptation (10)")

@@ -553,39 +553,46 @@ def test_the_oracle_on_jsbsim_says_where_its_estimates_start(cli, tmp_path):
 
 
 def _noise_estimate(y_deg, knee_deg=(0.0, 0.0, 0.1), rate_hz=100.0):
-    """law._noise_into stepped by forward Euler over the rows of ``y_deg`` (n, 3: the measured outputs,
-    deg), as the sampled loop steps the law: the estimated noise standard deviations (deg) after each."""
+    """law._noise_into stepped by forward Euler over the rows of ``y_deg`` (n, 3: the measured
+    outputs phi, alpha, beta, deg; the other states 0), as the sampled loop steps the law: the
+    estimated noise standard deviations (deg) of phi, alpha, beta after each, and of the four
+    other states."""
     from jsbadapt.law import LS_NVAR, XI_LS_SIZE, _noise_into
     g = LawConfig(adaptation="ls", s_knee_deg=list(knee_deg), s_knee_noise_sigmas=1.0, actuator_wn=rate_hz).gains[0]
-    xi, out, dt, sigma = np.zeros(XI_LS_SIZE), np.zeros((1, XI_LS_SIZE)), 1.0 / rate_hz, []
+    xi, out, dt, sigma, others = np.zeros(XI_LS_SIZE), np.zeros((1, XI_LS_SIZE)), 1.0 / rate_hz, [], []
     for y in np.radians(y_deg):
+        x = np.zeros(7)
+        x[[5, 3, 4]] = y
         out[:] = 0.0
-        _noise_into(y, xi, g, out, 0, 0)          # on its own clock: the identifier's is not advanced
+        _noise_into(x, xi, g, out, 0, 0)          # on its own clock: the identifier's is not advanced
         xi += dt * out[0]
-        sigma.append(np.degrees(np.sqrt(xi[LS_NVAR:LS_NVAR + 3])))
-    return np.array(sigma)
+        sd = np.degrees(np.sqrt(xi[LS_NVAR:LS_NVAR + 7]))
+        sigma.append(sd[[5, 3, 4]])
+        others.append(sd[[0, 1, 2, 6]])
+    return np.array(sigma), np.array(others)
 
 
 def test_the_noise_estimate_reads_the_measured_noise_and_not_the_motion(rng):
     """law._noise_into: the mean square of the third difference over 20, followed over NOISE_TAU_S
-    (0.5 s): white noise of 0.05 deg on the sideslip is read within 15 % (the mean of the last 2 s of
-    4 s at 100 Hz, and at 1 kHz), on a 3 Hz swing of 1 deg (a gust's sideslip) too; the swing
-    alone reads under 0.002 deg, a 9 Hz one of 0.002 deg (the identification input's sideslip
-    bound) under 1e-4; a channel without a knee reads nothing, and the first three samples fill
-    the taps (a step from 0 to trim alpha is not noise)."""
+    (0.5 s), on every state: white noise of 0.05 deg on the sideslip is read within 15 % (the mean
+    of the last 2 s of 4 s at 100 Hz, and at 1 kHz), on a 3 Hz swing of 1 deg (a gust's sideslip)
+    too, and on alpha; the swing alone (phi's) reads under 0.002 deg, a 9 Hz one of 0.002 deg (the
+    identification input's sideslip bound) under 1e-4; a state held still reads nothing, and the
+    first three samples fill the taps (a step from 0 to trim is not noise)."""
     for rate in (100.0, 1000.0):
         t = np.arange(0.0, 4.0, 1.0 / rate)
         swing = np.sin(2 * np.pi * 3.0 * t)
         white = rng.normal(0.0, 0.05, t.size)
         for beta, want in ((white, 0.05), (white + swing, 0.05)):
-            got = _noise_estimate(np.column_stack([0.3 + swing, 2.0 + white, beta]), rate_hz=rate)
+            got, others = _noise_estimate(np.column_stack([0.3 + swing, 2.0 + white, beta]), rate_hz=rate)
             assert np.mean(got[t >= 2.0, 2]) == pytest.approx(want, rel=0.15), rate
-            assert np.all(got[:, :2] == 0.0)
-        assert _noise_estimate(np.column_stack([0 * t, 0 * t, swing]), rate_hz=rate)[:, 2].max() < 0.002
+            assert np.mean(got[t >= 2.0, 1]) == pytest.approx(0.05, rel=0.15), rate
+            assert got[:, 0].max() < 0.002 and np.all(others == 0.0)
+        assert _noise_estimate(np.column_stack([0 * t, 0 * t, swing]), rate_hz=rate)[0][:, 2].max() < 0.002
         small = 0.002 * np.cos(2 * np.pi * 9.0 * t)
-        assert _noise_estimate(np.column_stack([0 * t, 0 * t, small]), rate_hz=rate)[:, 2].max() < 1e-4
-    trim = _noise_estimate(np.column_stack([0 * t, 0 * t, 0.31 + 0 * t]))
-    assert np.all(trim == 0.0)
+        assert _noise_estimate(np.column_stack([0 * t, 0 * t, small]), rate_hz=rate)[0][:, 2].max() < 1e-4
+    trim = _noise_estimate(np.column_stack([0.2 + 0 * t, 2.0 + 0 * t, 0.31 + 0 * t]))
+    assert np.all(trim[0] < 1e-12) and np.all(trim[1] < 1e-12)       # the third difference's rounding
 
 
 def test_a_knee_narrowed_by_the_noise_keeps_the_output_loops_sector(rng):
@@ -600,14 +607,14 @@ def test_a_knee_narrowed_by_the_noise_keeps_the_output_loops_sector(rng):
                       s_knee_noise_sigmas=sigmas).gains[0]
         for sigma_deg in (0.0, 0.01, 0.03, 0.049, 0.05, 0.2):
             xi = np.zeros(XI_LS_SIZE)
-            xi[LS_NVAR:LS_NVAR + 3] = math.radians(sigma_deg) ** 2
+            xi[LS_NVAR + 4] = math.radians(sigma_deg) ** 2          # the sideslip's: x[4]
             narrowed = knee - sigmas * sigma_deg
             for s in rng.normal(0.0, math.radians(0.3), 20):
-                got = _output_loop(2, s, xi, g)
+                got = _output_loop(2, s, xi, g, 4)
                 want = _sigma(s, c11[2], large[2], math.radians(narrowed)) if narrowed > 0 else (large[2] * s, large[2])
                 np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
                 assert s * got[0] >= min(c11[2], large[2]) * s * s * (1 - 1e-12)
-                assert _output_loop(0, s, xi, g) == (c11[0] * s, c11[0])        # no knee: the paper's loop
+                assert _output_loop(0, s, xi, g, 5) == (c11[0] * s, c11[0])        # no knee: the paper's loop
 
 
 @pytest.mark.parametrize("noisy", [True, False])
@@ -616,9 +623,10 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
     angles, 0.1 deg/s on the rates; sensor seed 1). Under the noise the law reads the sideslip's
     after 2 s within 10 % on average and 30 % at any step (measured: 0.038-0.060 deg), the knee
     (0.1 deg, less one sigma) is halved, and against the knee kept (s_knee_noise_sigmas 0) the
-    rudder sits at its rate limit in 80 % of the steps against 83 % and roll e_max is 0.12 deg
-    against 0.21 (measured; over sensor seeds 1-4 the rudder's share 2.8-5.2 points lower, roll 0.57-0.76
-    of the knee kept's); in calm air it reads under 0.001 deg and the flight is the knee kept's to
+    rudder sits at its rate limit in 69 % of the steps against 71 % and roll e_max is 0.093 deg
+    against 0.104 (measured with the rule's state estimator, which took much of the noise the knee
+    met: before it 80 against 83 % and 0.12 against 0.21, over sensor seeds 1-4 the rudder's share
+    2.8-5.2 points lower, roll 0.57-0.76 of the knee kept's); in calm air it reads under 0.001 deg and the flight is the knee kept's to
     1e-3 deg."""
     from jsbadapt.case import Case, law_for, prepare
     from jsbadapt.law import LS_NVAR
@@ -631,7 +639,7 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
     flight, _ = start(cases[None])
     read = []
     while flight.step():
-        read.append(math.degrees(math.sqrt(flight.xi[LS_NVAR + 2])))
+        read.append(math.degrees(math.sqrt(flight.xi[LS_NVAR + 4])))
     read = np.array(read)
     rule, kept = flights[None], flights[0.0]
     assert not rule["diverged"] and not kept["diverged"]
@@ -639,7 +647,7 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
         assert abs(read[200:].mean() / 0.05 - 1.0) < 0.1 and np.all(np.abs(read[200:] / 0.05 - 1.0) < 0.3), (
             read[200:].min(), read[200:].mean(), read[200:].max())
         assert rule["saturation"]["rate"][1] < kept["saturation"]["rate"][1] - 0.01, (rule["saturation"], kept["saturation"])
-        assert rule["e_max_deg"][0] < 0.8 * kept["e_max_deg"][0], (rule["e_max_deg"], kept["e_max_deg"])
+        assert rule["e_max_deg"][0] < 0.95 * kept["e_max_deg"][0], (rule["e_max_deg"], kept["e_max_deg"])
     else:
         assert read.max() < 0.001, read.max()
         np.testing.assert_allclose(rule["e_max_deg"], kept["e_max_deg"], atol=1e-3)
@@ -648,17 +656,17 @@ def test_the_sideslip_knee_gives_way_to_the_measured_noise_and_only_to_it(noisy)
 def test_the_noise_estimate_reads_the_measured_outputs_not_the_predicted_ones(f16_sets, rng):
     """law_into hands _noise_into the measured state: with the sensors' delay predicted (predict_s),
     the taps' rates are the loop rate times the measured sideslip's step, not the predicted one's."""
-    from jsbadapt.law import LS_YP, law_kernel
+    from jsbadapt.law import LS_XP, law_kernel
     ps = f16_sets["FC1"]
     g = LawConfig(adaptation="ls", s_knee_deg=[0.0, 0.0, 0.1], s_knee_noise_sigmas=1.0, actuator_wn=100.0,
                   predict_s=0.05)
     x = model.trim_state(ps) + np.array([0.3, -0.2, 0.4, 0.01, 0.02, 0.1, 0.05])
     xi = initial_state(ps.wu, 0.5, ls_p0=1e8)
-    xi[LS_YP + 2] = 0.01            # the sideslip's newest tap
+    xi[LS_XP + 4] = 0.01            # the sideslip's newest tap
     command = np.zeros((3, 3))
     status, _, _, xi_dot, *_ = law_kernel(x, xi, command, output_set("phi-alpha-beta").id, ps.known, g.gains)
     assert status == 0
-    assert xi_dot[LS_YP + 2] == pytest.approx(100.0 * (x[4] - 0.01), rel=1e-12)
+    assert xi_dot[LS_XP + 4] == pytest.approx(100.0 * (x[4] - 0.01), rel=1e-12)
 
 
 @pytest.mark.parametrize("sigma_deg", [0.05, 0.2])
@@ -667,7 +675,7 @@ def test_omega_d_derivative_holds_at_a_knee_the_noise_narrowed(sigma_deg, rng, f
     tests/test_jacobians.py) with the sideslip knee narrowed by the noise read (0.05 deg: halved) and
     taken whole (0.2 deg): the output loop's slope c1d is the narrowed knee's. The estimate is held
     still over the difference: its own rate enters as zero (law._output_loop)."""
-    from jsbadapt.law import LS_NVAR, LS_YP, law
+    from jsbadapt.law import LS_NVAR, LS_XP, law
     ps = f16_sets["FC1"].design_model()
     k, out = ps.known, output_set("phi-alpha-beta")
     cfg = LawConfig(adaptation="ls", singular_tol=1e-9, c11=[3.0, 4.0, 12.9], c11_large=[3.0, 4.0, 0.37],
@@ -677,13 +685,13 @@ def test_omega_d_derivative_holds_at_a_knee_the_noise_narrowed(sigma_deg, rng, f
         x = model.trim_state(ps) + rng.normal(scale=[0.2, 0.2, 0.2, 0.02, 0.01, 0.2, 0.05])
         xi = initial_state(ps.wu, rng.uniform(0.3, 1.5), ls_p0=1e8)
         xi[3:19] = rng.normal(scale=0.5, size=16)
-        xi[LS_NVAR + 2] = math.radians(sigma_deg) ** 2
+        xi[LS_NVAR + 4] = math.radians(sigma_deg) ** 2
         zc = rng.normal(scale=0.2, size=(3, 3))
         zc[0, 2] = x[4] - math.radians(rng.uniform(-0.08, 0.08))     # the sideslip error about the knee
         ystar = rng.normal(scale=0.3, size=3)
         lo = law(x, xi, zc, out, k, cfg)
         xi_dot = lo.xi_dot.copy()
-        xi_dot[LS_YP:LS_NVAR + 3] = 0.0
+        xi_dot[LS_XP:LS_NVAR + 7] = 0.0
         xdot = model.xdot(x, lo.u, ps, k)
         zdot = np.array([zc[1], zc[2], -a[2] * zc[2] - a[1] * zc[1] - a[0] * (zc[0] - ystar)])
         h = 1e-6
@@ -716,3 +724,54 @@ def test_a_least_squares_law_refuses_an_actuator_model_off_the_loop_rate(cli, tm
     (tmp_path / "ok.toml").write_text("ls_kappa = 0.05\n")
     rc, out, err = cli("fly", "--rate", "100", "--law", tmp_path / "ok.toml", "--c11", "20000", "--out", tmp_path / "r2")
     assert rc == 2 and err.rstrip().endswith(f"(the law file {tmp_path / 'ok.toml'} with the command line's c11)"), err
+
+
+def test_the_state_estimators_gain_is_the_kalman_filters_steady_one_read_from_the_flight():
+    """law._observer_gain and _posterior: the gain on state i's innovation is 1 - R / S (R its noise
+    variance, S its innovations'), at least ls_observer_k_min, 1 until five samples are in and where
+    S is 0; the posterior is the prior corrected by it, the measurement itself at the first sample."""
+    from jsbadapt.law import LS_INNOV, LS_NT, LS_NVAR, LS_XPRIOR, XI_LS_SIZE, _observer_gain, _posterior
+    g = LawConfig(adaptation="ls", ls_observer_k_min=0.2, actuator_wn=100.0).gains[0]
+    xi = np.zeros(XI_LS_SIZE)
+    xm = np.arange(1.0, 8.0)
+    np.testing.assert_array_equal(_posterior(xm, xi, g), xm)               # no prior yet
+    xi[LS_XPRIOR:LS_XPRIOR + 7] = 0.5
+    xi[LS_NT] = 0.03                                                       # three samples in: not warm
+    xi[LS_INNOV:LS_INNOV + 7] = 4.0
+    xi[LS_NVAR:LS_NVAR + 7] = [1.0, 2.0, 3.0, 3.9, 8.0, 0.0, 1.0]
+    assert [_observer_gain(i, xi, g) for i in range(7)] == [1.0] * 7
+    xi[LS_NT] = 0.05
+    gains = [_observer_gain(i, xi, g) for i in range(7)]
+    np.testing.assert_allclose(gains, [0.75, 0.5, 0.25, 0.2, 0.2, 1.0, 0.75])
+    np.testing.assert_allclose(_posterior(xm, xi, g), 0.5 + np.array(gains) * (xm - 0.5))
+    xi[LS_INNOV] = 0.0
+    assert _observer_gain(0, xi, g) == 1.0
+
+
+@pytest.mark.parametrize("noisy", [True, False])
+def test_the_state_estimator_takes_the_sensors_noise_off_the_surfaces_and_leaves_clean_air_alone(noisy):
+    """f16-fig1 at 100 Hz from 10 %, 4 s, 10 ms of delay: against the same law without the
+    estimator (ls_observer_k_min 0), in light turbulence (seed 5) with the issue's noise (sensor
+    seed 1) every surface sits at its rate limit in fewer of the steps (measured over 10 s and
+    turbulence seeds 1-10: the aileron 12-17 points, the rudder 4-8, the elevator 9-11 fewer) and
+    roll is no worse; in calm air with clean sensors the estimator's gain is near 1 (the smooth
+    motion's third difference is a small share of what the model misses) and e_max within 3 %
+    (measured: 0.2, 0.2 and 1.7 % lower). In turbulence without noise the gain falls: the
+    turbulence's fast part reads as noise (roll e_max there 0.069 deg against 0.084)."""
+    from jsbadapt.case import Case, law_for, prepare
+    from jsbadapt.runner import fly
+    noise = {"sensor_noise_deg": (0.1, 0.1, 0.1, 0.05, 0.05, 0.05, 0.05), "sensor_seed": 1, "turbulence": "light",
+             "turbulence_seed": 5} if noisy else {}
+    flights = {}
+    for k_min in (None, 0.0):
+        case = Case(maneuver="f16-fig1", rate_hz=100.0, duration_s=4.0, sensor_delay_s=0.01, **noise,
+                    law=law_for("f16", False, {} if k_min is None else {"ls_observer_k_min": k_min}, rate_hz=100.0))
+        flights[k_min] = fly(case, prepare(case))[1]
+    rule, raw = flights[None], flights[0.0]
+    assert rule["gains"]["ls_observer_k_min"] == 0.2 and not rule["diverged"] and not raw["diverged"]
+    if noisy:
+        assert np.all(np.array(rule["saturation"]["rate"]) < np.array(raw["saturation"]["rate"]) - 0.03), (
+            rule["saturation"], raw["saturation"])
+        assert rule["e_max_deg"][0] <= raw["e_max_deg"][0], (rule["e_max_deg"], raw["e_max_deg"])
+    else:
+        np.testing.assert_allclose(rule["e_max_deg"], raw["e_max_deg"], rtol=0.03)

@@ -84,15 +84,18 @@ def test_the_ailerons_rate_hedge_stops_the_rate_limited_roll_oscillation(tmp_pat
     """paper-fig3 at FC2 at 100 Hz from 10 %, moderate turbulence of the ground, seed
     16, 5 s: hedging the travel
     alone, the roll loop asks the aileron for more than its 80 deg/s, the surface moves as a
-    triangle behind the command and roll swings by 1.9 deg; with the aileron's rate limit counted
+    triangle behind the command and roll swings by 1.9 deg (without the state estimator; with it
+    1.4 and 0.80); with the aileron's rate limit counted
     (the rule's ``ls_hedge_rate``, the default) 0.79 deg (measured; with the sideslip knee kept,
     ``s_knee_noise_sigmas = 0``, whose high gain read the turbulence's fast sideslip, 4.6 and 0.76)."""
     import jsbadapt
     case = dict(aircraft=f16_low_level, maneuver="paper-fig3", fc="FC2", rate=100.0, turbulence="moderate",
                 turbulence_seed=16, duration=5.0, plots=False)
-    (tmp_path / "law.toml").write_text("ls_hedge_rate = false\n")
+    # measured without the state estimator, which takes the ground's turbulence's fast part as noise
+    (tmp_path / "law.toml").write_text("ls_hedge_rate = false\nls_observer_k_min = 0.0\n")
+    (tmp_path / "rule.toml").write_text("ls_observer_k_min = 0.0\n")
     travel_only = jsbadapt.fly(law=str(tmp_path / "law.toml"), **case).summary["e_max_deg"][0]
-    default = jsbadapt.fly(**case).summary["e_max_deg"][0]
+    default = jsbadapt.fly(law=str(tmp_path / "rule.toml"), **case).summary["e_max_deg"][0]
     assert default < 1.0 and travel_only > 1.5, (default, travel_only)
 
 

@@ -410,9 +410,10 @@ def test_the_identifiers_state_layout_and_start():
     # per axis h (3), phif (9 + 4 + 8) and P (9 x 9, 4 x 4, 8 x 8), ua (3), t, the high-pass states (3 + 21),
     # the residual estimator's filters (3 + 21), z_alpha's identifier (h, phif, P and their high-pass states),
     # the output residual's model (2), the hedge's chi1 and chi2 (3 + 3), the regressor's past deflections
-    # (3 x LS_LATENCY_STEPS), the last three measured outputs (3 x 3) and their noise variances (3)
+    # (3 x LS_LATENCY_STEPS), the last three measured states (3 x 7), the noise estimate's clock, the
+    # states' noise variances (7), the state estimator's prior (7) and its innovations' variance (7)
     from jsbadapt.law import LS_LATENCY_STEPS, LS_P_OFF, LS_SIZES, LS_W1P, XI_LS_SIZE
-    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3 + 3 * LS_LATENCY_STEPS + 9 + 1 + 3
+    assert XI_LS_SIZE == XI_SIZE + 3 + 21 + 81 + 16 + 64 + 3 + 1 + 3 + 21 + 3 + 21 + 5 + 2 + 3 + 3 + 3 * LS_LATENCY_STEPS + 21 + 1 + 7 + 7 + 7
     assert list(np.diff(LS_P_OFF)) == [81, 16]
     xi = initial_state(np.ones(7), 0.1, ls_p0=1e8)
     assert xi.shape == (XI_LS_SIZE,)
