@@ -69,7 +69,7 @@ AIR_RAISED_CEILING_FT = 30000.0
 
 def _model_files(model_file: Path) -> list[Path]:
     """The model file and the engine and system files it names that exist (its own folder's, then
-    JSBSim's)."""
+    JSBSim's), each once (the Concorde names its engine four times)."""
     root = ET.parse(model_file).getroot()
     here, stock = model_file.parent, stock_root()
     found = [model_file]
@@ -79,7 +79,7 @@ def _model_files(model_file: Path) -> list[Path]:
             name = el.get("file")
             if name:
                 found += [p for p in (d / f"{name}.xml" for d in places) if p.is_file()][:1]
-    return found
+    return list(dict.fromkeys(found))
 
 
 @functools.lru_cache(maxsize=64)
