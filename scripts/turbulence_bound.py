@@ -21,6 +21,19 @@ zero-phase low-pass at f_c: the part below is what a law of that bandwidth could
 
 Where a surface needed passes its rate or travel, that part is out of reach of any law.
 
+- Sideslip, causally: the least-variance causal law (LQ, sampled at ``RATE_HZ``) that knows the
+  yaw plane's state (beta, r, the rudder) and the gust's exactly, without noise or delay, on
+  Eq. 28's yaw plane at trim alpha, wings level (beta_dot = y_beta beta - r cos alpha0 +
+  d(beta_g)/dt, r_dot = n_beta beta + n_r r + n_delta_r dr, the law setting the rudder's rate).
+  It is designed on JSBSim's milspec lateral gust (first order, MIL-F-8785C's scale length at the
+  turbulence's height, the records' sigma) and flown on the records, whose gust state is the gust
+  sideslip itself. For a linear plant in Gaussian turbulence with the state known, no causal law,
+  linear or not, has a smaller mean square (certainty equivalence). Its e_max is not a bound on
+  another law's, which may trade variance for the peaks, but the rudder rate it asks for at a
+  given e_max measures what that e_max takes. Printed for each weight on the rudder's rate: the
+  sideslip's e_max, the rudder rate asked, and the e_max with the rate and travel clipped at the
+  rudder's limits. Optimistic as well: no sensor noise, no delay, roll held level for free.
+
     python scripts/turbulence_bound.py                          # the F-16 at FC2, light turbulence, seeds 1-20
     python scripts/turbulence_bound.py --turbulence moderate
     python scripts/turbulence_bound.py --fc FC1 --maneuver f16-fig1
@@ -30,16 +43,19 @@ import argparse
 import math
 
 import numpy as np
+from scipy.linalg import expm, solve_continuous_lyapunov, solve_discrete_are, solve_discrete_lyapunov
 from scipy.signal import butter, filtfilt, lfilter
 
 import jsbadapt.api
 from jsbadapt import params
 from jsbadapt.aircraft import load_aircraft
 from jsbadapt.jsbsim_plant import TURBULENCE
-from jsbadapt.names import W2_NAMES, WU_NAMES
+from jsbadapt.names import W1_NAMES, W2_NAMES, WU_NAMES
 from jsbadapt.runner import start
 
 BANDWIDTHS_HZ = (0.5, 1.0, 1.5, 2.0, 3.0, 5.0)
+# the causal floor's weights on the rudder's rate (per rad/s, against the sideslip's per rad)
+RUDDER_RATE_WEIGHTS = (1e-4, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 1e-8, 1e-9)
 RATE_HZ = 100.0
 # the zero-phase filter's and the differences' transients at the record's ends are not the gust's
 EDGE_S = 0.5
@@ -105,6 +121,106 @@ def roll_bound(moment: np.ndarray, l_p: float, l_delta_a: float, f_c_hz: float) 
             "da_rate_deg_s": np.abs(np.gradient(da, dt, axis=1)[:, inner]).max(axis=1)}
 
 
+def lateral_scale_ft(height_ft: float) -> float:
+    """MIL-F-8785C's lateral scale length L_v (ft) at ``height_ft`` above the ground: ``h / (0.177 +
+    0.000823 h)^1.2`` up to 1,000 ft, 1,750 ft from 2,000 ft, linear between (as JSBSim's milspec)."""
+    def low(h):
+        return h / (0.177 + 0.000823 * h) ** 1.2
+    h = max(float(height_ft), 10.0)
+    if h <= 1000.0:
+        return low(h)
+    if h >= 2000.0:
+        return 1750.0
+    return low(1000.0) + (1750.0 - low(1000.0)) * (h - 1000.0) / 1000.0
+
+
+def milspec_lateral(sigma_rad: float, scale_ft: float, V_fps: float) -> tuple:
+    """JSBSim's milspec lateral gust (MIL-STD-1797A's form, FGWinds' eq. 31) as a gust sideslip:
+    first order, ``beta_g_dot = -beta_g / tau + sigma sqrt(2 / tau) w`` for unit white noise ``w``,
+    ``tau = L / (2 V)``, so that beta_g's standard deviation is ``sigma_rad``. (A (1, 1), B (1,), C (1,))."""
+    tau = scale_ft / (2.0 * V_fps)
+    return np.array([[-1.0 / tau]]), np.array([sigma_rad * math.sqrt(2.0 / tau)]), np.array([1.0])
+
+
+def yaw_plane(y_beta: float, n_beta: float, n_r: float, n_delta_r: float, alpha0: float, gust: tuple,
+              dt: float) -> tuple:
+    """The yaw plane under the gust ``(A, B, C)`` (:func:`milspec_lateral`), sampled at ``dt`` (s)
+    under a held rudder rate: state z = (beta_i (the inertial sideslip, rad), r (rad/s), dr (rad),
+    the gust's m states), the aerodynamic sideslip ``beta = beta_i + C x_g``. (Ad (n, n), Bd (n,),
+    the gust's step covariance Qd (n, n), the sideslip's row H (n,); n = 3 + m)."""
+    Ag, Bg, Cg = gust
+    n = 3 + len(Cg)
+    A = np.zeros((n, n))
+    A[0, 0], A[0, 1], A[0, 3:] = y_beta, -math.cos(alpha0), y_beta * Cg
+    A[1, 0], A[1, 1], A[1, 2], A[1, 3:] = n_beta, n_r, n_delta_r, n_beta * Cg
+    A[3:, 3:] = Ag
+    B = np.zeros(n)
+    B[2] = 1.0
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n], M[:n, n] = A * dt, B * dt
+    E = expm(M)
+    # the noise's step covariance (Van Loan): the integral of e^{A s} G G^T e^{A^T s} over the step
+    G = np.zeros(n)
+    G[3:] = Bg
+    V = np.zeros((2 * n, 2 * n))
+    V[:n, :n], V[:n, n:], V[n:, n:] = -A * dt, np.outer(G, G) * dt, A.T * dt
+    EV = expm(V)
+    return E[:n, :n], E[:n, n], EV[n:, n:].T @ EV[:n, n:], np.array([1.0, 0.0, 0.0, *Cg])
+
+
+def lq_gain(Ad: np.ndarray, Bd: np.ndarray, H: np.ndarray, weight: float) -> np.ndarray:
+    """The sampled law ``u = -K z`` (K (n,)) that minimises the mean of ``(H z)^2 + weight u^2``."""
+    Q = np.outer(H, H) + 1e-14 * np.eye(len(H))     # rank one: the solver asks for a definite Q
+    S = solve_discrete_are(Ad, Bd[:, None], Q, np.array([[weight]]))
+    return (Bd @ S @ Ad) / (weight + Bd @ S @ Bd)
+
+
+def lq_cost(Ad: np.ndarray, Bd: np.ndarray, Qd: np.ndarray, H: np.ndarray, weight: float, K: np.ndarray) -> float:
+    """The stationary mean of ``(H z)^2 + weight u^2`` under ``u = -K z`` (inf where unstable)."""
+    Acl = Ad - np.outer(Bd, K)
+    if np.max(np.abs(np.linalg.eigvals(Acl))) >= 1.0:
+        return math.inf
+    X = solve_discrete_lyapunov(Acl, Qd)
+    return float(H @ X @ H + weight * K @ X @ K)
+
+
+def causal_sideslip_floor(beta_g: np.ndarray, w1: dict, w2: dict, wu: dict, alpha0: float, V_fps: float,
+                          scale_ft: float, rate_limit: float, travel: float, weights=RUDDER_RATE_WEIGHTS) -> list:
+    """The causal floor (module docstring) over JSBSim's gust sideslips ``beta_g`` (rad, (seeds,
+    samples) at ``RATE_HZ``): the law designed on :func:`milspec_lateral` at the records' sigma and
+    ``scale_ft``, reading the gust's state, the gust sideslip itself, at each sample. For each of
+    ``weights`` a dict: the sideslip's e_max (deg, (seeds,)) and the largest rudder rate it asks for
+    (deg/s), and the e_max with the rate clipped at ``rate_limit`` and the travel at ``travel`` (rad/s,
+    rad). Each over the record but its first and last ``EDGE_S``."""
+    n = beta_g.shape[1]
+    inner = _inner(n)
+    gust = milspec_lateral(math.sqrt(np.mean(beta_g[:, inner] ** 2)), scale_ft, V_fps)
+    Ad, Bd, _, H = yaw_plane(w1["y_beta"], w2["n_beta"], w2["n_r"], wu["n_delta_r"], alpha0, gust, 1.0 / RATE_HZ)
+    rows = []
+    for weight in weights:
+        K = lq_gain(Ad, Bd, H, weight)
+        row = {"weight": weight}
+        for clipped in (False, True):
+            z = np.zeros((beta_g.shape[0], len(H)))
+            beta, rate = np.empty((n, len(z))), np.empty((n, len(z)))
+            for k in range(n):
+                z[:, 3] = beta_g[:, k]
+                u = -z @ K
+                if clipped:
+                    u = np.clip(u, -rate_limit, rate_limit)
+                beta[k], rate[k] = z @ H, u
+                z = z @ Ad.T + np.outer(u, Bd)
+                if clipped:
+                    z[:, 2] = np.clip(z[:, 2], -travel, travel)
+            e = np.degrees(np.abs(beta[inner]).max(axis=0))
+            if clipped:
+                row["clipped_deg"] = e
+            else:
+                row["left_deg"], row["dr_rate_deg_s"] = e, np.degrees(np.abs(rate[inner]).max(axis=0))
+        rows.append(row)
+    return rows
+
+
 def _table(title: str, rows, surface: str) -> None:
     print(f"| cancelled up to (Hz) | {title} left above it, e_max p95 (deg) | {surface} needed, max p95 (deg) | "
           f"{surface} rate needed, max p95 (deg/s) |")
@@ -140,6 +256,19 @@ def main() -> None:
           f"deg; rudder {travel[1]:.0f} deg, {rate[1]:.0f} deg/s\n")
     s_rows = [sideslip_bound(np.degrees(beta_g), w2["n_r"], wu["n_delta_r"], f) for f in BANDWIDTHS_HZ]
     _table("sideslip", [(r["left_deg"], r["dr_deg"], r["dr_rate_deg_s"]) for r in s_rows], "rudder")
+    height = ac.flight_condition(args.fc).turbulence_at_ft
+    rows = causal_sideslip_floor(beta_g, dict(zip(W1_NAMES, ps.w1)), w2, wu, math.radians(ps.fc.alpha0_deg),
+                                 ps.fc.V_fps, lateral_scale_ft(height), math.radians(rate[1]), math.radians(travel[1]))
+    print(f"\nSideslip, causally: the least-variance law at {RATE_HZ:g} Hz that knows the yaw plane's state and the "
+          f"gust's, on the same records (JSBSim's milspec lateral gust at {height:g} ft above the ground, L "
+          f"{lateral_scale_ft(height):.0f} ft)\n")
+    print("| rudder rate weight | sideslip e_max p95 (deg) | rudder rate asked, max p95 (deg/s) | "
+          f"e_max p95 within the rudder's {rate[1]:.0f} deg/s and {travel[1]:.0f} deg (deg) |")
+    print("| --- | --- | --- | --- |")
+    for row in rows:
+        clipped = np.percentile(row["clipped_deg"], 95)
+        print(f"| {row['weight']:g} | {np.percentile(row['left_deg'], 95):.2f} | "
+              f"{np.percentile(row['dr_rate_deg_s'], 95):.0f} | {clipped:.2f}{' (departs)' if clipped > 5 else ''} |")
     print(f"\nRoll: the turbulence's rolling moment max p95 {np.percentile(np.abs(moment).max(axis=1), 95):.1f} "
           f"rad/s^2; aileron {travel[0]:.1f} deg, {rate[0]:.0f} deg/s\n")
     r_rows = [roll_bound(moment, w2["l_p"], wu["l_delta_a"], f) for f in BANDWIDTHS_HZ]

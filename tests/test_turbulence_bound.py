@@ -79,3 +79,81 @@ def test_a_rolling_moment_in_the_records_first_edge_s_asks_nothing_of_the_ailero
     burst = np.where(t < 0.3, A * np.sin(math.pi * t / 0.3) ** 2, 0.0)[None, :]
     row = tb.roll_bound(burst, L_P, L_DELTA_A, 3.0)
     assert row["da_rate_deg_s"][0] < 0.05 * math.degrees(A * math.pi / (0.3 * L_DELTA_A))
+
+
+# the F-16 at FC2 (its FC2.toml, rounded): Eq. 28's yaw plane
+YAW = {"y_beta": -0.487, "n_beta": 14.54, "n_r": -0.713, "n_delta_r": -4.10, "alpha0": math.radians(-0.135)}
+V_FPS, L_FT, SIGMA = 781.5, 1750.0, math.radians(0.55)
+
+
+def test_the_scale_length_is_mil_f_8785cs_as_jsbsim_interpolates_it():
+    low = lambda h: h / (0.177 + 0.000823 * h) ** 1.2      # Fig. 10, below 1,000 ft: 1,000 ft at 1,000
+    assert tb.lateral_scale_ft(500.0) == pytest.approx(low(500.0))
+    assert tb.lateral_scale_ft(1000.0) == pytest.approx(1000.0, rel=1e-3)
+    assert tb.lateral_scale_ft(1500.0) == pytest.approx(1375.0, rel=1e-3)      # FGWinds: 1000 + (h - 1000) 0.75
+    assert tb.lateral_scale_ft(2000.0) == tb.lateral_scale_ft(20000.0) == 1750.0
+    assert tb.lateral_scale_ft(0.0) == pytest.approx(low(10.0))                 # clipped at 10 ft, as JSBSim
+
+
+def test_the_gust_model_sampled_at_jsbsims_step_is_fgwinds_milspec_recursion():
+    # FGWinds, milspec: xi_v = (1 - 2 T / tau_u) xi_v + sigma sqrt(4 T / tau_u) nu, tau_u = L / V, at T = 1 ms
+    T, tau_u = 0.001, L_FT / V_FPS
+    Ad, _, Qd, H = tb.yaw_plane(**{k: YAW[k] for k in ("y_beta", "n_beta", "n_r", "n_delta_r", "alpha0")},
+                                gust=tb.milspec_lateral(SIGMA, L_FT, V_FPS), dt=T)
+    assert Ad[3, 3] == pytest.approx(1.0 - 2.0 * T / tau_u, abs=1e-6)
+    assert math.sqrt(Qd[3, 3]) == pytest.approx(SIGMA * math.sqrt(4.0 * T / tau_u), rel=1e-3)
+    # and it keeps the gust's variance sigma^2 step after step
+    assert Ad[3, 3] ** 2 * SIGMA ** 2 + Qd[3, 3] == pytest.approx(SIGMA ** 2, rel=1e-9)
+    assert H[3] == 1.0 and H[0] == 1.0              # the aerodynamic sideslip: inertial + gust
+
+
+def test_the_sampled_yaw_plane_is_its_continuous_equations_under_a_held_rudder_rate():
+    dt = 0.01
+    Ad, Bd, _, _ = tb.yaw_plane(**YAW, gust=tb.milspec_lateral(SIGMA, L_FT, V_FPS), dt=dt)
+    z0, u = np.array([0.01, -0.02, 0.03, 0.015]), 0.4
+    tau = L_FT / (2 * V_FPS)
+
+    def f(z):       # the docstring's equations, beta = beta_i + beta_g
+        beta = z[0] + z[3]
+        return np.array([YAW["y_beta"] * beta - math.cos(YAW["alpha0"]) * z[1],
+                         YAW["n_beta"] * beta + YAW["n_r"] * z[1] + YAW["n_delta_r"] * z[2], u, -z[3] / tau])
+    z, h = z0.copy(), dt / 200
+    for _ in range(200):            # RK4
+        k1 = f(z); k2 = f(z + h / 2 * k1); k3 = f(z + h / 2 * k2); k4 = f(z + h * k3)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    np.testing.assert_allclose(Ad @ z0 + Bd * u, z, rtol=1e-9, atol=1e-12)
+
+
+def test_the_lq_law_has_the_least_mean_square_of_the_laws_about_it():
+    Ad, Bd, Qd, H = tb.yaw_plane(**YAW, gust=tb.milspec_lateral(SIGMA, L_FT, V_FPS), dt=0.01)
+    weight = 1e-6
+    K = tb.lq_gain(Ad, Bd, H, weight)
+    best = tb.lq_cost(Ad, Bd, Qd, H, weight, K)
+    assert math.isfinite(best)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        other = K * (1.0 + 0.05 * rng.standard_normal(K.size))
+        assert tb.lq_cost(Ad, Bd, Qd, H, weight, other) > best
+
+
+def test_the_causal_floor_asks_more_rudder_rate_for_less_sideslip_and_clips_only_past_the_limit():
+    # a milspec gust record (its own recursion at 100 Hz), 6 seeds
+    rng = np.random.default_rng(3)
+    a = math.exp(-0.01 * 2 * V_FPS / L_FT)
+    g = np.zeros((6, 1000))
+    g[:, 0] = SIGMA * rng.standard_normal(6)
+    for k in range(1, 1000):
+        g[:, k] = a * g[:, k - 1] + SIGMA * math.sqrt(1 - a * a) * rng.standard_normal(6)
+    w1 = {"y_beta": YAW["y_beta"]}
+    w2 = {"n_beta": YAW["n_beta"], "n_r": YAW["n_r"]}
+    wu = {"n_delta_r": YAW["n_delta_r"]}
+    rows = tb.causal_sideslip_floor(g, w1, w2, wu, YAW["alpha0"], V_FPS, L_FT, math.radians(120.0),
+                                    math.radians(30.0), weights=(1e-4, 1e-6, 1e-8))
+    e = [r["left_deg"].mean() for r in rows]
+    rate = [r["dr_rate_deg_s"].mean() for r in rows]
+    assert e[0] > e[1] > e[2] and rate[0] < rate[1] < rate[2]
+    assert e[0] < 0.7 * math.degrees(np.abs(g[:, 50:-50]).max(axis=1).mean())     # the law takes some of it
+    slow = rows[0]
+    assert slow["dr_rate_deg_s"].max() < 120.0
+    np.testing.assert_array_equal(slow["clipped_deg"], slow["left_deg"])          # never clipped
+    assert rows[2]["clipped_deg"].mean() > rows[2]["left_deg"].mean()             # clipped, and worse
