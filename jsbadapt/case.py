@@ -399,7 +399,8 @@ def prepare(case: Case) -> Prepared:
              "adaptation": cfg.adaptation,
              "gains": {n: np.asarray(getattr(cfg, n)).tolist() for n in ("c11", "c22", "K0", "L1", "L2", "L3",
                                                                          "c11_large", "s_knee_deg",
-                                                                         "s_knee_noise_sigmas", "ls_observer_k_min")},
+                                                                         "s_knee_noise_sigmas", "ls_observer_k_min",
+                                                                         "ls_keep_damping")},
              # the least-squares law's identification input (law._excited), none where its amplitudes are 0
              "identification_input": {"hz": list(cfg.excitation_hz), "deg": np.asarray(cfg.excitation_deg).tolist(),
                                       "s": cfg.excitation_s}

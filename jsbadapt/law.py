@@ -128,7 +128,7 @@ GAINS = np.dtype([
     ("c11_large", F8, 3), ("s_knee", F8, 3), ("knee_noise_sigmas", F8),
     ("ls_output_residual", F8, 2), ("ls_output_residual_wn", F8), ("output_residual_max", F8, 2),
     ("hedge_wn", F8, 3), ("hedge_rate", F8, 3), ("latency_steps", F8), ("damping_bound", np.bool_),
-    ("observer_k_min", F8),
+    ("observer_k_min", F8), ("keep_damping", np.bool_),
 ], align=True)
 # the rule's identification input (identification_input): its frequency (Hz), the least number of
 # loop samples a period, the share of each surface's rate limit its amplitude takes, its window (s);
@@ -284,6 +284,12 @@ class LawConfig:
     derivatives' (every identified set of the onboarded aircraft has l_p, m_q and n_r negative), and
     the projection is Remark 1's, in the axis's covariance metric (:func:`_project_ls_rate`); an
     estimate a step carried past zero is set back to it (:func:`project_estimates`).
+
+    ``ls_keep_damping`` gives the sideslip's output loop back, on s, the damping that cancelling
+    ``y_beta_hat beta`` (Eq. 13's Phi w1h) takes: its gain on s grows by ``max(0, -y_beta_hat)``, and
+    omega_d's derivative carries that gain's rate. The loop then damps the sideslip as much whatever
+    y_beta_hat knows: from the paper's start (y_beta_hat 0) the airframe's own damping is left in
+    place, from the identified set it was cancelled. ``V`` falls by ``|y_beta_hat| s_beta^2`` more.
     """
 
     c11: float | np.ndarray = 12.726
@@ -342,6 +348,7 @@ class LawConfig:
     ls_hedge_rate: bool | tuple = False
     ls_latency_s: float | None = None
     ls_damping_bound: bool = False
+    ls_keep_damping: bool = False
 
     def __post_init__(self) -> None:
         for name, n in (("K0", 3), ("L1", 2), ("L2", 14), ("L3", 7)):
@@ -474,6 +481,10 @@ class LawConfig:
             raise InputError(f"ls_damping_bound must be true or false, got {self.ls_damping_bound!r}")
         if self.ls_damping_bound and self.adaptation != "ls":
             raise InputError("the damping bound (ls_damping_bound) serves the least-squares identifier")
+        if not isinstance(self.ls_keep_damping, (bool, np.bool_)):
+            raise InputError(f"ls_keep_damping must be true or false, got {self.ls_keep_damping!r}")
+        if self.ls_keep_damping and self.adaptation != "ls":
+            raise InputError("ls_keep_damping serves the least-squares law (the paper's law stays the paper's)")
         if np.any(knee > 0) and self.command_filter:
             raise InputError("the command-filtered law takes the linear output loop (no s_knee_deg)")
         wa = 1000.0 if self.actuator_wn is None else self.actuator_wn
@@ -512,7 +523,7 @@ class LawConfig:
                             ("output_residual_max", np.radians(ocap)), ("hedge_wn", hedge),
                             ("hedge_rate", np.broadcast_to(rate_hedged.ravel(), (3,)).astype(float)),
                             ("latency_steps", lat), ("damping_bound", self.ls_damping_bound),
-                            ("observer_k_min", self.ls_observer_k_min),
+                            ("observer_k_min", self.ls_observer_k_min), ("keep_damping", self.ls_keep_damping),
                             *zip(("omega_max", "u_lower", "u_upper", "u_rate", "omegadot_max", "allocation_weights"), cf)):
             gains[name] = value
         if numba.config.DISABLE_JIT:     # plain numpy: a record's fields by attribute need a recarray
@@ -686,6 +697,11 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     s = (ec[0] + K0[0] * xi[0], ec[1] + K0[1] * xi[1], ec[2] + K0[2] * xi[2])
     k1 = (_output_loop(0, s[0], xi, g, 5), _output_loop(1, s[1], xi, g, 3 if output_set == PHI_ALPHA_BETA else 6),
           _output_loop(2, s[2], xi, g, 4))
+    w1h = (xi[3], xi[4])
+    # the sideslip's own damping, y_beta's, which Phi w1h cancels, given back on s where the
+    # estimate says it damps: the loop damps as much whatever the estimate knows (ls_keep_damping)
+    gb = max(0.0, -w1h[1]) if g.least_squares and g.keep_damping else 0.0
+    k1 = (k1[0], k1[1], (k1[2][0] + gb * s[2], k1[2][1] + gb))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
         rows[row, OUT_E + i] = e[i]
@@ -695,7 +711,6 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     if not ratio2 >= tol * tol:
         return 1, math.sqrt(ratio2)
     Binv = _inv9(B)
-    w1h = (xi[3], xi[4])
     Pw = Phi_w_t(output_set, x, w1h, known)
     P0 = Phi0_t(output_set, x, known, trig)
     pab = output_set == PHI_ALPHA_BETA                  # y = (phi, alpha|theta, beta) selects x1 columns
@@ -748,9 +763,11 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     if hedged:
         Bc = _mv3(B, (xi[LS_CHI2], xi[LS_CHI2 + 1], xi[LS_CHI2 + 2]))
         chi1d = (Bc[0] - kh[0] * chi1[0], Bc[1] - kh[1] * chi1[1], Bc[2] - kh[2] * chi1[2])
+    gd = w1d1 * s[2] if gb > 0.0 else 0.0        # the damping given back moves with its estimate: -d(gb)/dt s
     rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * ec[0] - Pwd[0] + command[2, 0] + (cK0 - kh[0]) * chi1d[0],
            gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * ec[1] - Pwd[1] + command[2, 1] + (cK1 - kh[1]) * chi1d[1],
-           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * ec[2] - Pwd[2] + command[2, 2] + (cK2 - kh[2]) * chi1d[2])
+           gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * ec[2] - Pwd[2] + command[2, 2] + (cK2 - kh[2]) * chi1d[2]
+           + gd)
     psi0d = _mv3(Binv, rhs)
     p0 = model.psi0_t(x, known)
     psi_rows = model.psi_rows_t(x, known, trig)
@@ -1583,6 +1600,17 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
     raised calm air's roll error by half on f16-fig1 (0.025 against 0.017 deg) and doubled it on
     paper-fig3 (0.052 against 0.025): where the sensors are clean the early, wrong model's
     prediction then weighs. The least gain at 0.1 or 0.05 moves nothing, 1 - R / S being above it.
+    The sideslip loop gives back the damping its cancellation of ``y_beta_hat beta`` takes
+    (``ls_keep_damping``, on). y_beta stays Eq. 21's, which from the paper's start leaves it near 0,
+    so the 10 % start kept the airframe's sideslip damping (y_beta -0.49 /s at FC2) and the
+    identified start cancelled it. Measured on JSBSim (``scripts/better_knowledge.toml``, 836
+    flights), the identified start against the 10 % start: the sideslip's flight-against-flight
+    median ratios over the disturbed rows fell from up to 1.046 to at most 1.011, and paper-fig3's p95
+    in light turbulence with noise from 1.031 to 0.970 (moderate 1.073 -> 1.005, f16-fig1's moderate
+    1.022 -> 0.987); 13 of the 60 figures worse, against 16. What it costs is the identified start's
+    roll in paper-fig3's crosswind, 0.028 -> 0.041 deg (the 10 % start's 0.022). The 10 % start flies
+    as before. Given back on alpha too (z_alpha's, which both starts learn), f16-fig1's moderate
+    turbulence from 10 % rolled 0.25 deg against 0.17, alpha 0.95 against 0.82: not taken.
     Roll and pitch keep the linear loop: the same knee there cost more under the issue's sensor
     noise than it gained (measured at 100 Hz: f16-fig1 in light turbulence with noise and delay,
     roll e_max 0.5-1.2 deg against 0.14-0.39; a pitch knee (c11 12) diverged).
@@ -1672,7 +1700,7 @@ def modular_gains(rate_hz: float, noise_deg: float = 0.0, control_power=None, ra
         c11[2], large[2], K0[2] = c22[2], total / 5.0, 4.0 * total / 5.0
         return {"c11": c11.tolist(), "c11_large": large.tolist(), "K0": K0.tolist(), "c22": c22.tolist(),
                 "s_knee_deg": [0.0, 0.0, SIDESLIP_KNEE_DEG], "s_knee_noise_sigmas": KNEE_NOISE_SIGMAS,
-                "ls_observer_k_min": OBSERVER_K_MIN,
+                "ls_observer_k_min": OBSERVER_K_MIN, "ls_keep_damping": True,
                 "ls_residual_wn": min(RESIDUAL_WN, 0.4 * rate_hz),
                 "ls_output_residual_wn": min(OUTPUT_RESIDUAL_WN, 0.1 * rate_hz),
                 "ls_output_residual_max_deg_s": list(OUTPUT_RESIDUAL_MAX_DEG_S),

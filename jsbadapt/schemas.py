@@ -269,6 +269,9 @@ class LawFile(Table):
                                                                   "rule's: the aileron's)")
     ls_damping_bound: bool | None = Field(None, description="least squares: the roll damping l_p held at or "
                                                             "below zero (false by default)")
+    ls_keep_damping: bool | None = Field(None, description="least squares: the sideslip loop gives back on s the "
+                                                           "damping (y_beta's) that cancelling its estimate "
+                                                           "takes (the rule's true)")
     ls_latency_s: NonNegative | None = Field(None, description="least squares: the sensors' latency the identifier "
                                                                "aligns its regression with, s (the sensor's delay "
                                                                "by default)")

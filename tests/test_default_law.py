@@ -63,27 +63,30 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
     from the identifier (y_beta Eq. 21's) and the output equations' residual estimates a_hat
     (alpha's) and b_hat (sideslip's) cancelled in the virtual control, the controller's
     Uc = (s's + L1_y y_beta_t^2 + omega_t' omega_t) / 2 has
-    Uc_dot = -s' sigma(s) - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t)
+    Uc_dot = -s' sigma(s) - g_b s_beta^2 - omega_t' C22 omega_t + omega_t' (d - d_hat) + z_alpha_t (Phi_a' s + psi1d_a' omega_t)
              - a_hat (s_alpha + psi1d_a' omega_t / dalpha) + a_hat_dot omega_t' B^-1 e_alpha
              - b_hat (s_beta + psi1d_b' omega_t / beta) + b_hat_dot omega_t' B^-1 e_beta,
     d = psi1 w2t + Psi_u(x, u) wut (sigma: the output loop's feedback, nonlinear in sideslip beyond
-    its knee, s sigma(s) >= c11_large s^2; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d;
+    its knee, s sigma(s) >= c11_large s^2; g_b = max(0, -y_beta_hat), the sideslip's damping given
+    back, ``ls_keep_damping``; Phi_a, psi1d_a: z_alpha's columns of Phi and psi1d;
     psi1d_a / dalpha, psi1d_b / beta: how the residuals enter omega_d's derivative, a_hat_dot and
     b_hat_dot the part of it the law takes as zero): the parameter errors and the residual estimates
     enter as bounded inputs (a_hat and b_hat are bounded by construction). Integrated by RK4 on the
-    design model, Uc follows that balance; leaving d_hat, z_alpha's, a_hat's or b_hat's input out
-    breaks it (so the check can tell)."""
+    design model, Uc follows that balance; leaving d_hat, z_alpha's, a_hat's or b_hat's input, or
+    the damping given back, out breaks it (so the check can tell; the damping, which holds the
+    sideslip small, by less)."""
     m = maneuvers.load("paper-fig1").with_duration(1.5)
     truth = f16_sets[m.fc]
     plant = SurrogatePlant(truth, design=True)
     k, out = truth.known, output_set(m.outputs)
-    # the sideslip knee at 0.002 deg: the design model's 1.5 s of paper-fig1 runs past it
+    # the sideslip knee at 0.0005 deg: the design model's 1.5 s of paper-fig1 runs past it
     # and the output residuals unbounded: on the design model they are z_alpha's and y_beta's errors
     # times dalpha and beta, small
-    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.002],
+    gains = {**modular_gains(1000.0, control_power=f16_sets["FC1"].wu[[0, 3, 6]]), "s_knee_deg": [0.0, 0.0, 0.0005],
              "ls_output_residual_max_deg_s": np.inf}
     cfg = LawConfig(adaptation="ls", ls_residual=1.0, ls_w1=True, ls_output_residual=(1.0, 1.0), **gains)
     g = cfg.gains[0]
+    assert g["keep_damping"]                # the rule's
     c22 = np.asarray(cfg.c22)
 
     def s_sigma(s):
@@ -103,11 +106,12 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         aterm = -ah * (lo.s[1] + (lo.psi1d[:, 0] @ lo.omega_t / dalpha if dalpha else 0.0))
         bterm = -bh * (lo.s[2] + (lo.psi1d[:, 1] @ lo.omega_t / x[4] if x[4] else 0.0))
         Binv = np.linalg.inv(out.B(x, k))
+        kept = -max(0.0, -xi[4]) * lo.s[2] ** 2
         rows.append((0.5 * (lo.s @ lo.s + cfg.L1[1] * w1t[1] ** 2 + lo.omega_t @ lo.omega_t),
                      -s_sigma(lo.s) - c22 @ lo.omega_t ** 2, lo.s[2], lo.omega_t @ d + za, lo.omega_t @ dh, za,
-                     ah, aterm, lo.omega_t @ Binv[:, 1], bh, bterm, lo.omega_t @ Binv[:, 2]))
+                     ah, aterm, lo.omega_t @ Binv[:, 1], bh, bterm, lo.omega_t @ Binv[:, 2], kept))
     rk4_flight(plant, m, out, k, cfg, x, xi, on_step, steps=1500, h=h)
-    Uc, own, s_beta, dterm, dhterm, zaterm, ah, aterm, ainv, bh, bterm, binv = np.array(rows).T
+    Uc, own, s_beta, dterm, dhterm, zaterm, ah, aterm, ainv, bh, bterm, binv, kept = np.array(rows).T
     assert np.abs(s_beta).max() > 2 * g["s_knee"][2]          # sideslip's loop runs past its knee
     aterm = aterm + np.gradient(ah, h) * ainv
     bterm = bterm + np.gradient(bh, h) * binv
@@ -116,11 +120,13 @@ def test_the_controller_with_the_residual_cancelled_is_input_to_state_stable(f16
         return np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * h)])
     scale = np.abs(own).sum() * h
     assert np.abs(dhterm).sum() * h > 0.05 * scale             # the residual term is not negligible
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + aterm + bterm)).max() < 2e-3 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm + aterm + bterm)).max() > 0.05 * scale
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + bterm)).max() > 0.05 * scale   # a_hat's input
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + aterm)).max() > 1e-2 * scale   # b_hat's input
-    assert np.abs(Uc - Uc[0] - integral(own + dterm - zaterm - dhterm + aterm + bterm)).max() > 0.05 * scale
+    balance = np.abs(Uc - Uc[0] - integral(own + kept + dterm - dhterm + aterm + bterm)).max()
+    assert balance < 2e-3 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + kept + dterm + aterm + bterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + kept + dterm - dhterm + bterm)).max() > 0.05 * scale   # a_hat's
+    assert np.abs(Uc - Uc[0] - integral(own + kept + dterm - zaterm - dhterm + aterm + bterm)).max() > 0.05 * scale
+    assert np.abs(Uc - Uc[0] - integral(own + kept + dterm - dhterm + aterm)).max() > 5e-3 * scale   # b_hat's
+    assert np.abs(Uc - Uc[0] - integral(own + dterm - dhterm + aterm + bterm)).max() > 1.5 * balance  # kept
 
 
 @pytest.mark.parametrize("adaptation,diverges", [("ls", False), ("lyapunov", True)])
@@ -775,3 +781,18 @@ def test_the_state_estimator_takes_the_sensors_noise_off_the_surfaces_and_leaves
         assert rule["e_max_deg"][0] <= raw["e_max_deg"][0], (rule["e_max_deg"], raw["e_max_deg"])
     else:
         np.testing.assert_allclose(rule["e_max_deg"], raw["e_max_deg"], rtol=0.03)
+
+
+def test_the_identified_start_keeps_the_sideslips_damping_and_tracks_turbulence_as_well_as_the_10_percent(tmp_path):
+    """paper-fig3 at FC2, 100 Hz, light turbulence, seed 8: from the identified set the law knows
+    y_beta and its Phi w1h cancels the airframe's own sideslip damping, which the 10 % start
+    (y_beta_hat 0) leaves in place. With it given back (``ls_keep_damping``, the rule's) the identified
+    start's sideslip is no worse than the 10 % start's (measured 0.964 and 0.979 deg); without it,
+    worse (1.021)."""
+    import jsbadapt
+    case = dict(maneuver="paper-fig3", rate=100.0, turbulence="light", turbulence_seed=8, plots=False)
+    (tmp_path / "law.toml").write_text("ls_keep_damping = false\n")
+    from_ten = jsbadapt.fly(**case).summary["e_max_deg"][2]
+    kept = jsbadapt.fly(oracle=True, **case).summary["e_max_deg"][2]
+    cancelled = jsbadapt.fly(oracle=True, law=str(tmp_path / "law.toml"), **case).summary["e_max_deg"][2]
+    assert kept <= from_ten < cancelled, (kept, from_ten, cancelled)

@@ -85,3 +85,47 @@ def test_omega_d_derivative_is_psi0d_minus_psi1d_w1(name, rng, f16_sets):
         numeric = (od[0] - od[1]) / (2 * h)
         analytic = lo.psi0d - lo.psi1d @ ps.w1
         np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
+
+
+@pytest.mark.parametrize("name", sorted(OUTPUT_SETS))
+def test_omega_d_derivative_holds_with_the_sideslips_damping_given_back(name, rng, f16_sets):
+    """``ls_keep_damping``: the sideslip loop's gain on s grows by -y_beta_hat, and omega_d's analytic
+    derivative carries that gain's own rate (y_beta_hat's, Eq. 21's) against a central difference."""
+    ps = f16_sets["FC1"].design_model()
+    k, out = ps.known, output_set(name)
+    cfg = LawConfig(adaptation="ls", ls_keep_damping=True, ls_w1=False, singular_tol=1e-9)
+    a = np.array([5.0604, 7.8736, 4.5])
+    for _ in range(10):
+        x = random_state(rng, k)
+        x[6] = rng.uniform(-0.5, 0.5)
+        xi = initial_state(ps.wu, rng.uniform(0.3, 1.5), ls_p0=1e3)
+        xi[0:3] = rng.normal(scale=1e-3, size=3)
+        xi[3:19] = rng.normal(scale=0.5, size=16)
+        xi[4] = rng.uniform(-1.0, -0.2)             # a damping y_beta_hat: the gain given back is |y_beta_hat|
+        zc = rng.normal(scale=0.2, size=(3, 3))
+        ystar = rng.normal(scale=0.3, size=3)
+        lo = law(x, xi, zc, out, k, cfg)
+        assert abs(lo.xi_dot[4]) > 1e-6             # y_beta_hat moves: its rate is in the derivative
+        xdot = model.xdot(x, lo.u, ps, k)
+        zdot = np.array([zc[1], zc[2], -a[2] * zc[2] - a[1] * zc[1] - a[0] * (zc[0] - ystar)])
+        h = 1e-6
+        od = [law(x + s * h * xdot, xi + s * h * lo.xi_dot, zc + s * h * zdot, out, k, cfg).omega_d for s in (1, -1)]
+        numeric = (od[0] - od[1]) / (2 * h)
+        analytic = lo.psi0d - lo.psi1d @ ps.w1
+        np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
+
+
+def test_the_sideslips_damping_given_back_is_minus_y_beta_hats_on_s_and_none_where_it_would_not_damp(f16_sets):
+    # omega_d = B^-1 a (Eq. 13): the kept damping changes a's sideslip row alone, by -|y_beta_hat| s_beta
+    ps = f16_sets["FC1"].design_model()
+    k, out = ps.known, output_set("phi-alpha-beta")
+    x = np.array([0.1, 0.05, -0.02, k.alpha0 + 0.05, 0.03, 0.2, 0.1])
+    zc = np.zeros((3, 3))
+    base = LawConfig(adaptation="ls", ls_w1=False)
+    kept = LawConfig(adaptation="ls", ls_w1=False, ls_keep_damping=True)
+    for y_beta_hat, given in ((-0.5, 0.5), (0.3, 0.0)):
+        xi = initial_state(ps.wu, 1.0, ls_p0=1e3)
+        xi[4] = y_beta_hat
+        lo, lk = law(x, xi, zc, out, k, base), law(x, xi, zc, out, k, kept)
+        da = np.asarray(out.B(x, k)) @ (lk.omega_d - lo.omega_d)
+        np.testing.assert_allclose(da, [0.0, 0.0, -given * lk.s[2]], atol=1e-12)

@@ -181,7 +181,7 @@ def test_the_predictor_is_one_euler_step_of_the_design_model_at_the_estimates(f1
 def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     """f16-fig1 on JSBSim at 100 Hz from the identified estimates, under the high gains the
     identifier first flew with (c11 5, K0 20, c22 15, kappa 0.02 s, no residual compensation, no
-    identification input, no hedge): without the
+    identification input, no hedge, no sideslip damping given back): without the
     identifier's high-pass its pitch estimates fall (m_delta_e from -16 to -1.2 per rad near 6 s,
     fitting what Eq. 28 does not model) and the run diverged while Remark 1's projection stopped only
     wuh's updates; with the identifier's own projection it flies, but outside the paper's e_m (alpha
@@ -195,7 +195,8 @@ def test_the_high_pass_lets_the_law_fly_from_the_identified_estimates(f16_sets):
     for mu in (1.0, 0.0):
         law_ = law_for("f16", False, {"adaptation": "ls", "ls_highpass": mu, "c11": 5.0, "K0": 20.0, "c22": 15.0,
                                       "ls_residual": 0.0, "ls_output_residual": 0.0, "ls_kappa": 0.02,
-                                      "ls_filter": 10.0, "identification_input": False, "ls_hedge_wn": 0.0},
+                                      "ls_filter": 10.0, "identification_input": False, "ls_hedge_wn": 0.0,
+                                      "ls_keep_damping": False},
                         rate_hz=100.0)
         runs[mu] = fly(Case(maneuver="f16-fig1", rate_hz=100.0, law=law_, initial_estimates=est))[1]
     paper = runs[1.0]["reference"]["e_max_deg"]
