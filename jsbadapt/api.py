@@ -144,14 +144,31 @@ def _fly_case(plant, aircraft, fc, maneuver, params, rate, initial_wu_fraction, 
 
 def _disturbances(turbulence, turbulence_seed, wind, gust, gust_direction, gust_start, gust_durations, fdm_rate,
                   sensor_noise, sensor_delay, sensor_seed) -> dict:
-    """The Case fields of the disturbance options (``fly`` and ``compare`` share them)."""
-    return {"turbulence": turbulence, "turbulence_seed": options.whole(turbulence_seed),
-            "wind_ned_fps": tuple(options.ned(wind)), "gust_fps": options.finite(gust),
-            "gust_direction_ned": tuple(options.ned(gust_direction)), "gust_start_s": options.finite(gust_start),
-            "gust_durations_s": tuple(options.numbers(gust_durations)),
+    """The Case fields of the disturbance options (``fly`` and ``compare`` share them). An option that
+    shapes a disturbance not flown (a seed, the gust's direction or timing) is refused, not dropped."""
+    from .case import Case
+    gust = options.finite(gust)
+    shaped = ((turbulence_seed, "turbulence_seed (--turbulence-seed)", turbulence, "turbulence (--turbulence)"),
+              (sensor_seed, "sensor_seed (--sensor-seed)", sensor_noise, "sensor_noise (--sensor-noise)"),
+              *((value, name, gust or None, "a gust (--gust)") for value, name in (
+                  (gust_direction, "gust_direction (--gust-direction)"), (gust_start, "gust_start (--gust-start)"),
+                  (gust_durations, "gust_durations (--gust-durations)"))))
+    for given, name, needs, needed in shaped:
+        if given is not None and needs is None:
+            raise InputError(f"{name} shapes a disturbance this flight does not have: give {needed} too")
+    defaults = Case()
+    return {"turbulence": turbulence,
+            "turbulence_seed": defaults.turbulence_seed if turbulence_seed is None else options.whole(turbulence_seed),
+            "wind_ned_fps": tuple(options.ned(wind)), "gust_fps": gust,
+            "gust_direction_ned": defaults.gust_direction_ned if gust_direction is None
+            else tuple(options.ned(gust_direction)),
+            "gust_start_s": defaults.gust_start_s if gust_start is None else options.finite(gust_start),
+            "gust_durations_s": defaults.gust_durations_s if gust_durations is None
+            else tuple(options.numbers(gust_durations)),
             "fdm_rate_hz": None if fdm_rate is None else options.positive(fdm_rate),
             "sensor_noise_deg": None if sensor_noise is None else tuple(options.noise(sensor_noise)),
-            "sensor_delay_s": options.finite(sensor_delay), "sensor_seed": options.whole(sensor_seed)}
+            "sensor_delay_s": options.finite(sensor_delay),
+            "sensor_seed": defaults.sensor_seed if sensor_seed is None else options.whole(sensor_seed)}
 
 
 def case(*, plant: str = "jsbsim", aircraft: str = "f16", fc: str | None = None, maneuver: str = "f16-fig1",
@@ -161,9 +178,9 @@ def case(*, plant: str = "jsbsim", aircraft: str = "f16", fc: str | None = None,
         adaptation: str | None = None, design_noise_deg: float | None = None, sigma: float | None = None,
         singular_tol: float | None = None, oracle: bool = False, sampled: bool = False,
         surface_limits: bool = False, autothrottle: bool = True, turbulence: str | None = None,
-        turbulence_seed: int = 0, wind=(0.0, 0.0, 0.0), gust: float = 0.0, gust_direction=(0.0, 1.0, 0.0),
-        gust_start: float = 1.0, gust_durations=(0.5, 0.0, 0.5), fdm_rate: float | None = None,
-        sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int = 0, flightgear=None,
+        turbulence_seed: int | None = None, wind=(0.0, 0.0, 0.0), gust: float = 0.0, gust_direction=None,
+        gust_start: float | None = None, gust_durations=None, fdm_rate: float | None = None,
+        sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int | None = None, flightgear=None,
         realtime: bool = False) -> object:
     """The :class:`jsbadapt.case.Case` that ``jsbadapt fly``'s options describe (see ``jsbadapt fly
     --help`` for each; gains given here stand over those of the ``law`` file), checked as the command
@@ -247,9 +264,9 @@ def compare(*, aircraft: str = "f16", fc: str | None = None, maneuver: str = "f1
             rate: float = 1000.0, initial_wu_fraction: float | None = None, duration: float | None = None,
             autothrottle: bool = True, command_filter: bool = False, surface_limits: bool = False,
             adaptation: str | None = None, turbulence: str | None = None,
-            turbulence_seed: int = 0, wind=(0.0, 0.0, 0.0), gust: float = 0.0, gust_direction=(0.0, 1.0, 0.0),
-            gust_start: float = 1.0, gust_durations=(0.5, 0.0, 0.5), fdm_rate: float | None = None,
-            sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int = 0, open_loop: bool = False,
+            turbulence_seed: int | None = None, wind=(0.0, 0.0, 0.0), gust: float = 0.0, gust_direction=None,
+            gust_start: float | None = None, gust_durations=None, fdm_rate: float | None = None,
+            sensor_noise=None, sensor_delay: float = 0.0, sensor_seed: int | None = None, open_loop: bool = False,
             plots: bool = True, acmi: bool = False, out=True) -> Comparison:
     """Fly the same law on JSBSim and the surrogate, as ``jsbadapt compare`` does, into the folder
     ``out`` (``True``: ``runs/`` and :func:`jsbadapt.case.run_name`,

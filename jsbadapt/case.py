@@ -410,7 +410,9 @@ def prepare(case: Case) -> Prepared:
              "surface_limit_deg": np.degrees(ac.limits()).T.tolist(),
              "sensor_noise_deg": None if case.sensor_noise_deg is None else list(np.broadcast_to(
                  np.asarray(case.sensor_noise_deg, float), (7,))),
-             "sensor_delay_s": case.sensor_delay_s}
+             "sensor_delay_s": case.sensor_delay_s,
+             # the noise's draw, where there is noise to draw
+             "sensor_seed": case.sensor_seed if _noisy(case) else None}
     return Prepared(case, maneuver, ac, fc, truth, xi0, cfg, extra)
 
 

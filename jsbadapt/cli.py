@@ -40,15 +40,15 @@ _positive, _gain_list, _wind, _numbers, _noise, _host_port = map(_checked, (
 def _disturbance_options(p) -> None:
     p.add_argument("--turbulence", choices=("light", "moderate", "severe"),
                    help="jsbsim: MIL-F-8785C turbulence (JSBSim's Dryden model)")
-    p.add_argument("--turbulence-seed", type=int, default=0, help="the turbulence's random seed")
+    p.add_argument("--turbulence-seed", type=int, help="the turbulence's random seed (default 0)")
     p.add_argument("--wind", type=_wind, default=[0.0, 0.0, 0.0], metavar="N,E,D",
                    help="jsbsim: steady wind, ft/s north, east, down")
     p.add_argument("--gust", type=float, default=0.0, metavar="FPS",
                    help="jsbsim: a 1-cosine gust (JSBSim's own) of this magnitude, ft/s")
-    p.add_argument("--gust-direction", type=_wind, default=[0.0, 1.0, 0.0], metavar="N,E,D",
+    p.add_argument("--gust-direction", type=_wind, metavar="N,E,D",
                    help="the gust's direction, north, east, down (normalised; default 0,1,0: lateral)")
-    p.add_argument("--gust-start", type=float, default=1.0, metavar="S", help="the gust's start, s (default 1)")
-    p.add_argument("--gust-durations", type=_numbers, default=[0.5, 0.0, 0.5], metavar="RISE,STEADY,FALL",
+    p.add_argument("--gust-start", type=float, metavar="S", help="the gust's start, s (default 1)")
+    p.add_argument("--gust-durations", type=_numbers, metavar="RISE,STEADY,FALL",
                    help="the gust's rise, steady and fall times, s (default 0.5,0,0.5)")
     p.add_argument("--fdm-rate", type=_positive, metavar="HZ",
                    help="jsbsim: the FDM's rate, a whole multiple of --rate (the law's command is held between "
@@ -57,7 +57,7 @@ def _disturbance_options(p) -> None:
                    help="white noise on the state the law measures: 1 or 7 standard deviations "
                         "(p, q, r deg/s; alpha, beta, phi, theta deg)")
     p.add_argument("--sensor-delay", type=float, default=0.0, metavar="S", help="delay of the measured state, s")
-    p.add_argument("--sensor-seed", type=int, default=0, help="the sensor noise's random seed (default 0)")
+    p.add_argument("--sensor-seed", type=int, help="the sensor noise's random seed (default 0)")
 
 
 def _disturbances(args) -> dict:

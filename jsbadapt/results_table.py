@@ -84,6 +84,9 @@ COLUMNS = (
     ("case_id", STRING, "the case's id (its tags and a hash of its settings)"),
     *SETTINGS,
     ("outputs", STRING, "output set flown: phi-alpha-beta or phi-theta-beta"),
+    ("turbulence_height_ft", FLOAT, "the height above the ground whose turbulence JSBSim flew, ft (null: none)"),
+    ("flown_by", STRING, "digest of the package, JSBSim's version, the aircraft folder and the maneuver file "
+                         "that flew it"),
     *FIGURES,
     ("saturation_max", FLOAT, "largest share of steps any surface sat at a position or rate limit"),
     ("saturation_position_max", FLOAT, "largest share of steps a surface sat at its position limit"),
@@ -139,6 +142,8 @@ def row(summary: dict) -> dict:
         for name, v in zip(names or (), summary.get(f"{key}_deg") or ()):
             values[f"{key}_{name}_deg"] = v
     values["p_max_deg_s"] = summary.get("p_max_deg_s")
+    values["turbulence_height_ft"] = summary.get("turbulence_height_ft")
+    values["flown_by"] = summary.get("flown_by")
     sat = summary.get("saturation")
     if sat:
         values["saturation_position_max"] = max(sat["position"])

@@ -159,8 +159,8 @@ def test_a_default_folder_names_what_differs_and_nothing_that_does_not(tmp_path,
         return run_name(c, prepare(c))
     main_job = name()
     assert main_job == "f16-fig1-jsbsim-FC1"           # .ci/run and the README name it
-    for inert in (dict(turbulence_seed=5), dict(sensor_seed=2), dict(initial_wu_fraction=0.1),
-                  dict(fdm_rate=1000.0), dict(gust_start=3.0)):
+    # (a seed or a gust's timing without its disturbance is refused: see the test below)
+    for inert in (dict(initial_wu_fraction=0.1), dict(fdm_rate=1000.0), dict(sensor_delay=0.0)):
         assert name(**inert) == main_job, inert
     shutil.copytree(f16.directory, tmp_path / "ac" / "f16")
     mine = tmp_path / "mine.toml"
@@ -248,3 +248,23 @@ def test_sampled_law_at_1khz_matches_the_continuous_loop(cli, tmp_path):
 def test_a_sensor_delay_the_least_squares_law_cannot_predict_is_named_as_given(cli, tmp_path, delay):
     rc, out, err = cli("fly", "--rate", "100", "--sensor-delay", delay, "--no-plots", "--out", tmp_path / "run")
     assert rc == 2 and one_line(err) and f"--sensor-delay {float(delay):g}" in err and "predict_s" not in err, err
+
+
+@pytest.mark.parametrize("command", ["fly", "compare"])
+@pytest.mark.parametrize("given, needed", [(("--turbulence-seed", "3"), "--turbulence"),
+                                           (("--sensor-seed", "2"), "--sensor-noise"),
+                                           (("--gust-start", "2"), "--gust"),
+                                           (("--gust-direction", "1,0,0"), "--gust"),
+                                           (("--gust-durations", "1,0,1"), "--gust")])
+def test_an_option_shaping_a_disturbance_not_flown_is_refused_not_dropped(cli, tmp_path, command, given, needed):
+    rc, out, err = cli(command, *given, "--rate", "100", "--duration", "0.1", "--no-plots", "--out", tmp_path / "run")
+    assert rc == 2 and one_line(err) and given[0] in err and f"({needed})" in err, err
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_seed_with_its_disturbance_is_flown(cli, tmp_path):
+    rc, out, err = cli("fly", "--turbulence", "light", "--turbulence-seed", "3", "--sensor-noise", "0.01",
+                       "--sensor-seed", "2", "--rate", "100", "--duration", "0.1", "--no-plots", "--out", tmp_path / "run")
+    assert rc == 0, err
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["turbulence_seed"] == 3 and summary["sensor_seed"] == 2
