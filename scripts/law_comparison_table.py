@@ -21,11 +21,22 @@ from pathlib import Path
 import numpy as np
 
 
+def wind(ned) -> str:
+    """A steady wind as the table names it: ``crosswind 30 ft/s from the east`` where it blows along
+    one horizontal axis (``jsbadapt``'s NED: (0, -30, 0) blows towards the west), else its components."""
+    north, east, down = ned
+    sides = {(1, 0): "north", (-1, 0): "south", (0, 1): "east", (0, -1): "west"}
+    side = sides.get((-int(np.sign(north)), -int(np.sign(east)))) if not down else None
+    if side is None:
+        return f"wind {', '.join(f'{v:g}' for v in ned)} ft/s NED"
+    return f"{'crosswind' if side in ('east', 'west') else 'wind'} {abs(north) + abs(east):g} ft/s from the {side}"
+
+
 def group(s):
     law = "least-squares" if s.get("adaptation") == "ls" else "constraint-aware" if s["command_filter"] else "paper"
     parts = []
     if any(s["wind_ned_fps"]):
-        parts.append("crosswind 30 ft/s")
+        parts.append(wind(s["wind_ned_fps"]))
     if s.get("gust"):
         parts.append("gust 30 ft/s")
     if s["turbulence"]:

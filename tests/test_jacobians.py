@@ -59,53 +59,40 @@ def test_control_regressor_reproduces_D(rng, f16_sets):
         np.testing.assert_allclose(model.D(x, wu, k) @ u, model.Psi_u(x, u, k) @ wu, rtol=1e-12, atol=1e-12)
 
 
+# the laws whose omega_d derivative is checked: LawConfig's options, and the identifier's P0 (None:
+# the paper's law state); any state, however near singular
+LAWS = {"paper": ({"singular_tol": 1e-9}, None),
+        "least squares, the sideslip's damping kept": ({"adaptation": "ls", "ls_keep_damping": True, "ls_w1": False,
+                                                        "singular_tol": 1e-9}, 1e3)}
+
+
+@pytest.mark.parametrize("law_name", sorted(LAWS))
 @pytest.mark.parametrize("name", sorted(OUTPUT_SETS))
-def test_omega_d_derivative_is_psi0d_minus_psi1d_w1(name, rng, f16_sets):
+def test_omega_d_derivative_is_psi0d_minus_psi1d_w1(name, law_name, rng, f16_sets):
     """The law's analytic omega_d_dot = psi0d - psi1d w1 (Eq. 16-17) against a central difference.
 
     State, law state and command generator are moved by +-h along their own derivatives on the
-    design model, whose true w1 the analytic form takes.
+    design model, whose true w1 the analytic form takes. With ``ls_keep_damping`` the sideslip
+    loop's gain on s grows by -y_beta_hat (drawn damping), and the derivative carries that gain's own
+    rate (y_beta_hat's, Eq. 21's).
     """
+    options, ls_p0 = LAWS[law_name]
     ps = f16_sets["FC1"].design_model()
-    k, out, cfg = ps.known, output_set(name), LawConfig(singular_tol=1e-9)   # any state, however near singular
+    k, out, cfg = ps.known, output_set(name), LawConfig(**options)
     a = np.array([5.0604, 7.8736, 4.5])
     for _ in range(10):
         x = random_state(rng, k)
         x[6] = rng.uniform(-0.5, 0.5)
-        xi = initial_state(ps.wu, rng.uniform(0.3, 1.5))
+        xi = initial_state(ps.wu, rng.uniform(0.3, 1.5), ls_p0=ls_p0)
         xi[0:3] = rng.normal(scale=1e-3, size=3)
         xi[3:19] = rng.normal(scale=0.5, size=16)
+        if cfg.ls_keep_damping:
+            xi[4] = rng.uniform(-1.0, -0.2)         # a damping y_beta_hat: the gain given back is |y_beta_hat|
         zc = rng.normal(scale=0.2, size=(3, 3))
         ystar = rng.normal(scale=0.3, size=3)
         lo = law(x, xi, zc, out, k, cfg)
-        xdot = model.xdot(x, lo.u, ps, k)
-        zdot = np.array([zc[1], zc[2], -a[2] * zc[2] - a[1] * zc[1] - a[0] * (zc[0] - ystar)])
-        h = 1e-6
-        od = [law(x + s * h * xdot, xi + s * h * lo.xi_dot, zc + s * h * zdot, out, k, cfg).omega_d for s in (1, -1)]
-        numeric = (od[0] - od[1]) / (2 * h)
-        analytic = lo.psi0d - lo.psi1d @ ps.w1
-        np.testing.assert_allclose(analytic, numeric, rtol=1e-5, atol=1e-7 * np.abs(numeric).max())
-
-
-@pytest.mark.parametrize("name", sorted(OUTPUT_SETS))
-def test_omega_d_derivative_holds_with_the_sideslips_damping_given_back(name, rng, f16_sets):
-    """``ls_keep_damping``: the sideslip loop's gain on s grows by -y_beta_hat, and omega_d's analytic
-    derivative carries that gain's own rate (y_beta_hat's, Eq. 21's) against a central difference."""
-    ps = f16_sets["FC1"].design_model()
-    k, out = ps.known, output_set(name)
-    cfg = LawConfig(adaptation="ls", ls_keep_damping=True, ls_w1=False, singular_tol=1e-9)
-    a = np.array([5.0604, 7.8736, 4.5])
-    for _ in range(10):
-        x = random_state(rng, k)
-        x[6] = rng.uniform(-0.5, 0.5)
-        xi = initial_state(ps.wu, rng.uniform(0.3, 1.5), ls_p0=1e3)
-        xi[0:3] = rng.normal(scale=1e-3, size=3)
-        xi[3:19] = rng.normal(scale=0.5, size=16)
-        xi[4] = rng.uniform(-1.0, -0.2)             # a damping y_beta_hat: the gain given back is |y_beta_hat|
-        zc = rng.normal(scale=0.2, size=(3, 3))
-        ystar = rng.normal(scale=0.3, size=3)
-        lo = law(x, xi, zc, out, k, cfg)
-        assert abs(lo.xi_dot[4]) > 1e-6             # y_beta_hat moves: its rate is in the derivative
+        if cfg.ls_keep_damping:
+            assert abs(lo.xi_dot[4]) > 1e-6         # y_beta_hat moves: its rate is in the derivative
         xdot = model.xdot(x, lo.u, ps, k)
         zdot = np.array([zc[1], zc[2], -a[2] * zc[2] - a[1] * zc[1] - a[0] * (zc[0] - ystar)])
         h = 1e-6

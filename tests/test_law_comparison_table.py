@@ -128,3 +128,11 @@ def test_by_start_the_identified_sets_flights_beside_the_10_percent_starts_and_t
     for by in ("law", "aircraft"):      # the other tables would pool the two starts
         with pytest.raises(SystemExit, match="--by start"):
             table.main(str(tmp_path), by=by)
+
+
+@pytest.mark.parametrize("ned, name", [((0.0, -30.0, 0.0), "crosswind 30 ft/s from the east"),
+                                       ((0.0, 30.0, 0.0), "crosswind 30 ft/s from the west"),
+                                       ((-20.0, 0.0, 0.0), "wind 20 ft/s from the north"),
+                                       ((10.0, 10.0, 0.0), "wind 10, 10, 0 ft/s NED")])
+def test_a_wind_is_named_by_where_it_blows_from(ned, name):
+    assert table.wind(ned) == name
