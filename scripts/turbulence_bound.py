@@ -27,12 +27,15 @@ Where a surface needed passes its rate or travel, that part is out of reach of a
   d(beta_g)/dt, r_dot = n_beta beta + n_r r + n_delta_r dr, the law setting the rudder's rate).
   It is designed on JSBSim's milspec lateral gust (first order, MIL-F-8785C's scale length at the
   turbulence's height, the records' sigma) and flown on the records, whose gust state is the gust
-  sideslip itself. For a linear plant in Gaussian turbulence with the state known, no causal law,
-  linear or not, has a smaller mean square (certainty equivalence). Its e_max is not a bound on
-  another law's, which may trade variance for the peaks, but the rudder rate it asks for at a
-  given e_max measures what that e_max takes. Printed for each weight on the rudder's rate: the
-  sideslip's e_max, the rudder rate asked, and the e_max with the rate and travel clipped at the
-  rudder's limits. Optimistic as well: no sensor noise, no delay, roll held level for free.
+  sideslip itself. With the state known, no causal law, linear or not, has a smaller mean of
+  beta^2 + weight rate^2 on this model. So no law whose rate stays within the rudder's limit R has
+  an RMS sideslip below max over the weights of sqrt(J(weight) - weight R^2), J the LQ law's mean
+  cost: printed as the bound, a bound on the mean square, not on e_max. Printed for each weight:
+  the sideslip's e_max and RMS, the rudder rate asked (its max and RMS), and the e_max with the
+  rate and travel clipped at the rudder's limits; and this package's law's e_max and RMS over the
+  same window. The model leaves out what makes it optimistic: sensor noise and delay, the
+  turbulence's yaw rate (which JSBSim's aerodynamics meet too), and the maneuver's bank, under
+  which the body's lateral axis meets the gust's longitudinal and vertical components as well.
 
     python scripts/turbulence_bound.py                          # the F-16 at FC2, light turbulence, seeds 1-20
     python scripts/turbulence_bound.py --turbulence moderate
@@ -43,7 +46,7 @@ import argparse
 import math
 
 import numpy as np
-from scipy.linalg import expm, solve_continuous_lyapunov, solve_discrete_are, solve_discrete_lyapunov
+from scipy.linalg import expm, solve_discrete_are, solve_discrete_lyapunov
 from scipy.signal import butter, filtfilt, lfilter
 
 import jsbadapt.api
@@ -63,8 +66,8 @@ EDGE_S = 0.5
 
 def turbulence_readings(maneuver: str, aircraft: str, fc: str, turbulence: str, seed: int) -> dict:
     """``maneuver`` flown under ``jsbadapt fly``'s default law at ``RATE_HZ``: the turbulence's
-    sideslip ``beta_g`` and roll rate ``p_g`` (rad, rad/s) at each step, and the law's ``e_max_deg``
-    (3,: phi, alpha|theta, beta)."""
+    sideslip ``beta_g`` and roll rate ``p_g`` (rad, rad/s) at each step, the law's ``e_max_deg``
+    (3,: phi, alpha|theta, beta) and its sideslip error ``e_beta`` (rad) at each step."""
     c = jsbadapt.api.case(maneuver=maneuver, aircraft=aircraft, fc=fc, rate=RATE_HZ, turbulence=turbulence,
                           turbulence_seed=seed)
     flight, _ = start(c)
@@ -76,7 +79,8 @@ def turbulence_readings(maneuver: str, aircraft: str, fc: str, turbulence: str, 
     result = flight.result()
     if result.diverged:
         raise SystemExit(f"seed {seed}: the law diverged at {result.diverged_at_s:.2f} s ({result.reason})")
-    return {"beta_g": np.array(beta_g), "p_g": np.array(p_g), "e_max_deg": np.degrees(np.abs(result.e).max(axis=0))}
+    return {"beta_g": np.array(beta_g), "p_g": np.array(p_g), "e_max_deg": np.degrees(np.abs(result.e).max(axis=0)),
+            "e_beta": np.asarray(result.e[:, 2])}
 
 
 def _split(signal: np.ndarray, f_c_hz: float) -> np.ndarray:
@@ -185,17 +189,18 @@ def lq_cost(Ad: np.ndarray, Bd: np.ndarray, Qd: np.ndarray, H: np.ndarray, weigh
 
 
 def causal_sideslip_floor(beta_g: np.ndarray, w1: dict, w2: dict, wu: dict, alpha0: float, V_fps: float,
-                          scale_ft: float, rate_limit: float, travel: float, weights=RUDDER_RATE_WEIGHTS) -> list:
+                          scale_ft: float, rate_limit: float, travel: float, weights=RUDDER_RATE_WEIGHTS) -> dict:
     """The causal floor (module docstring) over JSBSim's gust sideslips ``beta_g`` (rad, (seeds,
     samples) at ``RATE_HZ``): the law designed on :func:`milspec_lateral` at the records' sigma and
     ``scale_ft``, reading the gust's state, the gust sideslip itself, at each sample. For each of
-    ``weights`` a dict: the sideslip's e_max (deg, (seeds,)) and the largest rudder rate it asks for
-    (deg/s), and the e_max with the rate clipped at ``rate_limit`` and the travel at ``travel`` (rad/s,
-    rad). Each over the record but its first and last ``EDGE_S``."""
+    ``weights`` a dict: the sideslip's e_max and RMS (deg, (seeds,)), the rudder rate it asks for,
+    largest and RMS (deg/s), and the e_max with the rate clipped at ``rate_limit`` and the travel at
+    ``travel`` (rad/s, rad). Each over the record but its first and last ``EDGE_S``; and the bound
+    (:func:`rms_floor`, deg) at ``rate_limit``."""
     n = beta_g.shape[1]
     inner = _inner(n)
     gust = milspec_lateral(math.sqrt(np.mean(beta_g[:, inner] ** 2)), scale_ft, V_fps)
-    Ad, Bd, _, H = yaw_plane(w1["y_beta"], w2["n_beta"], w2["n_r"], wu["n_delta_r"], alpha0, gust, 1.0 / RATE_HZ)
+    Ad, Bd, Qd, H = yaw_plane(w1["y_beta"], w2["n_beta"], w2["n_r"], wu["n_delta_r"], alpha0, gust, 1.0 / RATE_HZ)
     rows = []
     for weight in weights:
         K = lq_gain(Ad, Bd, H, weight)
@@ -217,8 +222,22 @@ def causal_sideslip_floor(beta_g: np.ndarray, w1: dict, w2: dict, wu: dict, alph
                 row["clipped_deg"] = e
             else:
                 row["left_deg"], row["dr_rate_deg_s"] = e, np.degrees(np.abs(rate[inner]).max(axis=0))
+                row["rms_deg"] = np.degrees(np.sqrt(np.mean(beta[inner] ** 2, axis=0)))
+                row["dr_rate_rms_deg_s"] = np.degrees(np.sqrt(np.mean(rate[inner] ** 2, axis=0)))
         rows.append(row)
-    return rows
+    return {"rows": rows, "rms_floor_deg": math.degrees(rms_floor(Ad, Bd, Qd, H, rate_limit))}
+
+
+def rms_floor(Ad: np.ndarray, Bd: np.ndarray, Qd: np.ndarray, H: np.ndarray, rate_limit: float) -> float:
+    """The least stationary RMS of ``H z`` (rad) any causal law that knows ``z`` can hold with its
+    rate ``|u| <= rate_limit`` (rad/s): E[u^2] <= rate_limit^2, so E[(H z)^2] >= J(w) - w rate_limit^2
+    for every weight w, J(w) the LQ law's least mean cost (:func:`lq_cost`); the largest of those
+    over a grid of weights (1e-12 to 1, 10 a decade)."""
+    best = 0.0
+    for w in np.logspace(-12.0, 0.0, 121):
+        J = lq_cost(Ad, Bd, Qd, H, w, lq_gain(Ad, Bd, H, w))
+        best = max(best, J - w * rate_limit ** 2)
+    return math.sqrt(best)
 
 
 def _table(title: str, rows, surface: str) -> None:
@@ -257,18 +276,25 @@ def main() -> None:
     s_rows = [sideslip_bound(np.degrees(beta_g), w2["n_r"], wu["n_delta_r"], f) for f in BANDWIDTHS_HZ]
     _table("sideslip", [(r["left_deg"], r["dr_deg"], r["dr_rate_deg_s"]) for r in s_rows], "rudder")
     height = ac.flight_condition(args.fc).turbulence_at_ft
-    rows = causal_sideslip_floor(beta_g, dict(zip(W1_NAMES, ps.w1)), w2, wu, math.radians(ps.fc.alpha0_deg),
-                                 ps.fc.V_fps, lateral_scale_ft(height), math.radians(rate[1]), math.radians(travel[1]))
+    floor = causal_sideslip_floor(beta_g, dict(zip(W1_NAMES, ps.w1)), w2, wu, math.radians(ps.fc.alpha0_deg),
+                                  ps.fc.V_fps, lateral_scale_ft(height), math.radians(rate[1]), math.radians(travel[1]))
+    inner = _inner(n)
+    e_law = np.degrees(np.array([f["e_beta"][:n] for f in flown])[:, inner])
     print(f"\nSideslip, causally: the least-variance law at {RATE_HZ:g} Hz that knows the yaw plane's state and the "
           f"gust's, on the same records (JSBSim's milspec lateral gust at {height:g} ft above the ground, L "
-          f"{lateral_scale_ft(height):.0f} ft)\n")
-    print("| rudder rate weight | sideslip e_max p95 (deg) | rudder rate asked, max p95 (deg/s) | "
-          f"e_max p95 within the rudder's {rate[1]:.0f} deg/s and {travel[1]:.0f} deg (deg) |")
-    print("| --- | --- | --- | --- |")
-    for row in rows:
+          f"{lateral_scale_ft(height):.0f} ft), beside the default law over the same window (its first and last "
+          f"{EDGE_S:g} s left out): e_max p95 {np.percentile(np.abs(e_law).max(axis=1), 95):.2f} deg, RMS "
+          f"{np.sqrt(np.mean(e_law ** 2)):.2f}\n")
+    print("| rudder rate weight | sideslip e_max p95 (deg) | sideslip RMS (deg) | rudder rate asked, max p95 (deg/s) | "
+          f"its RMS (deg/s) | e_max p95 within the rudder's {rate[1]:.0f} deg/s and {travel[1]:.0f} deg (deg) |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for row in floor["rows"]:
         clipped = np.percentile(row["clipped_deg"], 95)
-        print(f"| {row['weight']:g} | {np.percentile(row['left_deg'], 95):.2f} | "
-              f"{np.percentile(row['dr_rate_deg_s'], 95):.0f} | {clipped:.2f}{' (departs)' if clipped > 5 else ''} |")
+        print(f"| {row['weight']:g} | {np.percentile(row['left_deg'], 95):.2f} | {np.sqrt(np.mean(row['rms_deg'] ** 2)):.2f} | "
+              f"{np.percentile(row['dr_rate_deg_s'], 95):.0f} | {np.sqrt(np.mean(row['dr_rate_rms_deg_s'] ** 2)):.0f} | "
+              f"{clipped:.2f}{' (departs)' if clipped > 5 else ''} |")
+    print(f"\nNo causal law on this model with its rudder rate within {rate[1]:.0f} deg/s holds the sideslip's RMS "
+          f"below {floor['rms_floor_deg']:.2f} deg.")
     print(f"\nRoll: the turbulence's rolling moment max p95 {np.percentile(np.abs(moment).max(axis=1), 95):.1f} "
           f"rad/s^2; aileron {travel[0]:.1f} deg, {rate[0]:.0f} deg/s\n")
     r_rows = [roll_bound(moment, w2["l_p"], wu["l_delta_a"], f) for f in BANDWIDTHS_HZ]

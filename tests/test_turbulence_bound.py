@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.linalg import solve_discrete_lyapunov
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "turbulence_bound.py"
 spec = importlib.util.spec_from_file_location("turbulence_bound", SCRIPT)
@@ -136,19 +137,24 @@ def test_the_lq_law_has_the_least_mean_square_of_the_laws_about_it():
         assert tb.lq_cost(Ad, Bd, Qd, H, weight, other) > best
 
 
-def test_the_causal_floor_asks_more_rudder_rate_for_less_sideslip_and_clips_only_past_the_limit():
-    # a milspec gust record (its own recursion at 100 Hz), 6 seeds
-    rng = np.random.default_rng(3)
+def milspec_record(seeds: int, samples: int, seed: int) -> np.ndarray:
+    """Gust sideslips (rad, (seeds, samples) at 100 Hz) by FGWinds' milspec recursion sampled at 100 Hz."""
+    rng = np.random.default_rng(seed)
     a = math.exp(-0.01 * 2 * V_FPS / L_FT)
-    g = np.zeros((6, 1000))
-    g[:, 0] = SIGMA * rng.standard_normal(6)
-    for k in range(1, 1000):
-        g[:, k] = a * g[:, k - 1] + SIGMA * math.sqrt(1 - a * a) * rng.standard_normal(6)
+    g = np.zeros((seeds, samples))
+    g[:, 0] = SIGMA * rng.standard_normal(seeds)
+    for k in range(1, samples):
+        g[:, k] = a * g[:, k - 1] + SIGMA * math.sqrt(1 - a * a) * rng.standard_normal(seeds)
+    return g
+
+
+def test_the_causal_floor_asks_more_rudder_rate_for_less_sideslip_and_clips_only_past_the_limit():
+    g = milspec_record(6, 1000, 3)
     w1 = {"y_beta": YAW["y_beta"]}
     w2 = {"n_beta": YAW["n_beta"], "n_r": YAW["n_r"]}
     wu = {"n_delta_r": YAW["n_delta_r"]}
     rows = tb.causal_sideslip_floor(g, w1, w2, wu, YAW["alpha0"], V_FPS, L_FT, math.radians(120.0),
-                                    math.radians(30.0), weights=(1e-4, 1e-6, 1e-8))
+                                    math.radians(30.0), weights=(1e-4, 1e-6, 1e-8))["rows"]
     e = [r["left_deg"].mean() for r in rows]
     rate = [r["dr_rate_deg_s"].mean() for r in rows]
     assert e[0] > e[1] > e[2] and rate[0] < rate[1] < rate[2]
@@ -157,3 +163,30 @@ def test_the_causal_floor_asks_more_rudder_rate_for_less_sideslip_and_clips_only
     assert slow["dr_rate_deg_s"].max() < 120.0
     np.testing.assert_array_equal(slow["clipped_deg"], slow["left_deg"])          # never clipped
     assert rows[2]["clipped_deg"].mean() > rows[2]["left_deg"].mean()             # clipped, and worse
+
+
+def test_the_floors_flights_hold_the_mean_square_the_lq_law_is_designed_to():
+    # the simulation on a long milspec record against the closed loop's stationary covariance
+    g = milspec_record(4, 20000, 5)
+    w1, w2, wu = {"y_beta": YAW["y_beta"]}, {"n_beta": YAW["n_beta"], "n_r": YAW["n_r"]}, {"n_delta_r": YAW["n_delta_r"]}
+    weight = 1e-6
+    row = tb.causal_sideslip_floor(g, w1, w2, wu, YAW["alpha0"], V_FPS, L_FT, math.radians(120.0), math.radians(30.0),
+                                   weights=(weight,))["rows"][0]
+    sigma = math.sqrt(np.mean(g[:, 50:-50] ** 2))
+    Ad, Bd, Qd, H = tb.yaw_plane(**YAW, gust=tb.milspec_lateral(sigma, L_FT, V_FPS), dt=0.01)
+    K = tb.lq_gain(Ad, Bd, H, weight)
+    X = solve_discrete_lyapunov(Ad - np.outer(Bd, K), Qd)
+    assert np.sqrt(np.mean(row["rms_deg"] ** 2)) == pytest.approx(math.degrees(math.sqrt(H @ X @ H)), rel=0.05)
+    assert np.sqrt(np.mean(row["dr_rate_rms_deg_s"] ** 2)) == pytest.approx(math.degrees(math.sqrt(K @ X @ K)), rel=0.05)
+
+
+def test_the_rms_floor_is_the_lq_laws_sideslip_where_its_rate_spends_the_limit():
+    # the bound max_w J(w) - w R^2 meets the LQ law whose mean square rate is R^2 (the trade-off's envelope)
+    Ad, Bd, Qd, H = tb.yaw_plane(**YAW, gust=tb.milspec_lateral(SIGMA, L_FT, V_FPS), dt=0.01)
+    for weight in (1e-5, 1e-7):
+        K = tb.lq_gain(Ad, Bd, H, weight)
+        X = solve_discrete_lyapunov(Ad - np.outer(Bd, K), Qd)
+        rate, beta = math.sqrt(K @ X @ K), math.sqrt(H @ X @ H)
+        floor = tb.rms_floor(Ad, Bd, Qd, H, rate)
+        assert 0.98 * beta < floor <= beta * (1 + 1e-9)
+    assert tb.rms_floor(Ad, Bd, Qd, H, 1.0) < tb.rms_floor(Ad, Bd, Qd, H, 0.1)      # a faster rudder, a lower floor
