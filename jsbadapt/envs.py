@@ -68,7 +68,7 @@ class RollCoupledEnv(gymnasium.Env):
                              "drop sampled=False")
         drawn = {"turbulence_seed": self.case.turbulence is not None,
                  "sensor_seed": self.case.sensor_noise_deg is not None}
-        self._seeded = [k for k in _SEEDED if drawn[k] and k not in case_options]
+        self._seeded = [k for k in _SEEDED if drawn[k] and case_options.get(k) is None]
         self.prepared = prepare(self.case)
         self.residual = residual
         if target_scale is not None:

@@ -186,6 +186,9 @@ HEDGE_SHARE = 0.3
 # the aileron's, where a rate-limited roll loop oscillates (modular_gains)
 HEDGE_RATE_SURFACES = (True, False, False)
 HEDGE_RAMP_S = 0.5
+# the most of the sideslip's rate loop (c22) the damping ls_keep_damping gives back may take: the
+# output loop's large-error share of it (modular_gains), several times any identified y_beta
+KEEP_DAMPING_SHARE = 0.2
 ADAPTATIONS = ("lyapunov", "ls")
 
 
@@ -286,8 +289,9 @@ class LawConfig:
     estimate a step carried past zero is set back to it (:func:`project_estimates`).
 
     ``ls_keep_damping`` gives the sideslip's output loop back, on s, the damping that cancelling
-    ``y_beta_hat beta`` (Eq. 13's Phi w1h) takes: its gain on s grows by ``max(0, -y_beta_hat)``, and
-    omega_d's derivative carries that gain's rate. The loop then damps the sideslip as much whatever
+    ``y_beta_hat beta`` (Eq. 13's Phi w1h) takes: its gain on s grows by ``max(0, -y_beta_hat)``, at
+    most :data:`KEEP_DAMPING_SHARE` of the sideslip's c22, and omega_d's derivative carries that
+    gain's rate. The loop then damps the sideslip as much whatever
     y_beta_hat knows: from the paper's start (y_beta_hat 0) the airframe's own damping is left in
     place, from the identified set it was cancelled. ``V`` falls by ``|y_beta_hat| s_beta^2`` more.
     """
@@ -699,8 +703,9 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
           _output_loop(2, s[2], xi, g, 4))
     w1h = (xi[3], xi[4])
     # the sideslip's own damping, y_beta's, which Phi w1h cancels, given back on s where the
-    # estimate says it damps: the loop damps as much whatever the estimate knows (ls_keep_damping)
-    gb = max(0.0, -w1h[1]) if g.least_squares and g.keep_damping else 0.0
+    # estimate says it damps: the loop damps as much whatever the estimate knows (ls_keep_damping);
+    # at most KEEP_DAMPING_SHARE of the rate loop, Eq. 21's y_beta_hat having no range of its own
+    gb = min(max(0.0, -w1h[1]), KEEP_DAMPING_SHARE * c2[2]) if g.least_squares and g.keep_damping else 0.0
     k1 = (k1[0], k1[1], (k1[2][0] + gb * s[2], k1[2][1] + gb))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
@@ -763,7 +768,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     if hedged:
         Bc = _mv3(B, (xi[LS_CHI2], xi[LS_CHI2 + 1], xi[LS_CHI2 + 2]))
         chi1d = (Bc[0] - kh[0] * chi1[0], Bc[1] - kh[1] * chi1[1], Bc[2] - kh[2] * chi1[2])
-    gd = w1d1 * s[2] if gb > 0.0 else 0.0        # the damping given back moves with its estimate: -d(gb)/dt s
+    # the damping given back moves with its estimate, -d(gb)/dt s, but not where the bound holds it
+    gd = w1d1 * s[2] if 0.0 < gb < KEEP_DAMPING_SHARE * c2[2] else 0.0
     rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * ec[0] - Pwd[0] + command[2, 0] + (cK0 - kh[0]) * chi1d[0],
            gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * ec[1] - Pwd[1] + command[2, 1] + (cK1 - kh[1]) * chi1d[1],
            gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * ec[2] - Pwd[2] + command[2, 2] + (cK2 - kh[2]) * chi1d[2]

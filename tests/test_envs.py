@@ -99,8 +99,10 @@ def test_a_departure_terminates_with_its_reason():
     assert np.all(np.isfinite(obs)) and np.isfinite(rewards[-1])
 
 
-def test_reset_seeds_the_turbulence():
-    env = gymnasium.make("jsbadapt/RollCoupled-v0", maneuver="f16-fig1", duration=0.3, turbulence="light").unwrapped
+@pytest.mark.parametrize("options", [{}, {"turbulence_seed": None}])     # None: not fixed, as not given
+def test_reset_seeds_the_turbulence(options):
+    env = gymnasium.make("jsbadapt/RollCoupled-v0", maneuver="f16-fig1", duration=0.3, turbulence="light",
+                         **options).unwrapped
     a, *_ = episode(env, seed=1)
     b, *_ = episode(env, seed=1)
     c, *_ = episode(env, seed=2)

@@ -103,14 +103,16 @@ def test_omega_d_derivative_is_psi0d_minus_psi1d_w1(name, law_name, rng, f16_set
 
 
 def test_the_sideslips_damping_given_back_is_minus_y_beta_hats_on_s_and_none_where_it_would_not_damp(f16_sets):
-    # omega_d = B^-1 a (Eq. 13): the kept damping changes a's sideslip row alone, by -|y_beta_hat| s_beta
+    # omega_d = B^-1 a (Eq. 13): the kept damping changes a's sideslip row alone, by -|y_beta_hat| s_beta,
+    # and by no more than its bound where y_beta_hat drifts
     ps = f16_sets["FC1"].design_model()
     k, out = ps.known, output_set("phi-alpha-beta")
     x = np.array([0.1, 0.05, -0.02, k.alpha0 + 0.05, 0.03, 0.2, 0.1])
     zc = np.zeros((3, 3))
     base = LawConfig(adaptation="ls", ls_w1=False)
     kept = LawConfig(adaptation="ls", ls_w1=False, ls_keep_damping=True)
-    for y_beta_hat, given in ((-0.5, 0.5), (0.3, 0.0)):
+    cap = 0.2 * kept.gains[0]["c22"][2]           # law.KEEP_DAMPING_SHARE of the sideslip's rate loop
+    for y_beta_hat, given in ((-0.5, 0.5), (0.3, 0.0), (-100.0, cap)):
         xi = initial_state(ps.wu, 1.0, ls_p0=1e3)
         xi[4] = y_beta_hat
         lo, lk = law(x, xi, zc, out, k, base), law(x, xi, zc, out, k, kept)
