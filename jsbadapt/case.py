@@ -270,8 +270,13 @@ def sensor_options(case: Case) -> dict:
             raise InputError(f"sensor noise: 1 or 7 non-negative numbers, got {case.sensor_noise_deg!r}")
     if not (math.isfinite(case.sensor_delay_s) and case.sensor_delay_s >= 0):
         raise InputError(f"sensor delay must be a non-negative number of seconds, got {case.sensor_delay_s!r}")
-    return {"sensor_noise": noise, "sensor_delay_steps": int(round(case.sensor_delay_s * case.rate_hz)),
-            "sensor_seed": int(case.sensor_seed)}
+    # the sensor holds whole loop samples: a delay between them would fly another delay than the
+    # predictor and the identifier are told of
+    steps = case.sensor_delay_s * case.rate_hz
+    if abs(steps - round(steps)) > 1e-6:
+        raise InputError(f"--sensor-delay {case.sensor_delay_s:g} s is not a whole number of the {case.rate_hz:g} Hz "
+                         f"loop's {1.0 / case.rate_hz:g} s samples: give a multiple of it, or a faster --rate")
+    return {"sensor_noise": noise, "sensor_delay_steps": int(round(steps)), "sensor_seed": int(case.sensor_seed)}
 
 
 def make_plant(case: Case, ac, fc: str, truth):

@@ -268,3 +268,10 @@ def test_a_seed_with_its_disturbance_is_flown(cli, tmp_path):
     assert rc == 0, err
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["turbulence_seed"] == 3 and summary["sensor_seed"] == 2
+
+
+@pytest.mark.parametrize("delay", ["0.005", "0.015", "0.0001"])
+def test_a_sensor_delay_between_the_loops_samples_is_refused(cli, tmp_path, delay):
+    # at 100 Hz the sensor holds whole 10 ms samples: 5 ms flew as 0 (round half to even) and 15 ms as 20
+    rc, out, err = cli("fly", "--rate", "100", "--sensor-delay", delay, "--no-plots", "--out", tmp_path / "run")
+    assert rc == 2 and one_line(err) and f"--sensor-delay {float(delay):g} s" in err and "0.01 s" in err, err
