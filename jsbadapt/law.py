@@ -705,7 +705,8 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
     # the sideslip's own damping, y_beta's, which Phi w1h cancels, given back on s where the
     # estimate says it damps: the loop damps as much whatever the estimate knows (ls_keep_damping);
     # at most KEEP_DAMPING_SHARE of the rate loop, Eq. 21's y_beta_hat having no range of its own
-    gb = min(max(0.0, -w1h[1]), KEEP_DAMPING_SHARE * c2[2]) if g.least_squares and g.keep_damping else 0.0
+    gb_max = KEEP_DAMPING_SHARE * c2[2]
+    gb = min(max(0.0, -w1h[1]), gb_max) if g.least_squares and g.keep_damping else 0.0
     k1 = (k1[0], k1[1], (k1[2][0] + gb * s[2], k1[2][1] + gb))
     c1d = (k1[0][1], k1[1][1], k1[2][1])        # the output loop's gain on s: its slope at s
     for i in range(3):
@@ -769,7 +770,7 @@ def law_into(x, xi, command, output_set, known, gains, rows, row, trig):
         Bc = _mv3(B, (xi[LS_CHI2], xi[LS_CHI2 + 1], xi[LS_CHI2 + 2]))
         chi1d = (Bc[0] - kh[0] * chi1[0], Bc[1] - kh[1] * chi1[1], Bc[2] - kh[2] * chi1[2])
     # the damping given back moves with its estimate, -d(gb)/dt s, but not where the bound holds it
-    gd = w1d1 * s[2] if 0.0 < gb < KEEP_DAMPING_SHARE * c2[2] else 0.0
+    gd = w1d1 * s[2] if 0.0 < gb < gb_max else 0.0
     rhs = (gf0[0] + cK0 * command[1, 0] - c1d[0] * K0[0] * ec[0] - Pwd[0] + command[2, 0] + (cK0 - kh[0]) * chi1d[0],
            gf0[1] + cK1 * command[1, 1] - c1d[1] * K0[1] * ec[1] - Pwd[1] + command[2, 1] + (cK1 - kh[1]) * chi1d[1],
            gf0[2] + cK2 * command[1, 2] - c1d[2] * K0[2] * ec[2] - Pwd[2] + command[2, 2] + (cK2 - kh[2]) * chi1d[2]
