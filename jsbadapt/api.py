@@ -156,19 +156,18 @@ def _disturbances(turbulence, turbulence_seed, wind, gust, gust_direction, gust_
     for given, name, needs, needed in shaped:
         if given is not None and needs is None:
             raise InputError(f"{name} shapes a disturbance this flight does not have: give {needed} too")
-    defaults = Case()
     return {"turbulence": turbulence,
-            "turbulence_seed": defaults.turbulence_seed if turbulence_seed is None else options.whole(turbulence_seed),
+            "turbulence_seed": Case.turbulence_seed if turbulence_seed is None else options.whole(turbulence_seed),
             "wind_ned_fps": tuple(options.ned(wind)), "gust_fps": gust,
-            "gust_direction_ned": defaults.gust_direction_ned if gust_direction is None
+            "gust_direction_ned": Case.gust_direction_ned if gust_direction is None
             else tuple(options.ned(gust_direction)),
-            "gust_start_s": defaults.gust_start_s if gust_start is None else options.finite(gust_start),
-            "gust_durations_s": defaults.gust_durations_s if gust_durations is None
+            "gust_start_s": Case.gust_start_s if gust_start is None else options.finite(gust_start),
+            "gust_durations_s": Case.gust_durations_s if gust_durations is None
             else tuple(options.numbers(gust_durations)),
             "fdm_rate_hz": None if fdm_rate is None else options.positive(fdm_rate),
             "sensor_noise_deg": None if sensor_noise is None else tuple(options.noise(sensor_noise)),
             "sensor_delay_s": options.finite(sensor_delay),
-            "sensor_seed": defaults.sensor_seed if sensor_seed is None else options.whole(sensor_seed)}
+            "sensor_seed": Case.sensor_seed if sensor_seed is None else options.whole(sensor_seed)}
 
 
 def case(*, plant: str = "jsbsim", aircraft: str = "f16", fc: str | None = None, maneuver: str = "f16-fig1",
